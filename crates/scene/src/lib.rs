@@ -1,0 +1,3 @@
+//! glTF 2.0 to a flat, validated [`Scene`].
+mod types;
+pub use types::*;

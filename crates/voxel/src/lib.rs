@@ -1,0 +1,1 @@
+//! Voxel grid and CPU voxelizer.
