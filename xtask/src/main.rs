@@ -1,1 +1,31 @@
-fn main() {}
+//! voxguide's command line. Every command that reads a scene ends with exit code 2 and one
+//! line naming the file and the problem when the input is bad, never with a panic.
+
+mod cli;
+mod info;
+mod scenes;
+mod test;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
+        .format_timestamp(None)
+        .init();
+    let args = cli::Cli::parse();
+    match cli::run(args) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            // Bad input (unreadable or invalid scene, bad arguments) is 2; anything else 1.
+            if e.chain()
+                .any(|c| c.is::<scene::LoadError>() || c.is::<cli::BadArgument>())
+            {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}

@@ -11,7 +11,10 @@ pub struct Aabb {
 }
 
 impl Aabb {
-    pub const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
+    pub const EMPTY: Aabb = Aabb {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
 
     pub fn new(min: Vec3, max: Vec3) -> Self {
         Aabb { min, max }
@@ -21,7 +24,10 @@ impl Aabb {
         self.max = self.max.max(p);
     }
     pub fn union(self, o: Aabb) -> Aabb {
-        Aabb { min: self.min.min(o.min), max: self.max.max(o.max) }
+        Aabb {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
     }
     pub fn extent(&self) -> Vec3 {
         self.max - self.min
@@ -75,10 +81,14 @@ pub struct Triangle {
 
 impl Triangle {
     pub fn geometric_normal(&self) -> Vec3 {
-        (self.p[1] - self.p[0]).cross(self.p[2] - self.p[0]).normalize_or_zero()
+        (self.p[1] - self.p[0])
+            .cross(self.p[2] - self.p[0])
+            .normalize_or_zero()
     }
     pub fn area(&self) -> f32 {
-        0.5 * (self.p[1] - self.p[0]).cross(self.p[2] - self.p[0]).length()
+        0.5 * (self.p[1] - self.p[0])
+            .cross(self.p[2] - self.p[0])
+            .length()
     }
 }
 
@@ -107,7 +117,13 @@ impl Camera {
     pub fn look_at(position: Vec3, target: Vec3, up: Vec3, yfov: f32) -> Self {
         let forward = (target - position).normalize();
         let right = forward.cross(up).normalize();
-        Camera { position, forward, up: right.cross(forward), yfov, aspect: None }
+        Camera {
+            position,
+            forward,
+            up: right.cross(forward),
+            yfov,
+            aspect: None,
+        }
     }
 }
 
@@ -121,7 +137,11 @@ pub struct Settings {
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings { voxel_dims: [16, 16, 16], max_depth: 16, reference_spp: 4096 }
+        Settings {
+            voxel_dims: [16, 16, 16],
+            max_depth: 16,
+            reference_spp: 4096,
+        }
     }
 }
 

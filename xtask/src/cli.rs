@@ -1,0 +1,119 @@
+//! Argument parsing shared by the commands.
+
+use anyhow::Result;
+use clap::{Args, Parser, Subcommand};
+use glam::Vec3;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "cargo xtask",
+    about = "voxguide: path guiding from GPU-built voxel irradiance records"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Generate the shipped scenes into scenes/ (deterministic; --check compares instead).
+    Scenes {
+        /// Compare the committed files with a fresh generation instead of writing.
+        #[arg(long)]
+        check: bool,
+        #[arg(long, default_value = "scenes")]
+        dir: PathBuf,
+    },
+    /// Print a scene's triangles, emitters, bounds, voxel dims and CPU voxelizer tag counts.
+    Info {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Override the scene's voxel dims, as X,Y,Z.
+        #[arg(long, value_parser = parse_dims)]
+        dims: Option<[u32; 3]>,
+    },
+    /// Run the test suite (what CI runs).
+    Test {
+        /// Extra arguments passed to `cargo test`.
+        #[arg(trailing_var_arg = true)]
+        rest: Vec<String>,
+    },
+}
+
+/// How a command gets its scene.
+#[derive(Args, Clone)]
+pub struct SceneArgs {
+    /// A glTF 2.0 file (.gltf or .glb) in the README's material encoding.
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Camera as EX,EY,EZ,TX,TY,TZ,FOV_DEGREES (eye, target, vertical field of view); needed
+    /// when the file has none, and replaces the file's camera otherwise.
+    #[arg(long, value_parser = parse_camera)]
+    pub camera: Option<scene::Camera>,
+    /// Ignore unsupported features that would change the image (textures, metals, ...).
+    #[arg(long)]
+    pub lenient: bool,
+}
+
+impl SceneArgs {
+    pub fn load(&self) -> Result<scene::Scene> {
+        let opts = scene::LoadOptions {
+            camera: self.camera,
+            lenient: self.lenient,
+        };
+        let s = scene::load(&self.scene, &opts)?;
+        for w in &s.warnings {
+            eprintln!("warning: {}: {w}", self.scene.display());
+        }
+        Ok(s)
+    }
+}
+
+/// An argument that is well-formed for clap but wrong for the program.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadArgument(pub String);
+
+fn numbers(s: &str, n: usize) -> Result<Vec<f32>, String> {
+    let v: Result<Vec<f32>, _> = s.split(',').map(|x| x.trim().parse::<f32>()).collect();
+    match v {
+        Ok(v) if v.len() == n && v.iter().all(|x| x.is_finite()) => Ok(v),
+        _ => Err(format!(
+            "expected {n} comma-separated finite numbers, got '{s}'"
+        )),
+    }
+}
+
+pub fn parse_dims(s: &str) -> Result<[u32; 3], String> {
+    let v = numbers(s, 3)?;
+    if v.iter().any(|&x| x < 1.0 || x > 256.0 || x.fract() != 0.0) {
+        return Err(format!("voxel dims must be integers in 1..=256, got '{s}'"));
+    }
+    Ok([v[0] as u32, v[1] as u32, v[2] as u32])
+}
+
+pub fn parse_camera(s: &str) -> Result<scene::Camera, String> {
+    let v = numbers(s, 7)?;
+    let (eye, target) = (Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
+    let dir = target - eye;
+    if dir.length() == 0.0 || !(v[6] > 0.0 && v[6] < 180.0) {
+        return Err("the camera needs eye != target and 0 < fov < 180".into());
+    }
+    // Looking straight up or down: pick another up vector.
+    let up = if dir.normalize().y.abs() > 0.999 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
+    Ok(scene::Camera::look_at(eye, target, up, v[6].to_radians()))
+}
+
+pub fn run(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Scenes { check, dir } => crate::scenes::run(&dir, check),
+        Command::Info { scene, dims } => crate::info::run(&scene, dims),
+        Command::Test { rest } => crate::test::run(&rest),
+    }
+}
