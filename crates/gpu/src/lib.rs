@@ -1,0 +1,27 @@
+//! GPU layer of voxguide: the wgpu context (adapter choice, optional
+//! features, the adapter's own limits, errors instead of panics), buffer
+//! upload / readback, GPU timing, and the WGSL infrastructure: `#import`
+//! composition of `shaders/*.wgsl`, naga validation with file context, and
+//! naga-reflected struct layouts for checking `#[repr(C)]` twins.
+//!
+//! The guide-building passes (voxelize, RSM, inject, mip, cone trace) will
+//! live here too, on top of these pieces.
+
+pub mod context;
+pub mod error;
+pub mod layout;
+pub mod readback;
+pub mod sampling;
+pub mod shader;
+pub mod timer;
+
+pub use context::{AdapterSummary, GpuContext, OPTIONAL_FEATURES};
+pub use error::GpuError;
+pub use readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
+pub use shader::ShaderError;
+pub use timer::{GpuTimer, GpuTimings, TimingSource};
+
+// Re-exported so dependants use exactly the versions this crate was built with.
+pub use bytemuck;
+pub use naga;
+pub use wgpu;

@@ -1,0 +1,182 @@
+//! Rust twins of `shaders/constants.wgsl`, `shaders/rng.wgsl` and
+//! `shaders/sampling.wgsl`: the same operations in the same order, so the
+//! integer hash matches the GPU bit for bit and the floats up to the GPU's
+//! trig / sqrt precision (tested in `tests/gpu_sampling.rs`). CPU code (the
+//! reference tracer, tests, the guide oracle) uses these.
+
+use glam::{Mat3, Vec2, Vec3};
+
+pub const PI: f32 = std::f32::consts::PI;
+pub const TWO_PI: f32 = std::f32::consts::TAU;
+pub const FOUR_PI: f32 = 4.0 * std::f32::consts::PI;
+pub const INV_PI: f32 = std::f32::consts::FRAC_1_PI;
+pub const INV_TWO_PI: f32 = 0.5 * std::f32::consts::FRAC_1_PI;
+pub const INV_FOUR_PI: f32 = 0.25 * std::f32::consts::FRAC_1_PI;
+pub const PI_OVER_2: f32 = std::f32::consts::FRAC_PI_2;
+pub const PI_OVER_4: f32 = std::f32::consts::FRAC_PI_4;
+pub const F32_MAX: f32 = f32::MAX;
+pub const INV_2_POW_24: f32 = 1.0 / 16_777_216.0;
+
+/// PCG hash (Jarzynski & Olano 2020): LCG step + RXS-M-XS permutation.
+/// A bijection on u32.
+pub fn pcg_hash(v: u32) -> u32 {
+    let state = v.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277_803_737);
+    (word >> 22) ^ word
+}
+
+/// Starting state for (pixel index, frame, seed); see `rng.wgsl`.
+pub fn rng_seed(pixel: u32, frame: u32, seed: u32) -> u32 {
+    pcg_hash(pixel ^ pcg_hash(frame ^ pcg_hash(seed)))
+}
+
+/// The WGSL per-invocation generator (`rng_init`, `rand_u32`, `rand_f32`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rng {
+    pub state: u32,
+}
+
+impl Rng {
+    pub fn new(pixel: u32, frame: u32, seed: u32) -> Self {
+        Self {
+            state: rng_seed(pixel, frame, seed),
+        }
+    }
+
+    pub fn next_u32(&mut self) -> u32 {
+        let old = self.state;
+        self.state = old.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+        pcg_hash(old)
+    }
+
+    /// Uniform in [0, 1) with a 24-bit mantissa.
+    pub fn next_f32(&mut self) -> f32 {
+        (self.next_u32() >> 8) as f32 * INV_2_POW_24
+    }
+
+    pub fn next_2f(&mut self) -> Vec2 {
+        let x = self.next_f32();
+        let y = self.next_f32();
+        Vec2::new(x, y)
+    }
+}
+
+/// Shirley-Chiu concentric square-to-disk map.
+pub fn sample_disk_concentric(u: Vec2) -> Vec2 {
+    let o = 2.0 * u - Vec2::ONE;
+    if o.x == 0.0 && o.y == 0.0 {
+        return Vec2::ZERO;
+    }
+    let (r, theta) = if o.x.abs() > o.y.abs() {
+        (o.x, PI_OVER_4 * (o.y / o.x))
+    } else {
+        (o.y, PI_OVER_2 - PI_OVER_4 * (o.x / o.y))
+    };
+    r * Vec2::new(theta.cos(), theta.sin())
+}
+
+/// Cosine-weighted direction on the z-up hemisphere (Malley); pdf
+/// `cos(theta) / pi`.
+pub fn cosine_hemisphere(u: Vec2) -> Vec3 {
+    let o = 2.0 * u - Vec2::ONE;
+    let r = o.x.abs().max(o.y.abs());
+    let d = sample_disk_concentric(u);
+    let z = ((1.0 - r) * (1.0 + r)).max(0.0).sqrt();
+    Vec3::new(d.x, d.y, z)
+}
+
+pub fn cosine_hemisphere_pdf(cos_theta: f32) -> f32 {
+    cos_theta.max(0.0) * INV_PI
+}
+
+/// Orthonormal basis (tangent, bitangent, n) as matrix columns, Duff et al.
+/// 2017. `n.z >= 0.0` picks the sign, as in WGSL (so -0.0 counts as +).
+pub fn onb(n: Vec3) -> Mat3 {
+    let s = if n.z >= 0.0 { 1.0 } else { -1.0 };
+    let a = -1.0 / (s + n.z);
+    let b = n.x * n.y * a;
+    let t = Vec3::new(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+    let bt = Vec3::new(b, s + n.y * n.y * a, -n.y);
+    Mat3::from_cols(t, bt, n)
+}
+
+/// Uniform barycentrics (b0, b1, b2) on a triangle, square-root
+/// parametrisation; pdf `1 / area`.
+pub fn sample_triangle(u: Vec2) -> Vec3 {
+    let su0 = u.x.sqrt();
+    let b0 = 1.0 - su0;
+    let b1 = u.y * su0;
+    Vec3::new(b0, b1, 1.0 - b0 - b1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pcg_hash_known_values() {
+        // state = 2891336453; ((state >> 14) ^ state) * 277803737 ...
+        assert_eq!(pcg_hash(0), {
+            let s: u32 = 2_891_336_453;
+            let w = ((s >> ((s >> 28) + 4)) ^ s).wrapping_mul(277_803_737);
+            (w >> 22) ^ w
+        });
+        // Bijective on a sample: no collisions among 2^16 inputs.
+        let mut seen = std::collections::HashSet::new();
+        for v in 0..1u32 << 16 {
+            assert!(seen.insert(pcg_hash(v.wrapping_mul(65_537))));
+        }
+    }
+
+    #[test]
+    fn rand_f32_range() {
+        let mut rng = Rng::new(7, 3, 42);
+        for _ in 0..100_000 {
+            let x = rng.next_f32();
+            assert!((0.0..1.0).contains(&x));
+        }
+        assert_eq!(((u32::MAX >> 8) as f32) * INV_2_POW_24, 1.0 - INV_2_POW_24);
+    }
+
+    #[test]
+    fn cosine_hemisphere_is_unit_and_upper() {
+        let mut rng = Rng::new(0, 0, 1);
+        for _ in 0..10_000 {
+            let d = cosine_hemisphere(rng.next_2f());
+            assert!(d.z >= 0.0);
+            assert!((d.length() - 1.0).abs() < 1e-5, "{d}");
+        }
+        assert_eq!(cosine_hemisphere(Vec2::splat(0.5)), Vec3::Z);
+    }
+
+    #[test]
+    fn onb_is_orthonormal_right_handed() {
+        let mut rng = Rng::new(1, 2, 3);
+        let mut normals = vec![Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(1.0, 0.0, -0.0)];
+        for _ in 0..1000 {
+            let u = rng.next_2f();
+            let z = 1.0 - 2.0 * u.x;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let phi = TWO_PI * u.y;
+            normals.push(Vec3::new(r * phi.cos(), r * phi.sin(), z).normalize());
+        }
+        normals.push(Vec3::new(1e-4, 0.0, -1.0).normalize());
+        for n in normals {
+            let m = onb(n);
+            let (t, b) = (m.x_axis, m.y_axis);
+            assert!((t.length() - 1.0).abs() < 1e-5 && (b.length() - 1.0).abs() < 1e-5);
+            assert!(t.dot(b).abs() < 1e-5 && t.dot(n).abs() < 1e-5 && b.dot(n).abs() < 1e-5);
+            assert!((t.cross(b) - n).length() < 1e-5, "not right-handed for {n}");
+        }
+    }
+
+    #[test]
+    fn triangle_barycentrics_sum_to_one() {
+        let mut rng = Rng::new(5, 0, 0);
+        for _ in 0..10_000 {
+            let b = sample_triangle(rng.next_2f());
+            assert!(b.min_element() >= 0.0, "{b}");
+            assert!((b.x + b.y + b.z - 1.0).abs() < 1e-6);
+        }
+    }
+}

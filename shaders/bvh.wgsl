@@ -1,0 +1,195 @@
+// BVH traversal and the watertight ray/triangle test. Rust twin: `tracer::bvh::traverse`
+// (same steps in the same order; see its docs for the layout and the algorithm).
+//
+// The scene's bind group (group 0) is declared here so every kernel that traces rays shares
+// one layout: nodes, reordered triangles, per-triangle shading normals, materials, emitters.
+
+#import constants
+
+struct BvhNode {
+    min: vec3f,
+    left_or_first: u32,
+    max: vec3f,
+    count: u32,
+}
+
+// `light_pdf` is the area density of picking a point on this triangle by next-event
+// estimation (emitter pmf / area), 0 for non-emitters, as bits of an f32.
+struct GpuTriangle {
+    v0: vec3f,
+    material: u32,
+    v1: vec3f,
+    light_pdf: u32,
+    v2: vec3f,
+    pad1: u32,
+}
+
+@group(0) @binding(0) var<storage, read> bvh_nodes: array<BvhNode>;
+@group(0) @binding(1) var<storage, read> bvh_tris: array<GpuTriangle>;
+
+const BVH_STACK_SIZE: u32 = 32u;
+const DIR_EPS: f32 = 1e-20;
+const SLAB_EXIT_SCALE: f32 = 1.00000095367431640625;
+const NO_HIT: f32 = 3.40282347e38;
+
+struct Ray {
+    o: vec3f,
+    d: vec3f,
+    inv_d: vec3f,
+    k: vec3u,
+    s: vec3f,
+}
+
+struct Hit {
+    t: f32,
+    // Reordered triangle index; 0xffffffff for a miss.
+    prim: u32,
+    // Barycentric weights of v1 and v2.
+    u: f32,
+    v: f32,
+}
+
+fn safe_component(x: f32) -> f32 {
+    if (abs(x) < DIR_EPS) {
+        // copysign: -0.0 counts as negative, as in Rust.
+        return select(DIR_EPS, -DIR_EPS, (bitcast<u32>(x) & 0x80000000u) != 0u);
+    }
+    return x;
+}
+
+fn make_ray(o: vec3f, d: vec3f) -> Ray {
+    let inv_d = vec3f(1.0 / safe_component(d.x), 1.0 / safe_component(d.y), 1.0 / safe_component(d.z));
+    let a = abs(d);
+    var kz = 2u;
+    if (a.x >= a.y && a.x >= a.z) {
+        kz = 0u;
+    } else if (a.y >= a.z) {
+        kz = 1u;
+    }
+    var kx = (kz + 1u) % 3u;
+    var ky = (kx + 1u) % 3u;
+    if (d[kz] < 0.0) {
+        let t = kx;
+        kx = ky;
+        ky = t;
+    }
+    let s = vec3f(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+    return Ray(o, d, inv_d, vec3u(kx, ky, kz), s);
+}
+
+fn slab(ray: Ray, node: BvhNode, t_max: f32) -> f32 {
+    let t0 = (node.min - ray.o) * ray.inv_d;
+    let t1 = (node.max - ray.o) * ray.inv_d;
+    let lo = min(t0, t1);
+    let hi = max(t0, t1);
+    let entry = max(max(lo.x, lo.y), max(lo.z, 0.0));
+    let exit = min(min(hi.x, hi.y), min(hi.z, t_max)) * SLAB_EXIT_SCALE;
+    return select(NO_HIT, entry, entry <= exit);
+}
+
+fn diff_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    let cd = c * d;
+    return fma(a, b, -cd) + fma(-c, d, cd);
+}
+
+// (t, u, v) with t = -1 for a miss.
+fn intersect_triangle(ray: Ray, v0: vec3f, v1: vec3f, v2: vec3f, t_max: f32) -> vec3f {
+    let kx = ray.k.x;
+    let ky = ray.k.y;
+    let kz = ray.k.z;
+    let a = v0 - ray.o;
+    let b = v1 - ray.o;
+    let c = v2 - ray.o;
+    let ax = a[kx] - ray.s.x * a[kz];
+    let ay = a[ky] - ray.s.y * a[kz];
+    let bx = b[kx] - ray.s.x * b[kz];
+    let by = b[ky] - ray.s.y * b[kz];
+    let cx = c[kx] - ray.s.x * c[kz];
+    let cy = c[ky] - ray.s.y * c[kz];
+    let u = diff_of_products(cx, by, cy, bx);
+    let v = diff_of_products(ax, cy, ay, cx);
+    let w = diff_of_products(bx, ay, by, ax);
+    if ((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0)) {
+        return vec3f(-1.0);
+    }
+    let det = u + v + w;
+    if (det == 0.0) {
+        return vec3f(-1.0);
+    }
+    let t = (u * ray.s.z * a[kz] + v * ray.s.z * b[kz] + w * ray.s.z * c[kz]) / det;
+    if (!(t > 0.0 && t < t_max)) {
+        return vec3f(-1.0);
+    }
+    let rcp = 1.0 / det;
+    return vec3f(t, v * rcp, w * rcp);
+}
+
+// Nearest hit with 0 < t < t_max (any_hit = false), or the first hit found (any_hit = true).
+fn traverse(ray: Ray, t_max: f32, any_hit: bool) -> Hit {
+    var best = Hit(t_max, 0xffffffffu, 0.0, 0.0);
+    let root = bvh_nodes[0];
+    if (root.count == 0u && root.left_or_first == 0u) {
+        return best;
+    }
+    if (slab(ray, root, t_max) == NO_HIT) {
+        return best;
+    }
+    var stack: array<u32, BVH_STACK_SIZE>;
+    var sp = 0u;
+    var node = 0u;
+    loop {
+        let n = bvh_nodes[node];
+        if (n.count > 0u) {
+            for (var i = n.left_or_first; i < n.left_or_first + n.count; i++) {
+                let tri = bvh_tris[i];
+                let h = intersect_triangle(ray, tri.v0, tri.v1, tri.v2, best.t);
+                if (h.x > 0.0) {
+                    best = Hit(h.x, i, h.y, h.z);
+                    if (any_hit) {
+                        return best;
+                    }
+                }
+            }
+            if (sp == 0u) {
+                break;
+            }
+            sp -= 1u;
+            node = stack[sp];
+            continue;
+        }
+        var near = n.left_or_first;
+        var far = near + 1u;
+        var dn = slab(ray, bvh_nodes[near], best.t);
+        var df = slab(ray, bvh_nodes[far], best.t);
+        if (df < dn) {
+            let tn = near;
+            near = far;
+            far = tn;
+            let td = dn;
+            dn = df;
+            df = td;
+        }
+        if (dn == NO_HIT) {
+            if (sp == 0u) {
+                break;
+            }
+            sp -= 1u;
+            node = stack[sp];
+            continue;
+        }
+        node = near;
+        if (df != NO_HIT) {
+            stack[sp] = far;
+            sp += 1u;
+        }
+    }
+    return best;
+}
+
+fn intersect_scene(o: vec3f, d: vec3f, t_max: f32) -> Hit {
+    return traverse(make_ray(o, d), t_max, false);
+}
+
+fn occluded(o: vec3f, d: vec3f, t_max: f32) -> bool {
+    return traverse(make_ray(o, d), t_max, true).prim != 0xffffffffu;
+}

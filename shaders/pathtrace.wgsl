@@ -1,0 +1,187 @@
+// The unidirectional path tracer: one sample per pixel per dispatch, next-event estimation
+// with MIS (power heuristic) against BSDF sampling, a smooth dielectric, Russian roulette.
+// Rust side: `tracer::render` (FrameParams layout test against this file).
+//
+// Depth convention (Mitsuba's): a path of k segments contributes if k <= max_depth, so
+// max_depth 1 shows emitters only and 2 adds direct light.
+
+#import scene
+#import emitters
+#import materials
+#import rng
+#import sampling
+
+struct FrameParams {
+    cam_pos: vec3f,
+    tan_half_fov: f32,
+    cam_forward: vec3f,
+    aspect: f32,
+    cam_right: vec3f,
+    frame: u32,
+    cam_up: vec3f,
+    seed: u32,
+    width: u32,
+    height: u32,
+    tile_x: u32,
+    tile_y: u32,
+    max_depth: u32,
+    emitter_count: u32,
+    rr_depth: u32,
+    flags: u32,
+}
+
+@group(1) @binding(0) var<uniform> params: FrameParams;
+// Per pixel: [2i] running sum of radiance (w: sample count), [2i + 1] running sum of squares.
+@group(1) @binding(1) var<storage, read_write> accum: array<vec4f>;
+// [0] rays traced (camera, extension and shadow rays), [1] non-finite samples.
+@group(1) @binding(2) var<storage, read_write> counters: array<atomic<u32>>;
+
+var<workgroup> wg_rays: atomic<u32>;
+var<workgroup> wg_bad: atomic<u32>;
+
+fn power_heuristic(a: f32, b: f32) -> f32 {
+    let a2 = a * a;
+    let b2 = b * b;
+    return select(a2 / (a2 + b2), 1.0, b2 == 0.0);
+}
+
+fn max3(v: vec3f) -> f32 {
+    return max(v.x, max(v.y, v.z));
+}
+
+struct PathResult {
+    radiance: vec3f,
+    rays: u32,
+}
+
+fn trace_path(pixel: vec2u) -> PathResult {
+    var rays = 0u;
+    let jitter = rand_2f();
+    let ndc = vec2f(
+        (2.0 * (f32(pixel.x) + jitter.x) / f32(params.width) - 1.0) * params.tan_half_fov * params.aspect,
+        (1.0 - 2.0 * (f32(pixel.y) + jitter.y) / f32(params.height)) * params.tan_half_fov,
+    );
+    var o = params.cam_pos;
+    var d = normalize(params.cam_forward + ndc.x * params.cam_right + ndc.y * params.cam_up);
+    var throughput = vec3f(1.0);
+    var radiance = vec3f(0.0);
+    // Solid-angle pdf of the BSDF sample that made the current segment; 0 after a delta
+    // (specular) event or at the camera, where emission is counted without MIS.
+    var prev_pdf = 0.0;
+
+    for (var segments = 1u; segments <= params.max_depth; segments++) {
+        rays += 1u;
+        let hit = intersect_scene(o, d, F32_MAX);
+        if (hit.prim == 0xffffffffu) {
+            break;
+        }
+        let s = surface_at(o, d, hit);
+        let m = materials[s.material];
+        let front = dot(d, s.ng) < 0.0;
+
+        if (s.light_pdf > 0.0 && (front || m.two_sided != 0u)) {
+            var w = 1.0;
+            if (prev_pdf > 0.0) {
+                let cos_l = abs(dot(d, s.ng));
+                let pdf_light = s.light_pdf * hit.t * hit.t / max(cos_l, 1e-12);
+                w = power_heuristic(prev_pdf, pdf_light);
+            }
+            radiance += throughput * m.emission * w;
+        }
+        if (segments == params.max_depth) {
+            break;
+        }
+
+        // Normals on the side the ray arrives from.
+        let ng = select(-s.ng, s.ng, front);
+        let ns = select(-s.ns, s.ns, front);
+
+        if (m.kind == MAT_DIELECTRIC) {
+            // Shading normal for smooth refraction; it must face the ray too.
+            var n = ns;
+            if (dot(n, d) >= 0.0) {
+                n = ng;
+            }
+            let eta = select(m.ior, 1.0 / m.ior, front);
+            let ds = sample_dielectric(d, n, eta, rand_f32());
+            // A shading normal can send the ray to the wrong side of the true surface.
+            if ((dot(ds.wo, ng) > 0.0) == ds.refracted) {
+                break;
+            }
+            throughput *= ds.weight;
+            o = offset_ray(s.p, select(ng, -ng, ds.refracted));
+            d = ds.wo;
+            prev_pdf = 0.0;
+        } else {
+            let po = offset_ray(s.p, ng);
+            let f = m.albedo * INV_PI;
+            // Next-event estimation.
+            if (params.emitter_count > 0u) {
+                let u_pick = rand_2f();
+                let u_point = rand_2f();
+                let ls = sample_emitter(u_pick, u_point, params.emitter_count);
+                let to_l = ls.p - s.p;
+                let dist2 = dot(to_l, to_l);
+                let dist = sqrt(dist2);
+                let wi = to_l / dist;
+                let lm = materials[bvh_tris[ls.tri].material];
+                var cos_l = -dot(wi, ls.n);
+                if (lm.two_sided != 0u) {
+                    cos_l = abs(cos_l);
+                }
+                let cos_s = dot(wi, ns);
+                if (cos_l > 0.0 && cos_s > 0.0 && dot(wi, ng) > 0.0 && dist > 0.0) {
+                    rays += 1u;
+                    if (!occluded(po, wi, dist * 0.9999)) {
+                        let pdf_light = ls.pdf_area * dist2 / cos_l;
+                        let pdf_bsdf = cos_s * INV_PI;
+                        let w = power_heuristic(pdf_light, pdf_bsdf);
+                        radiance += throughput * f * lm.emission * (cos_s * w / pdf_light);
+                    }
+                }
+            }
+            // BSDF sampling.
+            let local = cosine_hemisphere(rand_2f());
+            let wo = onb(ns) * local;
+            if (dot(wo, ng) <= 0.0 || local.z <= 0.0) {
+                break;
+            }
+            throughput *= m.albedo;
+            prev_pdf = local.z * INV_PI;
+            o = po;
+            d = wo;
+        }
+
+        if (segments >= params.rr_depth) {
+            let q = min(max3(throughput), 0.95);
+            if (!(rand_f32() < q)) {
+                break;
+            }
+            throughput /= q;
+        }
+    }
+    return PathResult(radiance, rays);
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) gid: vec3u, @builtin(local_invocation_index) lid: u32) {
+    let pixel = vec2u(params.tile_x, params.tile_y) + gid.xy;
+    let inside = pixel.x < params.width && pixel.y < params.height;
+    if (inside) {
+        let index = pixel.y * params.width + pixel.x;
+        rng_init(index, params.frame, params.seed);
+        let r = trace_path(pixel);
+        let l = r.radiance;
+        atomicAdd(&wg_rays, r.rays);
+        if (any(l != l) || any(abs(l) > vec3f(F32_MAX))) {
+            atomicAdd(&wg_bad, 1u);
+        }
+        accum[2u * index] += vec4f(l, 1.0);
+        accum[2u * index + 1u] += vec4f(l * l, 0.0);
+    }
+    workgroupBarrier();
+    if (lid == 0u) {
+        atomicAdd(&counters[0], atomicLoad(&wg_rays));
+        atomicAdd(&counters[1], atomicLoad(&wg_bad));
+    }
+}
