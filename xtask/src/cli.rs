@@ -34,12 +34,45 @@ pub enum Command {
         #[arg(long, value_parser = parse_dims)]
         dims: Option<[u32; 3]>,
     },
+    /// Render a scene with the path tracer into a linear EXR (and a PNG preview beside it).
+    Render(RenderArgs),
     /// Run the test suite (what CI runs).
     Test {
         /// Extra arguments passed to `cargo test`.
         #[arg(trailing_var_arg = true)]
         rest: Vec<String>,
     },
+}
+
+#[derive(Args, Clone)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Samples (frames of one path per pixel).
+    #[arg(long, default_value_t = 64)]
+    pub spp: u32,
+    /// Image size as WxH.
+    #[arg(long, default_value = "512x512", value_parser = parse_size)]
+    pub size: (u32, u32),
+    #[arg(long, default_value_t = 0)]
+    pub seed: u32,
+    /// Path segments; the scene's setting by default.
+    #[arg(long)]
+    pub max_depth: Option<u32>,
+    /// Output EXR; the PNG preview is written beside it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Preview exposure in stops.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub exposure: f32,
+}
+
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).unwrap_or((s, s));
+    match (w.trim().parse::<u32>(), h.trim().parse::<u32>()) {
+        (Ok(w), Ok(h)) if (1..=16384).contains(&w) && (1..=16384).contains(&h) => Ok((w, h)),
+        _ => Err(format!("size must be WxH (or N) with sides in 1..=16384, got '{s}'")),
+    }
 }
 
 /// How a command gets its scene.
@@ -114,6 +147,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Scenes { check, dir } => crate::scenes::run(&dir, check),
         Command::Info { scene, dims } => crate::info::run(&scene, dims),
+        Command::Render(r) => crate::render::run(&r),
         Command::Test { rest } => crate::test::run(&rest),
     }
 }

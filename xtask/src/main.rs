@@ -3,6 +3,7 @@
 
 mod cli;
 mod info;
+mod render;
 mod scenes;
 mod test;
 
@@ -20,12 +21,25 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             // Bad input (unreadable or invalid scene, bad arguments) is 2; anything else 1.
             if e.chain()
-                .any(|c| c.is::<scene::LoadError>() || c.is::<cli::BadArgument>())
+                .any(|c| c.is::<scene::LoadError>() || c.is::<cli::BadArgument>() || is_setup_error(c))
             {
                 ExitCode::from(2)
             } else {
                 ExitCode::from(1)
             }
         }
+    }
+}
+
+/// Errors the user fixes by installing or choosing something (no adapter, a scene too large
+/// for the adapter, bad settings): exit code 2 like bad input.
+fn is_setup_error(e: &(dyn std::error::Error + 'static)) -> bool {
+    use gpu::GpuError::*;
+    let gpu = |g: &gpu::GpuError| matches!(g, NoAdapter { .. } | NoMatchingAdapter { .. } | BufferTooLarge { .. });
+    match (e.downcast_ref::<gpu::GpuError>(), e.downcast_ref::<tracer::TracerError>()) {
+        (Some(g), _) => gpu(g),
+        (_, Some(tracer::TracerError::Gpu(g))) => gpu(g),
+        (_, Some(tracer::TracerError::Settings(_))) => true,
+        _ => false,
     }
 }

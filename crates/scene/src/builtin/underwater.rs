@@ -1,5 +1,5 @@
 //! A seabed with rocks under a wavy water surface (smooth dielectric, IOR 1.33), lit by a small
-//! bright emitter above the water, seen by a camera under water: the caustics on the seabed are
+//! bright emitter and a dim sky above the water, seen by a camera under water: the caustics on the seabed are
 //! what guiding must find. Poster: 102,974 triangles, 11 x 11 x 11 voxels.
 
 use super::mesh::{MeshData, hash01};
@@ -57,7 +57,13 @@ pub fn underwater() -> GltfBuilder {
     let light = b.material(&MaterialDesc::Emitter {
         name: "sun".into(),
         color: Vec3::new(1.0, 0.95, 0.85),
-        strength: 1500.0,
+        strength: 800.0,
+        double_sided: false,
+    });
+    let sky = b.material(&MaterialDesc::Emitter {
+        name: "sky".into(),
+        color: Vec3::new(0.55, 0.75, 1.0),
+        strength: 0.5,
         double_sided: false,
     });
 
@@ -123,17 +129,16 @@ pub fn underwater() -> GltfBuilder {
         glass,
     );
 
-    let e = MeshData::quad(
-        Vec3::new(-0.15, 9.0, -0.15),
-        Vec3::X * 0.3,
-        Vec3::Z * 0.3,
-        1,
-    );
+    // A small bright sun (sharp caustics) and a dim sky above it (the light that reaches the
+    // seabed diffusely through the water); both face down.
+    let e = MeshData::quad(Vec3::new(-0.3, 10.0, -0.3), Vec3::X * 0.6, Vec3::Z * 0.6, 1);
     b.mesh("sun", &e.positions, Some(&e.normals), &e.indices, light);
+    let s = MeshData::quad(Vec3::new(-HALF, 10.5, -HALF), Vec3::X * 2.0 * HALF, Vec3::Z * 2.0 * HALF, 1);
+    b.mesh("sky", &s.positions, Some(&s.normals), &s.indices, sky);
 
     let cam = Camera::look_at(
         Vec3::new(0.0, 1.3, 4.3),
-        Vec3::new(0.0, 0.2, -1.5),
+        Vec3::new(0.0, -0.6, -1.5),
         Vec3::Y,
         55f32.to_radians(),
     );

@@ -1,0 +1,286 @@
+//! Ray set-up, the slab test, the watertight triangle test and the stack traversal: the Rust
+//! twin of the WGSL traversal. Keep every step expressible in WGSL (no recursion, no
+//! infinities produced from finite input, a fixed-size stack).
+
+use super::{Bvh, BvhNode, GpuTriangle, Hit, STACK_SIZE};
+use glam::Vec3;
+
+/// Direction components smaller in magnitude than this are replaced by `±DIR_EPS` (sign kept,
+/// `-0.0` counts as negative) before `1 / d` is taken, so `inv_d` is always finite: WGSL
+/// lets an implementation assume no infinities, and `0 * inf = NaN` is thereby avoided too.
+/// The ray used for boxes then deviates from the true ray by at most `t * 1e-20 / |d|`, far
+/// inside the boxes' padding. WGSL, per component:
+/// `select(x, select(DIR_EPS, -DIR_EPS, (bitcast<u32>(x) >> 31u) == 1u), abs(x) < DIR_EPS)`.
+pub const DIR_EPS: f32 = 1e-20;
+
+/// The slab test's exit distance is multiplied by this: `1 + 2^-20`, which is more than the
+/// `1 + 2 gamma(3)` that makes the test conservative under correctly rounded arithmetic
+/// (Ize 2013, pbrt), with room for a GPU's 2.5-ulp division. In WGSL: `1.00000095367431640625`.
+pub const SLAB_EXIT_SCALE: f32 = 1.0 + 1.0 / 1_048_576.0;
+
+/// The slab test's "no hit" answer (WGSL: `3.4028235e38`, the largest f32, never a real entry
+/// distance since entries are at most the exit).
+pub const NO_HIT: f32 = f32::MAX;
+
+/// A ray with everything the box and triangle tests precompute.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    pub o: Vec3,
+    pub d: Vec3,
+    /// `1 / d` after the [`DIR_EPS`] substitution.
+    pub inv_d: Vec3,
+    /// Watertight test: `kz` is the axis of the largest `|d|` component, `kx = (kz + 1) % 3`,
+    /// `ky = (kx + 1) % 3`, with `kx` and `ky` swapped when `d[kz] < 0` (keeps the winding).
+    pub k: [usize; 3],
+    /// Shear constants `(d[kx] / d[kz], d[ky] / d[kz], 1 / d[kz])`.
+    pub s: Vec3,
+}
+
+impl Ray {
+    /// `None` for a non-finite origin or direction or a zero direction (such rays hit nothing).
+    /// `d` need not be unit; `t` is measured in multiples of `d`.
+    pub fn new(o: Vec3, d: Vec3) -> Option<Ray> {
+        if !o.is_finite() || !d.is_finite() || d == Vec3::ZERO {
+            return None;
+        }
+        let safe = |x: f32| {
+            if x.abs() < DIR_EPS {
+                DIR_EPS.copysign(x)
+            } else {
+                x
+            }
+        };
+        let inv_d = Vec3::new(1.0 / safe(d.x), 1.0 / safe(d.y), 1.0 / safe(d.z));
+        let a = d.abs();
+        // Largest component; ties go to the lower axis (x before y before z).
+        let kz = if a.x >= a.y && a.x >= a.z {
+            0
+        } else if a.y >= a.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let s = Vec3::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+        Some(Ray {
+            o,
+            d,
+            inv_d,
+            k: [kx, ky, kz],
+            s,
+        })
+    }
+}
+
+/// Conservative ray/box test. Returns the entry distance `max(t_entry, 0)` if the ray meets the
+/// box within `[0, t_max]`, else [`NO_HIT`]:
+///
+/// ```text
+/// t0 = (min - o) * inv_d;  t1 = (max - o) * inv_d
+/// entry = max(max(min(t0, t1)) over xyz, 0)
+/// exit  = min(min(max(t0, t1)) over xyz, t_max) * SLAB_EXIT_SCALE
+/// hit  <=> entry <= exit
+/// ```
+#[inline]
+pub fn slab(ray: &Ray, node: &BvhNode, t_max: f32) -> f32 {
+    let t0 = (node.min() - ray.o) * ray.inv_d;
+    let t1 = (node.max() - ray.o) * ray.inv_d;
+    let lo = t0.min(t1);
+    let hi = t0.max(t1);
+    let entry = lo.x.max(lo.y).max(lo.z.max(0.0));
+    let exit = hi.x.min(hi.y).min(hi.z.min(t_max)) * SLAB_EXIT_SCALE;
+    if entry <= exit { entry } else { NO_HIT }
+}
+
+/// Watertight ray/triangle test (Woop, Benthin, Wald, JCGT 2013). Rays through a shared edge
+/// or vertex hit at least one of the triangles sharing it: the 2D edge functions of a shared
+/// edge are computed from the same sheared vertices in both triangles, and a zero edge
+/// function counts as inside.
+///
+/// The paper recomputes an edge function in f64 when it comes out 0; WGSL has no f64, so
+/// every edge function is instead computed with [`diff_of_products`], whose sign is exact. This
+/// keeps the shared-edge signs exactly opposite (watertight) and also removes the f32 test's
+/// false hits on triangles smaller than an ulp of their distance, whose rounded edge functions
+/// are noise. Both windings hit (no culling).
+///
+/// Returns `(t, u, v)` for a hit with `0 < t < t_max`, barycentrics as in [`Hit`].
+#[inline]
+pub fn intersect_triangle(
+    ray: &Ray,
+    v0: Vec3,
+    v1: Vec3,
+    v2: Vec3,
+    t_max: f32,
+) -> Option<(f32, f32, f32)> {
+    let [kx, ky, kz] = ray.k;
+    let a = v0 - ray.o;
+    let b = v1 - ray.o;
+    let c = v2 - ray.o;
+    let ax = a[kx] - ray.s.x * a[kz];
+    let ay = a[ky] - ray.s.y * a[kz];
+    let bx = b[kx] - ray.s.x * b[kz];
+    let by = b[ky] - ray.s.y * b[kz];
+    let cx = c[kx] - ray.s.x * c[kz];
+    let cy = c[ky] - ray.s.y * c[kz];
+    // Scaled barycentrics: u weights v0, v weights v1, w weights v2.
+    let u = diff_of_products(cx, by, cy, bx);
+    let v = diff_of_products(ax, cy, ay, cx);
+    let w = diff_of_products(bx, ay, by, ax);
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return None;
+    }
+    let az = ray.s.z * a[kz];
+    let bz = ray.s.z * b[kz];
+    let cz = ray.s.z * c[kz];
+    let t = (u * az + v * bz + w * cz) / det;
+    // Also rejects a NaN t (from non-finite vertices).
+    if !(t > 0.0 && t < t_max) {
+        return None;
+    }
+    let rcp = 1.0 / det;
+    Some((t, v * rcp, w * rcp))
+}
+
+/// `a * b - c * d` with Kahan's FMA algorithm: within 1.5 ulp of the exact value, so its sign
+/// (and whether it is zero) is exact. WGSL:
+/// `let cd = c * d; return fma(a, b, -cd) + fma(-c, d, cd);`
+#[inline(always)]
+pub fn diff_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    let cd = c * d;
+    let err = (-c).mul_add(d, cd);
+    a.mul_add(b, -cd) + err
+}
+
+#[inline]
+fn tri_test(ray: &Ray, tri: &GpuTriangle, t_max: f32) -> Option<(f32, f32, f32)> {
+    let [v0, v1, v2] = tri.vertices();
+    intersect_triangle(ray, v0, v1, v2, t_max)
+}
+
+impl Bvh {
+    /// The nearest hit with `0 < t < t_max` (`t_max` may be `f32::INFINITY`), or `None`.
+    /// A non-finite or zero-length ray hits nothing.
+    ///
+    /// The algorithm, step for step as in WGSL:
+    ///
+    /// ```text
+    /// if nodes[0].count == 0 && nodes[0].left_or_first == 0: return miss   // empty BVH
+    /// if slab(root, t_max) == NO_HIT: return miss
+    /// node = 0; sp = 0; closest = t_max
+    /// loop:
+    ///   n = nodes[node]
+    ///   if n.count > 0:                                  // leaf
+    ///     for i in n.left_or_first .. + n.count: test triangle i against closest; keep nearer
+    ///     if sp == 0: break
+    ///     sp -= 1; node = stack[sp]; continue
+    ///   near = n.left_or_first; far = near + 1           // interior: test both children
+    ///   dn = slab(nodes[near], closest); df = slab(nodes[far], closest)
+    ///   if df < dn: swap(near, far); swap(dn, df)        // ties keep the left child first
+    ///   if dn == NO_HIT:                                 // neither child hit
+    ///     if sp == 0: break
+    ///     sp -= 1; node = stack[sp]; continue
+    ///   node = near
+    ///   if df != NO_HIT: stack[sp] = far; sp += 1        // sp <= depth <= MAX_DEPTH
+    /// ```
+    ///
+    /// A popped node is not re-tested against `closest` (the stack holds indices only); its
+    /// children are, at its own visit.
+    pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<Hit> {
+        let ray = Ray::new(o, d)?;
+        let mut closest = t_max;
+        let mut best: Option<(u32, f32, f32)> = None;
+        self.traverse(&ray, &mut closest, |i, t, u, v, closest| {
+            *closest = t;
+            best = Some((i, u, v));
+            false
+        });
+        best.map(|(i, u, v)| Hit {
+            t: closest,
+            prim: self.perm[i as usize],
+            u,
+            v,
+        })
+    }
+
+    /// Whether anything is hit with `0 < t < t_max`: [`Bvh::intersect`]'s traversal that stops
+    /// at the first hit found.
+    pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        let Some(ray) = Ray::new(o, d) else {
+            return false;
+        };
+        let mut closest = t_max;
+        let mut found = false;
+        self.traverse(&ray, &mut closest, |_, _, _, _, _| {
+            found = true;
+            true
+        });
+        found
+    }
+
+    /// The shared loop. `on_hit(reordered index, t, u, v, &mut closest)` returns `true` to stop.
+    #[inline]
+    fn traverse(
+        &self,
+        ray: &Ray,
+        closest: &mut f32,
+        mut on_hit: impl FnMut(u32, f32, f32, f32, &mut f32) -> bool,
+    ) {
+        let nodes = &self.nodes[..];
+        let root = &nodes[0];
+        if root.count == 0 && root.left_or_first == 0 {
+            return;
+        }
+        if slab(ray, root, *closest) == NO_HIT {
+            return;
+        }
+        let mut stack = [0u32; STACK_SIZE];
+        let mut sp = 0usize;
+        let mut node = 0u32;
+        loop {
+            let n = &nodes[node as usize];
+            if n.count > 0 {
+                for i in n.left_or_first..n.left_or_first + n.count {
+                    let hit = tri_test(ray, &self.triangles[i as usize], *closest);
+                    if hit.is_some_and(|(t, u, v)| on_hit(i, t, u, v, closest)) {
+                        return;
+                    }
+                }
+                if sp == 0 {
+                    break;
+                }
+                sp -= 1;
+                node = stack[sp];
+                continue;
+            }
+            let mut near = n.left_or_first;
+            let mut far = near + 1;
+            let mut dn = slab(ray, &nodes[near as usize], *closest);
+            let mut df = slab(ray, &nodes[far as usize], *closest);
+            if df < dn {
+                std::mem::swap(&mut near, &mut far);
+                std::mem::swap(&mut dn, &mut df);
+            }
+            if dn == NO_HIT {
+                if sp == 0 {
+                    break;
+                }
+                sp -= 1;
+                node = stack[sp];
+                continue;
+            }
+            node = near;
+            if df != NO_HIT {
+                stack[sp] = far;
+                sp += 1;
+            }
+        }
+    }
+}

@@ -1,0 +1,297 @@
+//! Progressive rendering: one path per pixel per frame into an f32 accumulation buffer that
+//! also keeps per-pixel sums of squares, so every test can compute its own standard errors.
+
+use crate::bvh::Bvh;
+use crate::error::TracerError;
+use crate::gpu_scene::{GpuScene, SceneData};
+use bytemuck::{Pod, Zeroable};
+use gpu::{GpuContext, GpuError, GpuTimer};
+use scene::{Camera, Scene};
+use std::time::Instant;
+
+/// WGSL `FrameParams` (96 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct FrameParams {
+    pub cam_pos: [f32; 3],
+    pub tan_half_fov: f32,
+    pub cam_forward: [f32; 3],
+    pub aspect: f32,
+    pub cam_right: [f32; 3],
+    pub frame: u32,
+    pub cam_up: [f32; 3],
+    pub seed: u32,
+    pub width: u32,
+    pub height: u32,
+    pub tile_x: u32,
+    pub tile_y: u32,
+    pub max_depth: u32,
+    pub emitter_count: u32,
+    pub rr_depth: u32,
+    pub flags: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    pub seed: u32,
+    /// Path segments (Mitsuba's convention: 1 = emitters only, 2 = direct light).
+    pub max_depth: u32,
+    /// Russian roulette starts after this many segments.
+    pub rr_depth: u32,
+    /// Largest tile side per dispatch: big images go in several dispatches so that no single
+    /// one runs long enough to trip a driver watchdog.
+    pub tile: u32,
+    /// Replaces the scene's camera.
+    pub camera: Option<Camera>,
+}
+
+impl RenderSettings {
+    pub fn new(width: u32, height: u32, max_depth: u32) -> Self {
+        RenderSettings {
+            width,
+            height,
+            seed: 0,
+            max_depth,
+            rr_depth: 3,
+            tile: 1024,
+            camera: None,
+        }
+    }
+}
+
+/// One frame's cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameStats {
+    /// GPU time (timestamp queries), or wall time where the adapter has none.
+    pub gpu_ms: f64,
+    pub gpu_timestamps: bool,
+    /// Wall time from encoding to the frame's completion.
+    pub wall_ms: f64,
+    /// Camera, extension and shadow rays traced.
+    pub rays: u64,
+    /// Samples that came out NaN or infinite (0 in a correct renderer).
+    pub nonfinite: u32,
+}
+
+/// The accumulated image: per pixel sums of radiance and of its squares, over `frames` frames.
+#[derive(Clone, Debug)]
+pub struct Accumulation {
+    pub width: u32,
+    pub height: u32,
+    pub frames: u32,
+    pub sum: Vec<[f32; 3]>,
+    pub sum_sq: Vec<[f32; 3]>,
+}
+
+impl Accumulation {
+    pub fn mean(&self) -> Vec<[f32; 3]> {
+        let k = 1.0 / self.frames.max(1) as f32;
+        self.sum.iter().map(|s| s.map(|x| x * k)).collect()
+    }
+
+    /// Per-pixel sample variance of each channel (unbiased, n - 1).
+    pub fn variance(&self) -> Vec<[f32; 3]> {
+        let n = self.frames as f64;
+        self.sum
+            .iter()
+            .zip(&self.sum_sq)
+            .map(|(s, q)| {
+                std::array::from_fn(|c| {
+                    if n < 2.0 {
+                        return f32::INFINITY;
+                    }
+                    let m = s[c] as f64 / n;
+                    ((q[c] as f64 - n * m * m) / (n - 1.0)).max(0.0) as f32
+                })
+            })
+            .collect()
+    }
+}
+
+/// The path tracer on one scene: BVH, uploaded buffers, pipeline and accumulation.
+pub struct Renderer<'a> {
+    ctx: &'a GpuContext,
+    pub settings: RenderSettings,
+    pub bvh_build_ms: f64,
+    pipeline: wgpu::ComputePipeline,
+    scene_bg: wgpu::BindGroup,
+    tiles: Vec<(wgpu::Buffer, wgpu::BindGroup, [u32; 2])>,
+    accum: wgpu::Buffer,
+    counters: wgpu::Buffer,
+    timer: GpuTimer,
+    base: FrameParams,
+    frame: u32,
+    _scene: GpuScene,
+}
+
+pub const SHADER: &str = "pathtrace";
+
+impl<'a> Renderer<'a> {
+    pub fn new(
+        ctx: &'a GpuContext,
+        scene: &Scene,
+        settings: RenderSettings,
+    ) -> Result<Self, TracerError> {
+        if settings.width == 0
+            || settings.height == 0
+            || settings.width > 16384
+            || settings.height > 16384
+        {
+            return Err(TracerError::Settings(format!(
+                "image size {}x{} must be 1..=16384 on each side",
+                settings.width, settings.height
+            )));
+        }
+        let t0 = Instant::now();
+        let bvh = Bvh::build(&scene.triangles);
+        let bvh_build_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let data = SceneData::new(scene, &bvh);
+        let gscene = GpuScene::upload(ctx, &data)?;
+        let pipeline = gpu::shader::compute_pipeline(ctx, SHADER, "main")?;
+        let scene_bg = gscene.bind_group(ctx, &pipeline, &[0, 1, 2, 3, 4]);
+
+        let pixels = settings.width as u64 * settings.height as u64;
+        let accum = gpu::storage_buffer_zeroed(ctx, "accumulation", pixels * 32)?;
+        let counters = gpu::storage_buffer_zeroed(ctx, "counters", 16)?;
+
+        let cam = settings.camera.unwrap_or(scene.camera);
+        let right = cam.forward.cross(cam.up).normalize();
+        let base = FrameParams {
+            cam_pos: cam.position.into(),
+            tan_half_fov: (cam.yfov * 0.5).tan(),
+            cam_forward: cam.forward.into(),
+            aspect: settings.width as f32 / settings.height as f32,
+            cam_right: right.into(),
+            cam_up: cam.up.into(),
+            seed: settings.seed,
+            width: settings.width,
+            height: settings.height,
+            max_depth: settings.max_depth.max(1),
+            emitter_count: gscene.emitter_count,
+            rr_depth: settings.rr_depth,
+            ..Default::default()
+        };
+        let tile = settings.tile.max(8);
+        let mut tiles = Vec::new();
+        for ty in (0..settings.height).step_by(tile as usize) {
+            for tx in (0..settings.width).step_by(tile as usize) {
+                let buf = gpu::uniform_buffer(ctx, "frame params", &base);
+                let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("frame"),
+                    layout: &pipeline.get_bind_group_layout(1),
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: buf.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: accum.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: counters.as_entire_binding(),
+                        },
+                    ],
+                });
+                tiles.push((buf, bg, [tx, ty]));
+            }
+        }
+        let timer = GpuTimer::new(ctx, tiles.len() as u32);
+        ctx.check_errors()?;
+        Ok(Renderer {
+            ctx,
+            settings,
+            bvh_build_ms,
+            pipeline,
+            scene_bg,
+            tiles,
+            accum,
+            counters,
+            timer,
+            base,
+            frame: 0,
+            _scene: gscene,
+        })
+    }
+
+    pub fn frames(&self) -> u32 {
+        self.frame
+    }
+
+    /// Renders one sample per pixel and adds it to the accumulation; blocks until done.
+    pub fn render_frame(&mut self) -> Result<FrameStats, GpuError> {
+        let ctx = self.ctx;
+        let t0 = Instant::now();
+        let tile = self.settings.tile.max(8);
+        for (buf, _, [tx, ty]) in &self.tiles {
+            let p = FrameParams {
+                frame: self.frame,
+                tile_x: *tx,
+                tile_y: *ty,
+                ..self.base
+            };
+            ctx.queue.write_buffer(buf, 0, bytemuck::bytes_of(&p));
+        }
+        ctx.queue.write_buffer(&self.counters, 0, &[0u8; 16]);
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        for (i, (_, bg, [tx, ty])) in self.tiles.iter().enumerate() {
+            let w = tile.min(self.settings.width - tx);
+            let h = tile.min(self.settings.height - ty);
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("path trace"),
+                timestamp_writes: self.timer.compute_pass_timestamp_writes(i as u32),
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.scene_bg, &[]);
+            pass.set_bind_group(1, bg, &[]);
+            pass.dispatch_workgroups(w.div_ceil(8), h.div_ceil(8), 1);
+        }
+        self.timer.resolve(&mut enc);
+        ctx.queue.submit([enc.finish()]);
+        let timings = self.timer.read(ctx)?;
+        let counters: Vec<u32> = gpu::read_buffer(ctx, &self.counters, 0..8)?;
+        let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
+        ctx.check_errors()?;
+        self.frame += 1;
+        let stamps = timings.source == gpu::TimingSource::Timestamps;
+        let gpu_ms = if stamps {
+            timings.passes.iter().flatten().sum()
+        } else {
+            timings.total_ms
+        };
+        Ok(FrameStats {
+            gpu_ms,
+            gpu_timestamps: stamps,
+            wall_ms,
+            rays: counters[0] as u64,
+            nonfinite: counters[1],
+        })
+    }
+
+    /// Reads the accumulation back.
+    pub fn accumulation(&self) -> Result<Accumulation, GpuError> {
+        let raw: Vec<[f32; 4]> = gpu::read_buffer(self.ctx, &self.accum, ..)?;
+        let (sum, sum_sq) = raw
+            .chunks_exact(2)
+            .map(|c| ([c[0][0], c[0][1], c[0][2]], [c[1][0], c[1][1], c[1][2]]))
+            .unzip();
+        Ok(Accumulation {
+            width: self.settings.width,
+            height: self.settings.height,
+            frames: self.frame,
+            sum,
+            sum_sq,
+        })
+    }
+
+    /// Clears the accumulation; the next frame is frame 0 again.
+    pub fn reset(&mut self) {
+        self.ctx
+            .queue
+            .write_buffer(&self.accum, 0, &vec![0u8; self.accum.size() as usize]);
+        self.frame = 0;
+    }
+}

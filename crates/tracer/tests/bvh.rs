@@ -1,0 +1,728 @@
+//! BVH tests: brute-force agreement, structure, depth bound, watertightness, bad input.
+
+use glam::Vec3;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use scene::Triangle;
+use std::collections::HashMap;
+use std::mem::{offset_of, size_of};
+use tracer::bvh::{
+    BuildOptions, Bvh, BvhNode, GpuTriangle, MAX_DEPTH, Ray, STACK_SIZE, intersect_triangle,
+};
+
+fn tri(a: Vec3, b: Vec3, c: Vec3, material: u32) -> Triangle {
+    let n = (b - a).cross(c - a).normalize_or_zero();
+    Triangle {
+        p: [a, b, c],
+        n: [n; 3],
+        material,
+    }
+}
+
+fn rand_vec(rng: &mut Pcg64, lo: f32, hi: f32) -> Vec3 {
+    Vec3::new(
+        rng.random_range(lo..hi),
+        rng.random_range(lo..hi),
+        rng.random_range(lo..hi),
+    )
+}
+
+fn rand_dir(rng: &mut Pcg64) -> Vec3 {
+    loop {
+        let v = rand_vec(rng, -1.0, 1.0);
+        let l = v.length_squared();
+        if l > 1e-4 && l <= 1.0 {
+            return v / l.sqrt();
+        }
+    }
+}
+
+/// Triangles of log-uniform size (0.005 .. 0.5) around uniform centres in [-1, 1]^3.
+fn soup(seed: u64, n: usize) -> Vec<Triangle> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    (0..n)
+        .map(|i| {
+            let c = rand_vec(&mut rng, -1.0, 1.0);
+            let s = 0.005 * 100f32.powf(rng.random::<f32>());
+            tri(
+                c + s * rand_dir(&mut rng),
+                c + s * rand_dir(&mut rng),
+                c + s * rand_dir(&mut rng),
+                i as u32 % 7,
+            )
+        })
+        .collect()
+}
+
+/// The nearest hit by testing every triangle in input order: `(t, prim, u, v)`.
+fn brute(tris: &[Triangle], o: Vec3, d: Vec3, t_max: f32) -> Option<(f32, u32, f32, f32)> {
+    let ray = Ray::new(o, d)?;
+    let mut best = None;
+    let mut closest = t_max;
+    for (i, t) in tris.iter().enumerate() {
+        if let Some((th, u, v)) = intersect_triangle(&ray, t.p[0], t.p[1], t.p[2], closest) {
+            closest = th;
+            best = Some((th, i as u32, u, v));
+        }
+    }
+    best
+}
+
+/// A random ray: mostly random directions, some axis-aligned (zero components), some with a
+/// finite `t_max`.
+fn rand_ray(rng: &mut Pcg64) -> (Vec3, Vec3, f32) {
+    let o = rand_vec(rng, -1.5, 1.5);
+    let d = match rng.random_range(0..8) {
+        0 => {
+            let mut d = Vec3::ZERO;
+            d[rng.random_range(0..3)] = if rng.random::<bool>() { 1.0 } else { -1.0 };
+            d
+        }
+        1 => {
+            let mut d = rand_dir(rng);
+            d[rng.random_range(0..3)] = 0.0;
+            d
+        }
+        // Not unit length.
+        2 => rand_dir(rng) * rng.random_range(0.1..10.0),
+        _ => rand_dir(rng),
+    };
+    let t_max = if rng.random_range(0..4) == 0 {
+        rng.random_range(0.0..3.0)
+    } else {
+        f32::INFINITY
+    };
+    (o, d, t_max)
+}
+
+/// Compares the BVH with brute force on `rays` random rays; returns the number of hits.
+fn check_against_brute(tris: &[Triangle], bvh: &Bvh, seed: u64, rays: usize) -> usize {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut hits = 0;
+    for r in 0..rays {
+        let (o, d, t_max) = rand_ray(&mut rng);
+        let want = brute(tris, o, d, t_max);
+        let got = bvh.intersect(o, d, t_max);
+        match (want, got) {
+            (None, None) => {}
+            (Some((t, prim, u, v)), Some(h)) => {
+                hits += 1;
+                assert_eq!(h.t, t, "ray {r}: t differs (prims {prim} vs {})", h.prim);
+                if h.prim != prim {
+                    // An exact tie: the other triangle must give the same t.
+                    let p = &tris[h.prim as usize].p;
+                    let ray = Ray::new(o, d).unwrap();
+                    let other =
+                        intersect_triangle(&ray, p[0], p[1], p[2], f32::INFINITY).map(|x| x.0);
+                    assert_eq!(other, Some(t), "ray {r}: prim {} instead of {prim}", h.prim);
+                } else {
+                    assert_eq!((h.u, h.v), (u, v), "ray {r}");
+                }
+            }
+            (w, g) => panic!("ray {r} o={o} d={d} t_max={t_max}: brute {w:?}, bvh {g:?}"),
+        }
+        assert_eq!(
+            bvh.occluded(o, d, t_max),
+            want.is_some(),
+            "ray {r}: occluded"
+        );
+        if let Some((t, ..)) = want {
+            // Nothing strictly before the nearest hit.
+            let before = brute(tris, o, d, t);
+            assert_eq!(
+                bvh.occluded(o, d, t),
+                before.is_some(),
+                "ray {r}: occluded before nearest"
+            );
+        }
+    }
+    hits
+}
+
+/// Walks the tree: every node reached once, children after their parent and inside its box,
+/// leaves' triangles inside the leaf box, leaf ranges partition the triangles. Returns the
+/// largest leaf depth.
+fn check_structure(tris: &[Triangle], bvh: &Bvh, max_leaf: u32) -> u32 {
+    let nodes = bvh.nodes();
+    let n = tris.len();
+    assert_eq!(bvh.triangles().len(), n);
+    assert_eq!(bvh.perm().len(), n);
+    let mut seen = vec![false; n];
+    for &p in bvh.perm() {
+        assert!(!seen[p as usize], "triangle {p} twice in perm");
+        seen[p as usize] = true;
+    }
+    assert!(seen.iter().all(|&s| s), "perm misses a triangle");
+    for (i, &p) in bvh.perm().iter().enumerate() {
+        assert_eq!(bvh.triangles()[i], GpuTriangle::new(&tris[p as usize]));
+    }
+
+    let inside = |inner_min: Vec3, inner_max: Vec3, node: &BvhNode| {
+        inner_min.cmpge(node.min()).all() && inner_max.cmple(node.max()).all()
+    };
+    let mut visited = vec![false; nodes.len()];
+    let mut covered = vec![0u32; n];
+    let mut max_depth = 0;
+    let mut stack = vec![(0usize, 0u32)];
+    while let Some((i, depth)) = stack.pop() {
+        assert!(!visited[i], "node {i} reached twice");
+        visited[i] = true;
+        let node = &nodes[i];
+        if node.is_leaf() {
+            max_depth = max_depth.max(depth);
+            assert!(
+                node.count <= max_leaf,
+                "leaf of {} > {max_leaf}",
+                node.count
+            );
+            for t in node.left_or_first..node.left_or_first + node.count {
+                covered[t as usize] += 1;
+                let [a, b, c] = bvh.triangles()[t as usize].vertices();
+                let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+                // Strictly inside: the padding keeps triangles off the box faces.
+                assert!(
+                    lo.cmpgt(node.min()).all() && hi.cmplt(node.max()).all(),
+                    "triangle {t} not inside leaf {i}"
+                );
+            }
+        } else {
+            let l = node.left_or_first as usize;
+            assert!(
+                l > i && l + 1 < nodes.len(),
+                "node {i}: children {l} out of order"
+            );
+            for c in [l, l + 1] {
+                assert!(
+                    inside(nodes[c].min(), nodes[c].max(), node),
+                    "child {c} not inside {i}"
+                );
+                stack.push((c, depth + 1));
+            }
+        }
+    }
+    assert!(visited.iter().all(|&v| v), "unreachable nodes");
+    assert!(
+        covered.iter().all(|&c| c == 1),
+        "leaf ranges do not partition the triangles"
+    );
+    assert_eq!(max_depth, bvh.depth());
+    assert!(max_depth <= MAX_DEPTH);
+    max_depth
+}
+
+#[test]
+fn gpu_layouts() {
+    assert_eq!(size_of::<BvhNode>(), 32);
+    assert_eq!(offset_of!(BvhNode, min), 0);
+    assert_eq!(offset_of!(BvhNode, left_or_first), 12);
+    assert_eq!(offset_of!(BvhNode, max), 16);
+    assert_eq!(offset_of!(BvhNode, count), 28);
+    assert_eq!(size_of::<GpuTriangle>(), 48);
+    assert_eq!(offset_of!(GpuTriangle, v0), 0);
+    assert_eq!(offset_of!(GpuTriangle, material), 12);
+    assert_eq!(offset_of!(GpuTriangle, v1), 16);
+    assert_eq!(offset_of!(GpuTriangle, pad0), 28);
+    assert_eq!(offset_of!(GpuTriangle, v2), 32);
+    assert_eq!(offset_of!(GpuTriangle, pad1), 44);
+    assert!(STACK_SIZE >= MAX_DEPTH as usize);
+
+    let t = tri(Vec3::X, Vec3::Y, Vec3::Z, 5);
+    let g = GpuTriangle::new(&t);
+    let words: &[u32] = bytemuck::cast_slice(std::slice::from_ref(&g));
+    assert_eq!(words[3], 5);
+    assert_eq!(f32::from_bits(words[4]), 0.0);
+    assert_eq!(f32::from_bits(words[5]), 1.0);
+    assert_eq!(g.vertices(), t.p);
+}
+
+#[test]
+fn matches_brute_force_on_random_soups() {
+    for (seed, n) in [
+        (1, 1),
+        (2, 2),
+        (3, 3),
+        (4, 5),
+        (5, 17),
+        (6, 100),
+        (7, 1000),
+        (8, 3000),
+    ] {
+        let tris = soup(seed, n);
+        let bvh = Bvh::build(&tris);
+        check_structure(&tris, &bvh, 4);
+        let hits = check_against_brute(&tris, &bvh, seed + 100, 3000);
+        if n >= 1000 {
+            assert!(hits > 300, "n={n}: only {hits} hits; the test is too weak");
+        }
+    }
+}
+
+#[test]
+fn options_variants_match_brute_force() {
+    let tris = soup(11, 1500);
+    for (bins, leaf) in [(2, 1), (8, 2), (16, 4), (32, 4), (64, 8), (16, 16)] {
+        let opts = BuildOptions {
+            bins,
+            max_leaf_size: leaf,
+            ..Default::default()
+        };
+        let bvh = Bvh::build_with(&tris, &opts);
+        check_structure(&tris, &bvh, leaf);
+        check_against_brute(&tris, &bvh, 12, 1000);
+    }
+}
+
+#[test]
+fn parallel_build_equals_sequential() {
+    let tris = soup(21, 20_000);
+    let par = Bvh::build(&tris);
+    let seq = Bvh::build_with(
+        &tris,
+        &BuildOptions {
+            parallel: false,
+            ..Default::default()
+        },
+    );
+    assert_eq!(par.nodes(), seq.nodes());
+    assert_eq!(par.perm(), seq.perm());
+    assert_eq!(par.depth(), seq.depth());
+    check_structure(&tris, &par, 4);
+    check_against_brute(&tris, &par, 22, 300);
+    let s = par.stats();
+    assert!(s.sah.is_finite() && s.sah > 0.0);
+    assert_eq!(s.nodes, 2 * s.leaves - 1);
+}
+
+/// Triangles whose sizes and positions grow geometrically: the SAH cuts off one small
+/// triangle at a time, so an unbounded builder would make a chain as deep as the input.
+fn chain(n: usize) -> Vec<Triangle> {
+    (0..n)
+        .map(|i| {
+            let x = 2f32.powi(i as i32) * 1e-30;
+            let s = x * 0.05;
+            tri(
+                Vec3::new(x, 0.0, 0.0),
+                Vec3::new(x + s, 0.0, 0.0),
+                Vec3::new(x, s, s),
+                0,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn depth_bound_holds() {
+    let tris = chain(100);
+    let free = Bvh::build(&tris);
+    let d = check_structure(&tris, &free, 4);
+    assert!(
+        d >= MAX_DEPTH - 4,
+        "the chain should come near the bound, not {d}"
+    );
+    check_against_brute(&tris, &free, 31, 500);
+    for limit in [6, 10, 20] {
+        let bvh = Bvh::build_with(
+            &tris,
+            &BuildOptions {
+                max_depth: limit,
+                ..Default::default()
+            },
+        );
+        let d = check_structure(&tris, &bvh, 4);
+        assert!(d <= limit, "depth {d} > {limit}");
+        check_against_brute(&tris, &bvh, 32, 500);
+    }
+    // A limit below what the input needs is raised to the least possible depth.
+    let bvh = Bvh::build_with(
+        &tris,
+        &BuildOptions {
+            max_depth: 1,
+            ..Default::default()
+        },
+    );
+    assert_eq!(check_structure(&tris, &bvh, 4), 5); // ceil(log2(100 / 4))
+}
+
+/// An icosphere of radius 1 with `levels` subdivisions; shared vertices are bitwise equal.
+fn icosphere(levels: u32) -> Vec<Triangle> {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let mut verts: Vec<Vec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let mut faces: Vec<[usize; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..levels {
+        let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut midpoint = |a: usize, b: usize, verts: &mut Vec<Vec3>| {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                verts.push(((verts[a] + verts[b]) * 0.5).normalize());
+                verts.len() - 1
+            })
+        };
+        let mut next = Vec::with_capacity(faces.len() * 4);
+        for [a, b, c] in faces {
+            let ab = midpoint(a, b, &mut verts);
+            let bc = midpoint(b, c, &mut verts);
+            let ca = midpoint(c, a, &mut verts);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = next;
+    }
+    faces
+        .iter()
+        .map(|&[a, b, c]| tri(verts[a], verts[b], verts[c], 0))
+        .collect()
+}
+
+/// The surface of [-1, 1]^3, each face a k x k grid of quads (two triangles each); vertices on
+/// shared cube edges are computed by the same formula and so are bitwise equal.
+fn grid_cube(k: u32) -> Vec<Triangle> {
+    let a = |i: u32| -1.0 + 2.0 * i as f32 / k as f32;
+    let mut tris = Vec::new();
+    for axis in 0..3 {
+        for side in [-1.0f32, 1.0] {
+            let p = |i: u32, j: u32| {
+                let mut v = Vec3::ZERO;
+                v[axis] = side;
+                v[(axis + 1) % 3] = a(i);
+                v[(axis + 2) % 3] = a(j);
+                v
+            };
+            for i in 0..k {
+                for j in 0..k {
+                    let (p00, p10, p01, p11) = (p(i, j), p(i + 1, j), p(i, j + 1), p(i + 1, j + 1));
+                    // Alternate the diagonal so that vertices have fans of 4 and 8 triangles.
+                    if (i + j) % 2 == 0 {
+                        tris.push(tri(p00, p10, p11, 0));
+                        tris.push(tri(p00, p11, p01, 0));
+                    } else {
+                        tris.push(tri(p00, p10, p01, 0));
+                        tris.push(tri(p10, p11, p01, 0));
+                    }
+                }
+            }
+        }
+    }
+    tris
+}
+
+/// Shoots from `origins` at every vertex, every edge midpoint and random directions of a closed
+/// mesh; every ray must hit (BVH and brute force both).
+fn assert_watertight(tris: &[Triangle], origins: &[Vec3], seed: u64) {
+    let bvh = Bvh::build(tris);
+    check_structure(tris, &bvh, 4);
+    let mut targets: Vec<Vec3> = Vec::new();
+    for t in tris {
+        for e in 0..3 {
+            targets.push(t.p[e]);
+            targets.push((t.p[e] + t.p[(e + 1) % 3]) * 0.5);
+        }
+    }
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut misses = 0;
+    let mut brute_misses = 0;
+    let mut rays = 0;
+    for &o in origins {
+        let mut dirs: Vec<Vec3> = targets.iter().map(|&p| p - o).collect();
+        dirs.extend((0..2000).map(|_| rand_dir(&mut rng)));
+        for d in dirs {
+            rays += 1;
+            if bvh.intersect(o, d, f32::INFINITY).is_none() {
+                misses += 1;
+            }
+            if !bvh.occluded(o, d, f32::INFINITY) {
+                misses += 1;
+            }
+            if rays % 7 == 0 && brute(tris, o, d, f32::INFINITY).is_none() {
+                brute_misses += 1;
+            }
+        }
+    }
+    assert_eq!(
+        (misses, brute_misses),
+        (0, 0),
+        "{misses} BVH / {brute_misses} brute-force misses of {rays} rays"
+    );
+}
+
+#[test]
+fn watertight_icosphere() {
+    let tris = icosphere(3);
+    let origins = [
+        Vec3::ZERO,
+        Vec3::new(0.3, -0.2, 0.1),
+        Vec3::new(-0.61, 0.4, 0.55),
+        Vec3::new(0.0, 0.9, 0.0),
+    ];
+    assert_watertight(&tris, &origins, 41);
+}
+
+#[test]
+fn watertight_grid_cube() {
+    // Origins on the axes and on grid planes make ray directions with zero components and rays
+    // that run along the flat (axis-aligned) leaf boxes.
+    let tris = grid_cube(8);
+    let origins = [
+        Vec3::ZERO,
+        Vec3::new(0.25, 0.0, 0.0),
+        Vec3::new(0.5, 0.5, -0.25),
+        Vec3::new(-0.3, 0.123, 0.77),
+        Vec3::new(0.999, -0.999, 0.5),
+    ];
+    assert_watertight(&tris, &origins, 42);
+}
+
+#[test]
+fn rays_at_shared_vertices_and_edges_of_a_plane_hit() {
+    // A flat grid in z = 0 (every box is flat in z) hit straight down (d with zero x, y) at
+    // every vertex and edge midpoint, and obliquely at the same points.
+    let tris = grid_cube(6);
+    let plane: Vec<Triangle> = tris
+        .into_iter()
+        .filter(|t| t.p.iter().all(|p| p.z == 1.0))
+        .collect();
+    assert_eq!(plane.len(), 72);
+    let bvh = Bvh::build(&plane);
+    let mut targets = Vec::new();
+    for i in 0..=12 {
+        for j in 0..=12 {
+            let p = Vec3::new(-1.0 + i as f32 / 6.0, -1.0 + j as f32 / 6.0, 1.0);
+            if p.x.abs() < 1.0 && p.y.abs() < 1.0 {
+                targets.push(p);
+            }
+        }
+    }
+    for t in &plane {
+        for e in 0..3 {
+            targets.push(t.p[e]);
+            targets.push((t.p[e] + t.p[(e + 1) % 3]) * 0.5);
+        }
+    }
+    let mut misses = Vec::new();
+    for &p in &targets {
+        if p.x.abs() >= 1.0 || p.y.abs() >= 1.0 {
+            continue; // the plane's outer border
+        }
+        for o in [
+            p + Vec3::Z,
+            p + Vec3::new(0.3, -0.2, 2.0),
+            p - Vec3::Z,
+            p + Vec3::new(0.0, 0.5, 1.0),
+        ] {
+            if bvh.intersect(o, p - o, f32::INFINITY).is_none() {
+                misses.push((o, p));
+            }
+        }
+    }
+    assert!(
+        misses.is_empty(),
+        "{} misses, e.g. {:?}",
+        misses.len(),
+        &misses[..misses.len().min(4)]
+    );
+}
+
+#[test]
+fn degenerate_triangles_do_not_panic_or_hit() {
+    let mut tris = soup(51, 300);
+    let p = Vec3::new(0.1, 0.2, 0.3);
+    // Points, collinear triangles, repeated vertices, a huge sliver.
+    for i in 0..200 {
+        let q = p + Vec3::splat(i as f32 * 0.01);
+        tris.push(tri(q, q, q, 9));
+        tris.push(tri(q, q + Vec3::X * 0.1, q + Vec3::X * 0.3, 9));
+        tris.push(tri(q, q + Vec3::Y, q, 9));
+    }
+    tris.push(tri(
+        Vec3::splat(-1.0),
+        Vec3::splat(1.0),
+        Vec3::splat(0.0),
+        9,
+    ));
+    // Every triangle at one point: nothing to bin.
+    let same: Vec<Triangle> = (0..50).map(|_| tri(p, p, p, 0)).collect();
+    for set in [&tris, &same] {
+        let bvh = Bvh::build(set);
+        check_structure(set, &bvh, 4);
+        let mut rng = Pcg64::seed_from_u64(52);
+        for _ in 0..2000 {
+            let (o, d, t_max) = rand_ray(&mut rng);
+            if let Some(h) = bvh.intersect(o, d, t_max) {
+                assert_ne!(
+                    set[h.prim as usize].material, 9,
+                    "hit a degenerate triangle"
+                );
+            }
+        }
+    }
+    check_against_brute(&tris, &Bvh::build(&tris), 53, 2000);
+}
+
+#[test]
+fn non_finite_input_does_not_panic() {
+    let tris = soup(61, 200);
+    let bvh = Bvh::build(&tris);
+    let o = Vec3::new(0.0, 0.0, -3.0);
+    let nan = f32::NAN;
+    let inf = f32::INFINITY;
+    for (o, d) in [
+        (Vec3::splat(nan), Vec3::Z),
+        (o, Vec3::splat(nan)),
+        (o, Vec3::new(0.0, inf, 1.0)),
+        (Vec3::new(inf, 0.0, 0.0), Vec3::Z),
+        (o, Vec3::ZERO),
+    ] {
+        assert_eq!(bvh.intersect(o, d, inf), None);
+        assert!(!bvh.occluded(o, d, inf));
+    }
+    for t_max in [nan, -1.0, 0.0, -inf] {
+        assert_eq!(bvh.intersect(o, Vec3::Z, t_max), None);
+        assert!(!bvh.occluded(o, Vec3::Z, t_max));
+    }
+    // Denormal and huge directions.
+    let _ = bvh.intersect(o, Vec3::new(1e-40, 1e-41, 1e-38), inf);
+    let _ = bvh.intersect(o, Vec3::new(1e38, -3e38, 1e30), inf);
+
+    // Non-finite vertices: built and traversed without panicking, never hit.
+    let mut bad = soup(62, 100);
+    bad.push(tri(Vec3::splat(nan), Vec3::ONE, Vec3::ZERO, 9));
+    bad.push(tri(Vec3::new(inf, 0.0, 0.0), Vec3::ONE, Vec3::ZERO, 9));
+    bad.push(tri(
+        Vec3::splat(-inf),
+        Vec3::splat(inf),
+        Vec3::splat(nan),
+        9,
+    ));
+    let bvh = Bvh::build(&bad);
+    assert_eq!(bvh.perm().len(), bad.len());
+    let mut rng = Pcg64::seed_from_u64(63);
+    for _ in 0..1000 {
+        let (o, d, t_max) = rand_ray(&mut rng);
+        if let Some(h) = bvh.intersect(o, d, t_max) {
+            assert!(h.t.is_finite());
+        }
+        let _ = bvh.occluded(o, d, t_max);
+    }
+}
+
+#[test]
+fn empty_input_gives_empty_bvh() {
+    let bvh = Bvh::build(&[]);
+    assert!(bvh.is_empty());
+    assert_eq!(bvh.nodes().len(), 1);
+    let root = bvh.nodes()[0];
+    assert_eq!(
+        (root.count, root.left_or_first),
+        (0, 0),
+        "the empty sentinel"
+    );
+    assert!(bvh.triangles().is_empty() && bvh.perm().is_empty());
+    assert_eq!(bvh.depth(), 0);
+    assert_eq!(bvh.intersect(Vec3::ZERO, Vec3::Z, f32::INFINITY), None);
+    assert!(!bvh.occluded(Vec3::ZERO, Vec3::Z, f32::INFINITY));
+    assert_eq!(bvh.stats().sah, 0.0);
+}
+
+#[test]
+fn single_triangle_hit_details() {
+    let t = tri(
+        Vec3::new(0.0, 0.0, 1.0),
+        Vec3::new(1.0, 0.0, 1.0),
+        Vec3::new(0.0, 1.0, 1.0),
+        3,
+    );
+    let bvh = Bvh::build(&[t]);
+    assert_eq!(bvh.nodes().len(), 1);
+    assert_eq!(bvh.nodes()[0].count, 1);
+    let h = bvh
+        .intersect(Vec3::new(0.25, 0.5, 0.0), Vec3::Z, f32::INFINITY)
+        .unwrap();
+    assert_eq!(h.prim, 0);
+    assert!((h.t - 1.0).abs() < 1e-6);
+    assert!(
+        (h.u - 0.25).abs() < 1e-6 && (h.v - 0.5).abs() < 1e-6,
+        "{h:?}"
+    );
+    // Back side and non-unit direction: t is in multiples of d.
+    let h = bvh
+        .intersect(
+            Vec3::new(0.25, 0.5, 3.0),
+            Vec3::new(0.0, 0.0, -4.0),
+            f32::INFINITY,
+        )
+        .unwrap();
+    assert!((h.t - 0.5).abs() < 1e-6);
+    // t_max is exclusive, and hits behind the origin do not count.
+    assert!(
+        bvh.intersect(Vec3::new(0.25, 0.5, 0.0), Vec3::Z, 0.999)
+            .is_none()
+    );
+    assert!(
+        bvh.intersect(Vec3::new(0.25, 0.5, 2.0), Vec3::Z, f32::INFINITY)
+            .is_none()
+    );
+}
+
+#[test]
+fn project_scenes_match_brute_force() {
+    // The generated scenes, when present (`cargo xtask scenes`); rays from inside their bounds.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    for (file, rays) in [("cornell-wall.glb", 1500), ("underwater.glb", 300)] {
+        let path = dir.join(file);
+        if !path.exists() {
+            eprintln!("{file} not found; skipped");
+            continue;
+        }
+        let scene = scene::load(&path, &scene::LoadOptions::default()).expect("scene loads");
+        let tris = scene.triangles;
+        let bvh = Bvh::build(&tris);
+        check_structure(&tris, &bvh, 4);
+        let (lo, hi) = (scene.bounds.min, scene.bounds.max);
+        let mut rng = Pcg64::seed_from_u64(71);
+        let mut hits = 0;
+        for r in 0..rays {
+            let u = Vec3::new(rng.random(), rng.random(), rng.random());
+            let o = lo + (hi - lo) * (0.05 + 0.9 * u);
+            let d = rand_dir(&mut rng);
+            let want = brute(&tris, o, d, f32::INFINITY).map(|h| h.0);
+            let got = bvh.intersect(o, d, f32::INFINITY).map(|h| h.t);
+            assert_eq!(got, want, "{file} ray {r}");
+            hits += got.is_some() as usize;
+        }
+        assert!(hits > rays / 5, "{file}: only {hits} of {rays} rays hit");
+    }
+}

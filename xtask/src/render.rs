@@ -1,0 +1,67 @@
+//! `cargo xtask render`: the unguided path tracer on any scene in the README's encoding.
+
+use crate::cli::RenderArgs;
+use anyhow::{Context, Result};
+use std::collections::BTreeMap;
+use std::process::ExitCode;
+use std::time::Instant;
+
+pub fn run(args: &RenderArgs) -> Result<ExitCode> {
+    let scene = args.scene.load()?;
+    let ctx = gpu::GpuContext::new()?;
+    eprintln!("adapter: {}", ctx.info);
+    let (w, h) = args.size;
+    let mut settings = tracer::RenderSettings::new(w, h, args.max_depth.unwrap_or(scene.settings.max_depth));
+    settings.seed = args.seed;
+    let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
+
+    let bar = indicatif::ProgressBar::new(args.spp as u64).with_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} spp  {elapsed} < {eta}  {msg}").expect("template"),
+    );
+    let t0 = Instant::now();
+    let (mut gpu_ms, mut rays, mut bad) = (0.0, 0u64, 0u64);
+    for _ in 0..args.spp {
+        let f = r.render_frame()?;
+        gpu_ms += f.gpu_ms;
+        rays += f.rays;
+        bad += f.nonfinite as u64;
+        bar.set_message(format!("{:.1} ms/spp", f.gpu_ms));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let acc = r.accumulation()?;
+    let paths = w as f64 * h as f64 * args.spp as f64;
+    let ms_per_spp = gpu_ms / args.spp.max(1) as f64;
+    println!(
+        "{} spp at {w}x{h}: {ms_per_spp:.2} ms/spp GPU, {:.2} M paths/s GPU, {:.2} M paths/s wall, {:.1} M rays/s, {:.2} rays/path",
+        args.spp,
+        paths / gpu_ms * 1e-3,
+        paths / wall * 1e-6,
+        rays as f64 / gpu_ms * 1e-3,
+        rays as f64 / paths
+    );
+    if bad > 0 {
+        eprintln!("warning: {bad} samples were NaN or infinite");
+    }
+
+    let img = eval::RgbImage::new(w, h, acc.mean());
+    let meta = BTreeMap::from([
+        ("scene".into(), args.scene.scene.display().to_string()),
+        ("spp".into(), args.spp.to_string()),
+        ("seed".into(), args.seed.to_string()),
+        ("max_depth".into(), r.settings.max_depth.to_string()),
+        ("guide".into(), "off".into()),
+        ("adapter".into(), ctx.info.name.clone()),
+        ("backend".into(), format!("{:?}", ctx.info.backend)),
+        ("driver".into(), format!("{} {}", ctx.info.driver, ctx.info.driver_info)),
+        ("gpu_ms".into(), format!("{gpu_ms:.3}")),
+        ("wall_s".into(), format!("{wall:.3}")),
+        ("nonfinite_samples".into(), bad.to_string()),
+    ]);
+    eval::write_exr(&args.out, &img, &meta).with_context(|| "writing the EXR")?;
+    let png = args.out.with_extension("png");
+    eval::write_png_preview(&png, &img, args.exposure)?;
+    println!("wrote {} and {}", args.out.display(), png.display());
+    Ok(ExitCode::SUCCESS)
+}
