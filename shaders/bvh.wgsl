@@ -31,6 +31,10 @@ const BVH_STACK_SIZE: u32 = 32u;
 const DIR_EPS: f32 = 1e-20;
 const SLAB_EXIT_SCALE: f32 = 1.00000095367431640625;
 const NO_HIT: f32 = 3.40282347e38;
+// pbrt's gamma(n) = n u / (1 - n u), u = 2^-24 (the Rust twin computes the same f32 values).
+const GAMMA_2: f32 = 1.1920930376163597e-07;
+const GAMMA_3: f32 = 1.788139627478813e-07;
+const GAMMA_5: f32 = 2.980233091420814e-07;
 
 struct Ray {
     o: vec3f,
@@ -116,8 +120,24 @@ fn intersect_triangle(ray: Ray, v0: vec3f, v1: vec3f, v2: vec3f, t_max: f32) -> 
     if (det == 0.0) {
         return vec3f(-1.0);
     }
-    let t = (u * ray.s.z * a[kz] + v * ray.s.z * b[kz] + w * ray.s.z * c[kz]) / det;
+    let az = ray.s.z * a[kz];
+    let bz = ray.s.z * b[kz];
+    let cz = ray.s.z * c[kz];
+    let t = (u * az + v * bz + w * cz) / det;
     if (!(t > 0.0 && t < t_max)) {
+        return vec3f(-1.0);
+    }
+    // pbrt's conservative bound on the rounding error of t (see the Rust twin).
+    let max_x = max(max(abs(ax), abs(bx)), abs(cx));
+    let max_y = max(max(abs(ay), abs(by)), abs(cy));
+    let max_z = max(max(abs(az), abs(bz)), abs(cz));
+    let delta_x = GAMMA_5 * (max_x + max_z);
+    let delta_y = GAMMA_5 * (max_y + max_z);
+    let delta_z = GAMMA_3 * max_z;
+    let delta_e = 2.0 * (GAMMA_2 * max_x * max_y + delta_y * max_x + delta_x * max_y);
+    let max_e = max(max(abs(u), abs(v)), abs(w));
+    let delta_t = 3.0 * (GAMMA_3 * max_e * max_z + delta_e * max_z + delta_z * max_e) / abs(det);
+    if (t <= delta_t) {
         return vec3f(-1.0);
     }
     let rcp = 1.0 / det;

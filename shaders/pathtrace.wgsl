@@ -30,6 +30,8 @@ struct FrameParams {
     flags: u32,
 }
 
+const FLAG_NO_JITTER: u32 = 1u;
+
 @group(1) @binding(0) var<uniform> params: FrameParams;
 // Per pixel: [2i] running sum of radiance (w: sample count), [2i + 1] running sum of squares.
 @group(1) @binding(1) var<storage, read_write> accum: array<vec4f>;
@@ -56,7 +58,11 @@ struct PathResult {
 
 fn trace_path(pixel: vec2u) -> PathResult {
     var rays = 0u;
-    let jitter = rand_2f();
+    // flags bit 0: sample pixel centres (tests that aim rays exactly at edges and vertices).
+    var jitter = rand_2f();
+    if ((params.flags & FLAG_NO_JITTER) != 0u) {
+        jitter = vec2f(0.5);
+    }
     let ndc = vec2f(
         (2.0 * (f32(pixel.x) + jitter.x) / f32(params.width) - 1.0) * params.tan_half_fov * params.aspect,
         (1.0 - 2.0 * (f32(pixel.y) + jitter.y) / f32(params.height)) * params.tan_half_fov,
@@ -130,7 +136,7 @@ fn trace_path(pixel: vec2u) -> PathResult {
                     cos_l = abs(cos_l);
                 }
                 let cos_s = dot(wi, ns);
-                if (cos_l > 0.0 && cos_s > 0.0 && dot(wi, ng) > 0.0 && dist > 0.0) {
+                if (ls.pdf_area > 0.0 && cos_l > 0.0 && cos_s > 0.0 && dot(wi, ng) > 0.0 && dist > 0.0) {
                     rays += 1u;
                     if (!occluded(po, wi, dist * 0.9999)) {
                         let pdf_light = ls.pdf_area * dist2 / cos_l;

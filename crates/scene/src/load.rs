@@ -233,30 +233,7 @@ fn build(doc: &gltf::Document, buffers: &[Vec<u8>], opts: &LoadOptions) -> Resul
         return Err(Problem::NoTriangles);
     }
 
-    let mut bounds = Aabb::EMPTY;
-    triangles
-        .iter()
-        .flat_map(|t| t.p)
-        .for_each(|p| bounds.grow(p));
-
-    let emitters: Vec<Emitter> = triangles
-        .iter()
-        .enumerate()
-        .filter_map(|(i, t)| {
-            let m = &materials[t.material as usize];
-            m.is_emissive().then(|| {
-                let area = t.area();
-                let sides = if m.two_sided_emission { 2.0 } else { 1.0 };
-                let power = std::f32::consts::PI * area * sides * m.emission.element_sum() / 3.0;
-                Emitter {
-                    triangle: i as u32,
-                    area,
-                    power,
-                }
-            })
-        })
-        .collect();
-    if emitters.is_empty() {
+    if !triangles.iter().any(|t| materials[t.material as usize].is_emissive()) {
         return Err(Problem::NoEmitter);
     }
 
@@ -275,15 +252,9 @@ fn build(doc: &gltf::Document, buffers: &[Vec<u8>], opts: &LoadOptions) -> Resul
     };
 
     let settings = settings::read(doc)?;
-    Ok(Scene {
-        triangles,
-        materials,
-        emitters,
-        camera,
-        bounds,
-        settings,
-        warnings,
-    })
+    let mut scene = Scene::from_parts(triangles, materials, camera, settings);
+    scene.warnings = warnings;
+    Ok(scene)
 }
 
 fn convert_camera(cam: &gltf::Camera, world: Mat4, name: &str) -> Result<Camera, Problem> {

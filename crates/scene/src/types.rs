@@ -158,7 +158,34 @@ pub struct Scene {
     pub warnings: Vec<String>,
 }
 
+/// Every emissive triangle with its area and power (`pi * area * mean radiance`, twice that
+/// when it emits from both faces).
+pub fn emitters_of(triangles: &[Triangle], materials: &[Material]) -> Vec<Emitter> {
+    triangles
+        .iter()
+        .enumerate()
+        .filter_map(|(i, t)| {
+            let m = &materials[t.material as usize];
+            m.is_emissive().then(|| {
+                let area = t.area();
+                let sides = if m.two_sided_emission { 2.0 } else { 1.0 };
+                let power = std::f32::consts::PI * area * sides * m.emission.element_sum() / 3.0;
+                Emitter { triangle: i as u32, area, power }
+            })
+        })
+        .collect()
+}
+
 impl Scene {
+    /// A scene from its parts, with emitters and bounds derived; no validation (the loader
+    /// validates files; tests use this to build cases a file could not hold).
+    pub fn from_parts(triangles: Vec<Triangle>, materials: Vec<Material>, camera: Camera, settings: Settings) -> Scene {
+        let emitters = emitters_of(&triangles, &materials);
+        let mut bounds = Aabb::EMPTY;
+        triangles.iter().flat_map(|t| t.p).filter(|p| p.is_finite()).for_each(|p| bounds.grow(p));
+        Scene { triangles, materials, emitters, camera, bounds, settings, warnings: Vec::new() }
+    }
+
     pub fn is_emissive(&self, tri: &Triangle) -> bool {
         self.materials[tri.material as usize].is_emissive()
     }

@@ -45,7 +45,12 @@ pub struct RenderSettings {
     pub tile: u32,
     /// Replaces the scene's camera.
     pub camera: Option<Camera>,
+    /// Jitter the sample inside the pixel (box filter); off samples pixel centres exactly.
+    pub jitter: bool,
 }
+
+/// `FrameParams::flags` bit: sample pixel centres.
+pub const FLAG_NO_JITTER: u32 = 1;
 
 impl RenderSettings {
     pub fn new(width: u32, height: u32, max_depth: u32) -> Self {
@@ -57,6 +62,7 @@ impl RenderSettings {
             rr_depth: 3,
             tile: 1024,
             camera: None,
+            jitter: true,
         }
     }
 }
@@ -171,6 +177,7 @@ impl<'a> Renderer<'a> {
             max_depth: settings.max_depth.max(1),
             emitter_count: gscene.emitter_count,
             rr_depth: settings.rr_depth,
+            flags: if settings.jitter { 0 } else { FLAG_NO_JITTER },
             ..Default::default()
         };
         let tile = settings.tile.max(8);

@@ -145,8 +145,45 @@ pub fn intersect_triangle(
     if !(t > 0.0 && t < t_max) {
         return None;
     }
+    // pbrt's conservative bound on the rounding error of t (Pharr et al., 3rd ed., 3.9.6): a
+    // hit closer than it may be the surface the ray just left, seen through rounding of
+    // coordinates as large as the triangle's, which an origin offset of a few ulps of the
+    // hit point cannot cover.
+    let max_x = ax.abs().max(bx.abs()).max(cx.abs());
+    let max_y = ay.abs().max(by.abs()).max(cy.abs());
+    let max_z = az.abs().max(bz.abs()).max(cz.abs());
+    let delta_x = gamma(5) * (max_x + max_z);
+    let delta_y = gamma(5) * (max_y + max_z);
+    let delta_z = gamma(3) * max_z;
+    let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+    let max_e = u.abs().max(v.abs()).max(w.abs());
+    let delta_t = 3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) / det.abs();
+    if t <= delta_t {
+        return None;
+    }
     let rcp = 1.0 / det;
     Some((t, v * rcp, w * rcp))
+}
+
+/// pbrt's `gamma(n) = n u / (1 - n u)` with `u = 2^-24`, the unit roundoff of f32.
+#[inline(always)]
+pub fn gamma(n: u32) -> f32 {
+    let nu = n as f32 * (f32::EPSILON * 0.5);
+    nu / (1.0 - nu)
+}
+
+#[cfg(test)]
+mod gamma_tests {
+    /// The WGSL constants `GAMMA_2/3/5` in shaders/bvh.wgsl are these values.
+    #[test]
+    fn gamma_matches_the_wgsl_constants() {
+        let wgsl = gpu::shader::source("bvh").expect("bvh.wgsl");
+        for n in [2, 3, 5] {
+            let line = wgsl.lines().find(|l| l.starts_with(&format!("const GAMMA_{n}:"))).expect("constant");
+            let lit: f32 = line.split('=').nth(1).unwrap().trim().trim_end_matches(';').parse().unwrap();
+            assert_eq!(lit.to_bits(), super::gamma(n).to_bits(), "GAMMA_{n}");
+        }
+    }
 }
 
 /// `a * b - c * d` with Kahan's FMA algorithm: within 1.5 ulp of the exact value, so its sign
