@@ -1,0 +1,34 @@
+//! The irradiance record of voxguide: per voxel, 16 azimuth x 8 polar
+//! direction bins of 4 bits each (64 bytes), built by the GPU guide passes
+//! and read by the path tracer to guide its sampling.
+//!
+//! - [`bins`]: the bin layout (world +Y up, equal solid angle `pi / 32` per
+//!   bin), direction <-> bin, uniform sampling inside a bin.
+//! - [`pack`]: [`IrradianceRecord`], 128 nibbles in 16 words.
+//! - [`quantize`]: radiance -> level curves and level -> weight; the default
+//!   curve ([`Curve::Log`], one level per octave) was chosen by measurement.
+//! - [`mask`]: which bins can hold directions above a shading normal (exact).
+//! - [`sample`]: the guide's sampler and its exact pdf, the defensive mixture.
+//! - [`measure`]: variance factors by quadrature (for choosing curves).
+//!
+//! Everything here has a WGSL twin in `shaders/record.wgsl` (functions
+//! prefixed `record_`), tested bit for bit (integers) or to 1e-6 (floats) on
+//! the GPU in `tests/gpu_record.rs`. The rule the design rests on holds here:
+//! the record may be arbitrarily approximate, the pdf is exact for the
+//! procedure that draws the sample.
+
+pub mod bins;
+pub mod mask;
+pub mod measure;
+pub mod pack;
+pub mod quantize;
+pub mod sample;
+
+pub use bins::{
+    AZIMUTH_BINS, BIN_COUNT, BIN_SOLID_ANGLE, POLAR_BINS, bin_bounds, bin_center, bin_solid_angle,
+    dir_to_bin, sample_in_bin,
+};
+pub use mask::{BinMask, hemisphere_mask};
+pub use pack::{IrradianceRecord, MAX_LEVEL};
+pub use quantize::{Curve, dequantize, quantize, quantize_bins};
+pub use sample::{Guide, GuideSample, effective_alpha, mixture_pdf, pdf_guide, sample_guide};

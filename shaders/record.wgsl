@@ -1,0 +1,465 @@
+// Irradiance records: 16 azimuth x 8 polar direction bins, 4 bits each
+// (64 bytes per voxel), and the guided sampler with its exact pdf.
+// Rust twin: crates/record (same operations in the same order; integers and
+// bins match bit for bit, floats to ~1e-6; tested in
+// crates/record/tests/gpu_record.rs). The reasoning behind each function is
+// in the twin's docs; the conventions:
+//
+// - World +Y up. Polar angle from +Y, row p (0..8) = cos(theta) in
+//   (1 - (p+1)/4, 1 - p/4]; azimuth phi = atan2(z, x) in [0, 2 pi), sector
+//   a (0..16) = phi in [a pi/8, (a+1) pi/8). Bin b = p * 16 + a; every bin
+//   covers pi/32 sr. Poles go to sector 0 (+Y = bin 0, -Y = bin 112).
+// - Bin b's level is bits 4*(b%8).. of word b/8; word w is words[w/4][w%4].
+//
+// Using it: the including shader declares the buffer itself, e.g.
+//     @group(1) @binding(3) var<storage, read> records: array<IrradianceRecord>;
+// and passes a copy of one record (64 bytes, four 16-byte loads) by value:
+//     let rec = records[voxel];
+//     let g = record_prepare(rec, n, curve);      // once per path vertex
+//     let alpha_v = record_effective_alpha(alpha, g);
+//     ... record_sample(rec, g, u3) / record_pdf(rec, g, dir) ...
+//     pdf = record_mixture_pdf(alpha_v, p_guide, p_bsdf);
+// record_prepare walks the 128 bins once (16 words x 8 nibbles) plus 16 x 9
+// multiply-adds for the mask; record_sample walks them again until the
+// chosen bin; record_pdf is O(1) given the prepared guide.
+// Nothing here needs a transcendental function: bins come from comparisons,
+// sector directions from constants, in-bin offsets from a short polynomial,
+// weights from ldexp. WGSL inputs are assumed finite with max |component| in
+// [2^-40, 2^40] (the Rust twin also rescales outside that range); any input
+// still yields a valid bin.
+
+struct IrradianceRecord {
+    words: array<vec4u, 4>,
+}
+
+// A record prepared for one shading normal: which bins have a direction
+// above the surface (bit b % 32 of mask[b / 32]) and the masked weight sum.
+struct RecordGuide {
+    mask: vec4u,
+    total: f32,
+    curve: u32,
+}
+
+// pdf == 0 means "no sample" (empty guide); dir is then vec3f(0).
+struct RecordSample {
+    dir: vec3f,
+    pdf: f32,
+    bin: u32,
+}
+
+const RECORD_AZIMUTH_BINS: u32 = 16u;
+const RECORD_POLAR_BINS: u32 = 8u;
+const RECORD_BIN_COUNT: u32 = 128u;
+const RECORD_MAX_LEVEL: u32 = 15u;
+
+// Quantisation curves (Rust: record::Curve::id). LOG is the measured default.
+const RECORD_CURVE_LINEAR: u32 = 0u;
+const RECORD_CURVE_LINEAR_FLOOR: u32 = 1u;
+const RECORD_CURVE_LOG: u32 = 2u;
+const RECORD_CURVE_DEFAULT: u32 = 2u;
+
+// f32 constants written as their exact decimal values (identical to Rust's).
+const RECORD_BIN_SOLID_ANGLE: f32 = 0.098174773156642913818359375;
+const RECORD_INV_BIN_SOLID_ANGLE: f32 = 10.18591594696044921875;
+const RECORD_ROW_COS_WIDTH: f32 = 0.25;
+const RECORD_SECTOR_WIDTH: f32 = 0.3926990926265716552734375;
+const RECORD_SAMPLE_MARGIN: f32 = 0.0000019073486328125;
+const RECORD_TAN_PI_8: f32 = 0.4142135679721832275390625;
+const RECORD_COS_PI_8: f32 = 0.92387950420379638671875;
+const RECORD_SIN_PI_8: f32 = 0.3826834261417388916015625;
+const RECORD_SQRT_HALF: f32 = 0.707106769084930419921875;
+const RECORD_COS_PI_16: f32 = 0.98078525066375732421875;
+const RECORD_SIN_PI_16: f32 = 0.1950903236865997314453125;
+const RECORD_COS_3PI_16: f32 = 0.831469595432281494140625;
+const RECORD_SIN_3PI_16: f32 = 0.55557024478912353515625;
+const RECORD_EDGE_SIN_1: f32 = 0.661437809467315673828125;
+const RECORD_EDGE_SIN_2: f32 = 0.866025388240814208984375;
+const RECORD_EDGE_SIN_3: f32 = 0.96824586391448974609375;
+const RECORD_MID_SIN_0: f32 = 0.484122931957244873046875;
+const RECORD_MID_SIN_1: f32 = 0.78062474727630615234375;
+const RECORD_MID_SIN_2: f32 = 0.927024781703948974609375;
+const RECORD_MID_SIN_3: f32 = 0.9921567440032958984375;
+const RECORD_INV_15: f32 = 0.066666670143604278564453125;
+const RECORD_INV_30: f32 = 0.0333333350718021392822265625;
+
+// ---- bins ----------------------------------------------------------------
+
+fn record_bin_index(row: u32, sector: u32) -> u32 {
+    return row * RECORD_AZIMUTH_BINS + sector;
+}
+
+fn record_bin_row(bin: u32) -> u32 {
+    return (bin / RECORD_AZIMUTH_BINS) % RECORD_POLAR_BINS;
+}
+
+fn record_bin_sector(bin: u32) -> u32 {
+    return bin % RECORD_AZIMUTH_BINS;
+}
+
+// cos(theta) at row edge k (0..=8): 1 - k/4, exact.
+fn record_row_edge_cos(k: u32) -> f32 {
+    return 1.0 - f32(k) * RECORD_ROW_COS_WIDTH;
+}
+
+// sin(theta) at row edge k (0..=8).
+fn record_row_edge_sin(k: u32) -> f32 {
+    let j = min(k, 8u - min(k, 8u));
+    var s = 1.0;
+    if (j == 0u) {
+        s = 0.0;
+    } else if (j == 1u) {
+        s = RECORD_EDGE_SIN_1;
+    } else if (j == 2u) {
+        s = RECORD_EDGE_SIN_2;
+    } else if (j == 3u) {
+        s = RECORD_EDGE_SIN_3;
+    }
+    return s;
+}
+
+// Rotates (x, z) by q quarter turns towards +phi (exact).
+fn record_quarter_turns(w: vec2f, q: u32) -> vec2f {
+    switch (q & 3u) {
+        case 0u: {
+            return w;
+        }
+        case 1u: {
+            return vec2f(-w.y, w.x);
+        }
+        case 2u: {
+            return vec2f(-w.x, -w.y);
+        }
+        default: {
+            return vec2f(w.y, -w.x);
+        }
+    }
+}
+
+// (cos phi, sin phi) of sector edge k (0..=16, phi = k pi/8), as (x, z).
+fn record_sector_edge(k: u32) -> vec2f {
+    var base = vec2f(1.0, 0.0);
+    switch (k & 3u) {
+        case 1u: {
+            base = vec2f(RECORD_COS_PI_8, RECORD_SIN_PI_8);
+        }
+        case 2u: {
+            base = vec2f(RECORD_SQRT_HALF, RECORD_SQRT_HALF);
+        }
+        case 3u: {
+            base = vec2f(RECORD_SIN_PI_8, RECORD_COS_PI_8);
+        }
+        default: {}
+    }
+    return record_quarter_turns(base, k >> 2u);
+}
+
+// (cos phi, sin phi) of sector a's centre, phi = (a + 1/2) pi/8, as (x, z).
+fn record_sector_center(a: u32) -> vec2f {
+    var base = vec2f(RECORD_SIN_PI_16, RECORD_COS_PI_16);
+    switch (a & 3u) {
+        case 0u: {
+            base = vec2f(RECORD_COS_PI_16, RECORD_SIN_PI_16);
+        }
+        case 1u: {
+            base = vec2f(RECORD_COS_3PI_16, RECORD_SIN_3PI_16);
+        }
+        case 2u: {
+            base = vec2f(RECORD_SIN_3PI_16, RECORD_COS_3PI_16);
+        }
+        default: {}
+    }
+    return record_quarter_turns(base, (a >> 2u) & 3u);
+}
+
+// Azimuth sector (0..16) of the horizontal vector (x, z); (0, 0) -> 0.
+fn record_azimuth_sector(x: f32, z: f32) -> u32 {
+    var q = 0u;
+    var u = x;
+    var v = z;
+    if (x > 0.0 && z >= 0.0) {
+        q = 0u;
+    } else if (x <= 0.0 && z > 0.0) {
+        q = 1u;
+        u = z;
+        v = -x;
+    } else if (x < 0.0 && z <= 0.0) {
+        q = 2u;
+        u = -x;
+        v = -z;
+    } else if (x >= 0.0 && z < 0.0) {
+        q = 3u;
+        u = -z;
+        v = x;
+    } else {
+        return 0u;
+    }
+    let j = select(0u, 1u, v >= RECORD_TAN_PI_8 * u)
+        + select(0u, 1u, v >= u)
+        + select(0u, 1u, RECORD_TAN_PI_8 * v >= u);
+    return 4u * q + j;
+}
+
+// Polar row (0..8) of d (any length): how many row edges have cos >= cos(theta).
+fn record_polar_row(d: vec3f) -> u32 {
+    let y = d.y;
+    let y2 = d.y * d.y;
+    let h2 = d.x * d.x + d.z * d.z;
+    let nonpos = y <= 0.0;
+    let neg = y < 0.0;
+    return select(0u, 1u, nonpos || 7.0 * y2 <= 9.0 * h2)
+        + select(0u, 1u, nonpos || 3.0 * y2 <= h2)
+        + select(0u, 1u, nonpos || 15.0 * y2 <= h2)
+        + select(0u, 1u, nonpos)
+        + select(0u, 1u, neg && 15.0 * y2 >= h2)
+        + select(0u, 1u, neg && 3.0 * y2 >= h2)
+        + select(0u, 1u, neg && 7.0 * y2 >= 9.0 * h2);
+}
+
+// The bin of direction d (need not be normalised). Always in 0..128.
+fn record_dir_to_bin(d: vec3f) -> u32 {
+    return record_bin_index(record_polar_row(d), record_azimuth_sector(d.x, d.z));
+}
+
+// (cos_lo, cos_hi, phi_lo, phi_hi): cos in (cos_lo, cos_hi], phi in [phi_lo, phi_hi).
+fn record_bin_bounds(bin: u32) -> vec4f {
+    let p = record_bin_row(bin);
+    let a = record_bin_sector(bin);
+    return vec4f(
+        record_row_edge_cos(p + 1u),
+        record_row_edge_cos(p),
+        f32(a) * RECORD_SECTOR_WIDTH,
+        f32(a + 1u) * RECORD_SECTOR_WIDTH,
+    );
+}
+
+// Middle cos(theta), middle phi of the bin (unit length).
+fn record_bin_center(bin: u32) -> vec3f {
+    let p = record_bin_row(bin);
+    let c = 1.0 - (f32(p) + 0.5) * RECORD_ROW_COS_WIDTH;
+    let j = min(p, 7u - min(p, 7u));
+    var s = RECORD_MID_SIN_3;
+    if (j == 0u) {
+        s = RECORD_MID_SIN_0;
+    } else if (j == 1u) {
+        s = RECORD_MID_SIN_1;
+    } else if (j == 2u) {
+        s = RECORD_MID_SIN_2;
+    }
+    let h = record_sector_center(record_bin_sector(bin));
+    return vec3f(s * h.x, c, s * h.y);
+}
+
+// Uniform in the bin's solid angle (density 1 / RECORD_BIN_SOLID_ANGLE):
+// cos(theta) from u.x, phi from u.y, each kept RECORD_SAMPLE_MARGIN inside
+// the bin so record_dir_to_bin(result) == bin for every u in [0, 1]^2.
+fn record_sample_in_bin(bin: u32, u: vec2f) -> vec3f {
+    let p = record_bin_row(bin);
+    let a = record_bin_sector(bin);
+    let cos_lo = record_row_edge_cos(p + 1u);
+    let c = clamp(
+        cos_lo + u.x * RECORD_ROW_COS_WIDTH,
+        cos_lo + RECORD_SAMPLE_MARGIN,
+        cos_lo + (RECORD_ROW_COS_WIDTH - RECORD_SAMPLE_MARGIN),
+    );
+    let s = sqrt(max((1.0 - c) * (1.0 + c), 0.0));
+    let half_width = 0.5 * RECORD_SECTOR_WIDTH - RECORD_SAMPLE_MARGIN;
+    let t = clamp((u.y - 0.5) * RECORD_SECTOR_WIDTH, -half_width, half_width);
+    // cos t, sin t by Taylor polynomials (|t| <= pi/16, error < 1e-11).
+    let t2 = t * t;
+    let ct = 1.0 + t2 * (-0.5 + t2 * (1.0 / 24.0 + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40320.0))));
+    let st = t + t * t2 * (-1.0 / 6.0 + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0)));
+    let m = record_sector_center(a);
+    let h = vec2f(m.x * ct - m.y * st, m.y * ct + m.x * st);
+    return vec3f(s * h.x, c, s * h.y);
+}
+
+// ---- packing -------------------------------------------------------------
+
+// Word index (0..16) and bit shift of bin b: for builders that atomicOr
+// levels into an array<atomic<u32>> of 16 words per voxel.
+fn record_word_index(bin: u32) -> u32 {
+    return (bin & 127u) >> 3u;
+}
+
+fn record_nibble_shift(bin: u32) -> u32 {
+    return 4u * (bin & 7u);
+}
+
+fn record_word(rec: IrradianceRecord, w: u32) -> u32 {
+    var words = rec.words;
+    return words[(w >> 2u) & 3u][w & 3u];
+}
+
+// Level (0..=15) of bin b (b wraps modulo 128).
+fn record_level(rec: IrradianceRecord, bin: u32) -> u32 {
+    return (record_word(rec, record_word_index(bin)) >> record_nibble_shift(bin)) & 15u;
+}
+
+// Sets bin b's level (saturated to 15).
+fn record_set_level(rec: ptr<function, IrradianceRecord>, bin: u32, level: u32) {
+    let w = record_word_index(bin);
+    let s = record_nibble_shift(bin);
+    let old = (*rec).words[w >> 2u][w & 3u];
+    (*rec).words[w >> 2u][w & 3u] = (old & ~(15u << s)) | (min(level, 15u) << s);
+}
+
+// ---- quantisation --------------------------------------------------------
+
+// Level of radiance x relative to the voxel's brightest bin max_x (see
+// record::quantize): thresholds compared, no log2 or division, so the level
+// matches the Rust twin exactly. x <= 0 or max_x <= 0 gives 0.
+fn record_quantize(x: f32, max_x: f32, curve: u32) -> u32 {
+    if (!(x > 0.0) || !(max_x > 0.0)) {
+        return 0u;
+    }
+    if (curve == RECORD_CURVE_LOG) {
+        var level = RECORD_MAX_LEVEL;
+        for (var i = 0u; i < RECORD_MAX_LEVEL - 1u; i++) {
+            if (x < max_x * (RECORD_SQRT_HALF * ldexp(f32(1.0), -i32(i)))) {
+                level -= 1u;
+            }
+        }
+        return level;
+    }
+    var level = 0u;
+    for (var j = 1u; j <= RECORD_MAX_LEVEL; j++) {
+        if (x >= max_x * (f32(2u * j - 1u) * RECORD_INV_30)) {
+            level += 1u;
+        }
+    }
+    if (curve == RECORD_CURVE_LINEAR_FLOOR) {
+        level = max(level, 1u);
+    }
+    return level;
+}
+
+// Sampling weight of a level: level/15 (linear curves), 2^(level-15) (log);
+// level 0 is 0.
+fn record_weight(level: u32, curve: u32) -> f32 {
+    let l = min(level, RECORD_MAX_LEVEL);
+    if (curve == RECORD_CURVE_LOG) {
+        return select(0.0, ldexp(f32(1.0), i32(l) - 15), l > 0u);
+    }
+    return f32(l) * RECORD_INV_15;
+}
+
+// ---- hemisphere mask -----------------------------------------------------
+
+// Bins with a direction strictly above the surface of unit normal n (exact:
+// see record::mask). Bit b % 32 of word b / 32.
+fn record_hemisphere_mask(n: vec3f) -> vec4u {
+    var mask = vec4u(0u);
+    let n_sector = record_azimuth_sector(n.x, n.z);
+    let len = sqrt(n.x * n.x + n.z * n.z);
+    for (var a = 0u; a < RECORD_AZIMUTH_BINS; a++) {
+        var r = len;
+        if (a != n_sector) {
+            let e0 = record_sector_edge(a);
+            let e1 = record_sector_edge(a + 1u);
+            r = max(n.x * e0.x + n.z * e0.y, n.x * e1.x + n.z * e1.y);
+        }
+        var above = r * record_row_edge_sin(0u) + n.y * record_row_edge_cos(0u) > 0.0;
+        for (var p = 0u; p < RECORD_POLAR_BINS; p++) {
+            let next = r * record_row_edge_sin(p + 1u) + n.y * record_row_edge_cos(p + 1u) > 0.0;
+            if (above || next) {
+                let b = record_bin_index(p, a);
+                mask[b >> 5u] |= 1u << (b & 31u);
+            }
+            above = next;
+        }
+    }
+    return mask;
+}
+
+fn record_mask_has(mask: vec4u, bin: u32) -> bool {
+    let b = bin & 127u;
+    return ((mask[b >> 5u] >> (b & 31u)) & 1u) != 0u;
+}
+
+// ---- guided sampling -----------------------------------------------------
+
+// Mask and total weight of a record for shading normal n.
+fn record_prepare(rec: IrradianceRecord, n: vec3f, curve: u32) -> RecordGuide {
+    let mask = record_hemisphere_mask(n);
+    var words = rec.words;
+    var total = 0.0;
+    for (var w = 0u; w < 16u; w++) {
+        let word = words[w >> 2u][w & 3u];
+        for (var j = 0u; j < 8u; j++) {
+            let b = w * 8u + j;
+            let keep = record_mask_has(mask, b);
+            total += select(0.0, record_weight((word >> (4u * j)) & 15u, curve), keep);
+        }
+    }
+    return RecordGuide(mask, total, curve);
+}
+
+// Masked weight of one bin.
+fn record_bin_weight(rec: IrradianceRecord, g: RecordGuide, bin: u32) -> f32 {
+    return select(0.0, record_weight(record_level(rec, bin), g.curve), record_mask_has(g.mask, bin));
+}
+
+// The density of a direction in a bin of weight w (shared by sample and pdf).
+fn record_bin_pdf(w: f32, total: f32) -> f32 {
+    return w / total * RECORD_INV_BIN_SOLID_ANGLE;
+}
+
+// The guide's solid-angle density at dir (0 for an empty guide).
+fn record_pdf(rec: IrradianceRecord, g: RecordGuide, dir: vec3f) -> f32 {
+    if (!(g.total > 0.0)) {
+        return 0.0;
+    }
+    return record_bin_pdf(record_bin_weight(rec, g, record_dir_to_bin(dir)), g.total);
+}
+
+// Draws a bin by weight (u.x) and a direction uniform in it (u.yz).
+fn record_sample(rec: IrradianceRecord, g: RecordGuide, u: vec3f) -> RecordSample {
+    var out = RecordSample(vec3f(0.0), 0.0, 0u);
+    if (!(g.total > 0.0)) {
+        return out;
+    }
+    var words = rec.words;
+    let target_sum = u.x * g.total;
+    var sum = 0.0;
+    var chosen = RECORD_BIN_COUNT;
+    var chosen_w = 0.0;
+    var last = 0u;
+    var last_w = 0.0;
+    for (var w = 0u; w < 16u && chosen == RECORD_BIN_COUNT; w++) {
+        let word = words[w >> 2u][w & 3u];
+        for (var j = 0u; j < 8u; j++) {
+            let b = w * 8u + j;
+            let keep = record_mask_has(g.mask, b);
+            let weight = select(0.0, record_weight((word >> (4u * j)) & 15u, g.curve), keep);
+            if (weight > 0.0) {
+                last = b;
+                last_w = weight;
+            }
+            sum += weight;
+            if (target_sum < sum) {
+                chosen = b;
+                chosen_w = weight;
+                break;
+            }
+        }
+    }
+    if (chosen == RECORD_BIN_COUNT) {
+        // u.x * total rounded up to total: the last bin that can be drawn.
+        chosen = last;
+        chosen_w = last_w;
+    }
+    out.dir = record_sample_in_bin(chosen, u.yz);
+    out.pdf = record_bin_pdf(chosen_w, g.total);
+    out.bin = chosen;
+    return out;
+}
+
+// One-sample mixture density alpha * p_guide + (1 - alpha) * p_bsdf.
+fn record_mixture_pdf(alpha: f32, pdf_guide: f32, pdf_bsdf: f32) -> f32 {
+    return alpha * pdf_guide + (1.0 - alpha) * pdf_bsdf;
+}
+
+// alpha for a vertex: 0 when the guide is empty.
+fn record_effective_alpha(alpha: f32, g: RecordGuide) -> f32 {
+    return select(0.0, alpha, g.total > 0.0);
+}
