@@ -10,6 +10,7 @@
 #import materials
 #import rng
 #import sampling
+#import record
 
 struct FrameParams {
     cam_pos: vec3f,
@@ -28,15 +29,28 @@ struct FrameParams {
     emitter_count: u32,
     rr_depth: u32,
     flags: u32,
+    // The guide's voxel grid (bounds min, 1 / voxel size, dims), the mixture weight alpha
+    // and the record's quantisation curve.
+    grid_min: vec3f,
+    alpha: f32,
+    grid_inv_size: vec3f,
+    curve: u32,
+    grid_dims: vec3u,
+    pad0: u32,
 }
 
 const FLAG_NO_JITTER: u32 = 1u;
+// flags bit 1: sample directions from the irradiance records (guided mode).
+const FLAG_GUIDED: u32 = 2u;
 
 @group(1) @binding(0) var<uniform> params: FrameParams;
 // Per pixel: [2i] running sum of radiance (w: sample count), [2i + 1] running sum of squares.
 @group(1) @binding(1) var<storage, read_write> accum: array<vec4f>;
 // [0] rays traced (camera, extension and shadow rays), [1] non-finite samples.
 @group(1) @binding(2) var<storage, read_write> counters: array<atomic<u32>>;
+
+// One record per voxel of the guide's grid (x fastest); a single empty record when unguided.
+@group(2) @binding(0) var<storage, read> records: array<IrradianceRecord>;
 
 var<workgroup> wg_rays: atomic<u32>;
 var<workgroup> wg_bad: atomic<u32>;
@@ -45,6 +59,19 @@ fn power_heuristic(a: f32, b: f32) -> f32 {
     let a2 = a * a;
     let b2 = b * b;
     return select(a2 / (a2 + b2), 1.0, b2 == 0.0);
+}
+
+// The voxel holding p, or -1 outside the grid (treated as an empty record). A point on a
+// face between voxels goes to one of them; which one does not matter for unbiasedness, since
+// sampling and pdf use the same voxel.
+fn voxel_index(p: vec3f) -> i32 {
+    let c = floor((p - params.grid_min) * params.grid_inv_size);
+    let d = vec3f(params.grid_dims);
+    if (any(c < vec3f(0.0)) || any(c >= d) || any(c != c)) {
+        return -1;
+    }
+    let v = vec3u(c);
+    return i32(v.x + params.grid_dims.x * (v.y + params.grid_dims.y * v.z));
 }
 
 fn max3(v: vec3f) -> f32 {
@@ -121,6 +148,18 @@ fn trace_path(pixel: vec2u) -> PathResult {
         } else {
             let po = offset_ray(s.p, ng);
             let f = m.albedo * INV_PI;
+            // The guide at this vertex: alpha = 0 (pure BSDF sampling) without a record.
+            var a = 0.0;
+            var rec: IrradianceRecord;
+            var g: RecordGuide;
+            if ((params.flags & FLAG_GUIDED) != 0u) {
+                let vi = voxel_index(s.p);
+                if (vi >= 0) {
+                    rec = records[vi];
+                    g = record_prepare(rec, ns, params.curve);
+                    a = record_effective_alpha(params.alpha, g);
+                }
+            }
             // Next-event estimation.
             if (params.emitter_count > 0u) {
                 let u_pick = rand_2f();
@@ -140,20 +179,38 @@ fn trace_path(pixel: vec2u) -> PathResult {
                     rays += 1u;
                     if (!occluded(po, wi, dist * 0.9999)) {
                         let pdf_light = ls.pdf_area * dist2 / cos_l;
-                        let pdf_bsdf = cos_s * INV_PI;
+                        var pdf_bsdf = cos_s * INV_PI;
+                        if (a > 0.0) {
+                            pdf_bsdf = record_mixture_pdf(a, record_pdf(rec, g, wi), pdf_bsdf);
+                        }
                         let w = power_heuristic(pdf_light, pdf_bsdf);
                         radiance += throughput * f * lm.emission * (cos_s * w / pdf_light);
                     }
                 }
             }
-            // BSDF sampling.
-            let local = cosine_hemisphere(rand_2f());
-            let wo = onb(ns) * local;
-            if (dot(wo, ng) <= 0.0 || local.z <= 0.0) {
+            // Direction sampling: the guide with probability a, else the cosine lobe; either
+            // way the estimator divides by the exact one-sample mixture density.
+            var wo: vec3f;
+            if (a > 0.0 && rand_f32() < a) {
+                let u_bin = rand_f32();
+                let u_dir = rand_2f();
+                wo = record_sample(rec, g, vec3f(u_bin, u_dir)).dir;
+            } else {
+                wo = onb(ns) * cosine_hemisphere(rand_2f());
+            }
+            let cos_o = dot(wo, ns);
+            // Below the shading or the true surface: the integrand is 0 there.
+            if (cos_o <= 0.0 || dot(wo, ng) <= 0.0) {
                 break;
             }
-            throughput *= m.albedo;
-            prev_pdf = local.z * INV_PI;
+            if (a > 0.0) {
+                let pdf = record_mixture_pdf(a, record_pdf(rec, g, wo), cos_o * INV_PI);
+                throughput *= f * (cos_o / pdf);
+                prev_pdf = pdf;
+            } else {
+                throughput *= m.albedo;
+                prev_pdf = cos_o * INV_PI;
+            }
             o = po;
             d = wo;
         }

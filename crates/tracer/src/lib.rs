@@ -15,4 +15,4 @@ pub mod materials;
 pub mod render;
 
 pub use error::TracerError;
-pub use render::{Accumulation, FrameStats, RenderSettings, Renderer};
+pub use render::{Accumulation, FrameStats, Guiding, RenderSettings, Renderer};

@@ -29,6 +29,12 @@ pub struct FrameParams {
     pub emitter_count: u32,
     pub rr_depth: u32,
     pub flags: u32,
+    pub grid_min: [f32; 3],
+    pub alpha: f32,
+    pub grid_inv_size: [f32; 3],
+    pub curve: u32,
+    pub grid_dims: [u32; 3],
+    pub pad0: u32,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,6 +57,28 @@ pub struct RenderSettings {
 
 /// `FrameParams::flags` bit: sample pixel centres.
 pub const FLAG_NO_JITTER: u32 = 1;
+/// `FrameParams::flags` bit: guided direction sampling.
+pub const FLAG_GUIDED: u32 = 2;
+
+/// What guided rendering needs: the records (on the GPU, one per voxel of `grid`, x fastest),
+/// the grid they belong to, the mixture weight and the records' quantisation curve.
+pub struct Guiding<'g> {
+    pub records: &'g wgpu::Buffer,
+    pub grid: voxel::VoxelGrid,
+    /// Probability of sampling the guide at a vertex whose record is not empty.
+    pub alpha: f32,
+    pub curve: record::Curve,
+}
+
+impl Guiding<'_> {
+    /// Uploads CPU records (tests and tools; the guide builder leaves its records on the GPU).
+    pub fn upload(ctx: &GpuContext, grid: &voxel::VoxelGrid, records: &[record::IrradianceRecord]) -> Result<wgpu::Buffer, TracerError> {
+        if records.len() != grid.count() {
+            return Err(TracerError::Settings(format!("{} records for a grid of {} voxels", records.len(), grid.count())));
+        }
+        Ok(gpu::storage_buffer(ctx, "irradiance records", records)?)
+    }
+}
 
 impl RenderSettings {
     pub fn new(width: u32, height: u32, max_depth: u32) -> Self {
@@ -123,6 +151,7 @@ pub struct Renderer<'a> {
     pub bvh_build_ms: f64,
     pipeline: wgpu::ComputePipeline,
     scene_bg: wgpu::BindGroup,
+    guide_bg: wgpu::BindGroup,
     tiles: Vec<(wgpu::Buffer, wgpu::BindGroup, [u32; 2])>,
     accum: wgpu::Buffer,
     counters: wgpu::Buffer,
@@ -135,10 +164,26 @@ pub struct Renderer<'a> {
 pub const SHADER: &str = "pathtrace";
 
 impl<'a> Renderer<'a> {
-    pub fn new(
+    /// The unguided path tracer.
+    pub fn new(ctx: &'a GpuContext, scene: &Scene, settings: RenderSettings) -> Result<Self, TracerError> {
+        Self::build(ctx, scene, settings, None)
+    }
+
+    /// The guided path tracer: directions from `guiding`'s records mixed with the BSDF.
+    pub fn guided(
         ctx: &'a GpuContext,
         scene: &Scene,
         settings: RenderSettings,
+        guiding: &Guiding,
+    ) -> Result<Self, TracerError> {
+        Self::build(ctx, scene, settings, Some(guiding))
+    }
+
+    fn build(
+        ctx: &'a GpuContext,
+        scene: &Scene,
+        settings: RenderSettings,
+        guiding: Option<&Guiding>,
     ) -> Result<Self, TracerError> {
         if settings.width == 0
             || settings.height == 0
@@ -180,6 +225,32 @@ impl<'a> Renderer<'a> {
             flags: if settings.jitter { 0 } else { FLAG_NO_JITTER },
             ..Default::default()
         };
+        let mut base = base;
+        let dummy;
+        let records = match guiding {
+            Some(g) => {
+                if !(0.0..=1.0).contains(&g.alpha) {
+                    return Err(TracerError::Settings(format!("alpha must be in [0, 1], got {}", g.alpha)));
+                }
+                let inv = g.grid.voxel_size().recip();
+                base.flags |= FLAG_GUIDED;
+                base.grid_min = g.grid.bounds.min.into();
+                base.grid_inv_size = inv.into();
+                base.grid_dims = g.grid.dims;
+                base.alpha = g.alpha;
+                base.curve = g.curve.id();
+                g.records
+            }
+            None => {
+                dummy = gpu::storage_buffer_zeroed(ctx, "no records", 64)?;
+                &dummy
+            }
+        };
+        let guide_bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("guide"),
+            layout: &pipeline.get_bind_group_layout(2),
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: records.as_entire_binding() }],
+        });
         let tile = settings.tile.max(8);
         let mut tiles = Vec::new();
         for ty in (0..settings.height).step_by(tile as usize) {
@@ -214,6 +285,7 @@ impl<'a> Renderer<'a> {
             bvh_build_ms,
             pipeline,
             scene_bg,
+            guide_bg,
             tiles,
             accum,
             counters,
@@ -254,6 +326,7 @@ impl<'a> Renderer<'a> {
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &self.scene_bg, &[]);
             pass.set_bind_group(1, bg, &[]);
+            pass.set_bind_group(2, &self.guide_bg, &[]);
             pass.dispatch_workgroups(w.div_ceil(8), h.div_ceil(8), 1);
         }
         self.timer.resolve(&mut enc);

@@ -322,3 +322,134 @@ fn hard_cases_give_no_nan_or_inf() {
     }
 }
 
+
+// ---- guided rendering: any record, good or bad, converges to the unguided image -----------
+
+use record::{Curve, IrradianceRecord};
+use tracer::Guiding;
+
+fn render_guided(scene: &Scene, settings: RenderSettings, spp: u32, grid: &voxel::VoxelGrid, records: &[IrradianceRecord], alpha: f32) -> Accumulation {
+    let _g = lock();
+    let buf = Guiding::upload(ctx(), grid, records).expect("upload");
+    let guiding = Guiding { records: &buf, grid: *grid, alpha, curve: Curve::DEFAULT };
+    let mut r = Renderer::guided(ctx(), scene, settings, &guiding).expect("renderer");
+    for _ in 0..spp {
+        assert_eq!(r.render_frame().expect("frame").nonfinite, 0, "the kernel counted NaN/Inf samples");
+    }
+    let acc = r.accumulation().expect("readback");
+    assert!(acc.sum.iter().chain(&acc.sum_sq).flatten().all(|x| x.is_finite()), "non-finite pixel");
+    acc
+}
+
+/// Per-tile and image-wide z-scores of the difference of two independent estimates.
+fn assert_same_mean(a: &Accumulation, b: &Accumulation, tile: u32, what: &str) {
+    let (ma, va, mb, vb) = (a.mean(), a.variance(), b.mean(), b.variance());
+    let tiles_x = a.width.div_ceil(tile);
+    let tiles = tiles_x * a.height.div_ceil(tile);
+    let bound = z_bound(3 * (tiles as usize + 1));
+    let z_of = |idx: &[usize]| -> [f64; 3] {
+        std::array::from_fn(|c| {
+            let d: f64 = idx.iter().map(|&i| (ma[i][c] - mb[i][c]) as f64).sum();
+            let v: f64 = idx.iter().map(|&i| va[i][c] as f64 / a.frames as f64 + vb[i][c] as f64 / b.frames as f64).sum();
+            if v == 0.0 { if d == 0.0 { 0.0 } else { f64::INFINITY } } else { d / v.sqrt() }
+        })
+    };
+    let all: Vec<usize> = (0..ma.len()).collect();
+    let z = z_of(&all);
+    assert!(z.iter().all(|z| z.abs() < bound), "{what}: image means differ by z = {z:?} (bound {bound:.2})");
+    for t in 0..tiles {
+        let (tx, ty) = (t % tiles_x, t / tiles_x);
+        let idx: Vec<usize> = all.iter().copied().filter(|&i| (i as u32 % a.width) / tile == tx && (i as u32 / a.width) / tile == ty).collect();
+        let z = z_of(&idx);
+        assert!(z.iter().all(|z| z.abs() < bound), "{what}: tile ({tx}, {ty}) differs by z = {z:?} (bound {bound:.2})");
+    }
+}
+
+/// Records that favour the direction towards `light` from each voxel centre (a plausible
+/// guide when `light` is right, a misleading one when it is not), plus optional noise.
+fn records_towards(grid: &voxel::VoxelGrid, light: Vec3, noise: f32, seed: u32) -> Vec<IrradianceRecord> {
+    let mut h = seed.wrapping_mul(0x9e37_79b9) | 1;
+    let mut rnd = move || {
+        h ^= h << 13;
+        h ^= h >> 17;
+        h ^= h << 5;
+        (h >> 8) as f32 / 16_777_216.0
+    };
+    (0..grid.count())
+        .map(|i| {
+            let c = grid.voxel_center(grid.coords(i));
+            let to = (light - c).normalize_or_zero();
+            let bins: [f32; 128] = std::array::from_fn(|b| {
+                let d = record::bin_center(b as u32);
+                d.dot(to).max(0.0).powi(16) + noise * rnd()
+            });
+            record::quantize_bins(&bins, Curve::DEFAULT)
+        })
+        .collect()
+}
+
+#[test]
+fn guided_furnace_is_two_with_any_record() {
+    let s = furnace_scene(true);
+    let grid = voxel::VoxelGrid::padded(s.bounds, [3, 3, 3]).unwrap();
+    let uniform = vec![IrradianceRecord::filled(15); grid.count()];
+    let noisy = records_towards(&grid, Vec3::new(3.0, 1.0, 0.0), 1.0, 11);
+    let mut one_bin = IrradianceRecord::EMPTY;
+    one_bin.set(37, 15);
+    for (name, recs) in [("uniform", uniform), ("noisy", noisy), ("one saturated bin", vec![one_bin; grid.count()])] {
+        let acc = render_guided(&s, settings(24, 24, 4096), 192, &grid, &recs, 0.5);
+        assert_matches(&acc, &vec![2.0; 24 * 24], 8, &format!("guided furnace, {name} records"));
+    }
+}
+
+#[test]
+fn guided_equals_unguided_on_the_cornell_wall_with_good_and_bad_guides() {
+    let s = cornell();
+    let grid = voxel::VoxelGrid::padded(s.bounds, s.settings.voxel_dims).unwrap();
+    let light = Vec3::new(0.5, 1.99, -0.3);
+    let st = settings(32, 32, 16);
+    let unguided = render(&s, st, 256);
+    for (name, recs, alpha) in [
+        ("towards the light", records_towards(&grid, light, 0.01, 1), 0.5),
+        ("towards a wrong light", records_towards(&grid, Vec3::new(-0.9, 0.1, 0.9), 0.0, 2), 0.5),
+        ("noise", records_towards(&grid, light, 100.0, 3), 0.9),
+    ] {
+        let mut sg = st;
+        sg.seed = 99;
+        let guided = render_guided(&s, sg, 256, &grid, &recs, alpha);
+        assert_same_mean(&unguided, &guided, 8, &format!("cornell-wall, guide {name}"));
+    }
+}
+
+#[test]
+fn guided_equals_unguided_on_the_underwater_scene() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/underwater.glb");
+    let s = scene::load(std::path::Path::new(path), &Default::default()).unwrap();
+    let grid = voxel::VoxelGrid::padded(s.bounds, s.settings.voxel_dims).unwrap();
+    let st = settings(24, 24, 16);
+    let unguided = render(&s, st, 256);
+    let mut sg = st;
+    sg.seed = 5;
+    let recs = records_towards(&grid, Vec3::new(0.0, 10.0, 0.0), 0.05, 4);
+    let guided = render_guided(&s, sg, 256, &grid, &recs, 0.5);
+    // Caustic fireflies make small tiles' variance estimates unreliable: whole-image halves.
+    assert_same_mean(&unguided, &guided, 12, "underwater");
+}
+
+#[test]
+fn guided_hard_cases_give_no_nan() {
+    let s = cornell();
+    // A grid covering only part of the scene: vertices outside it see an empty record.
+    let mut b = s.bounds;
+    b.max.x = 0.0;
+    b.max.y = 1.0;
+    let grid = voxel::VoxelGrid::new(b, [4, 4, 4]).unwrap();
+    let mut one = IrradianceRecord::EMPTY;
+    one.set(0, 15);
+    one.set(127, 15);
+    for recs in [vec![one; grid.count()], vec![IrradianceRecord::EMPTY; grid.count()]] {
+        for alpha in [0.0, 0.5, 1.0] {
+            render_guided(&s, settings(16, 16, 16), 4, &grid, &recs, alpha);
+        }
+    }
+}

@@ -1,0 +1,141 @@
+//! Shared helpers of the tracer's GPU tests: one GPU context per test binary, the shipped
+//! scenes, and running an entry point of `shaders/test_tracer.wgsl`.
+
+#![allow(dead_code)]
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Mutex, OnceLock};
+
+use gpu::{GpuContext, wgpu};
+use tracer::gpu_scene::GpuScene;
+
+pub use gpu::stats::{ChiSquare, bin_triangle, chi_square, chi_square_sf, sidak};
+
+/// The GPU context of this test binary. lavapipe is required in CI, so a missing adapter
+/// fails the test instead of skipping it.
+pub fn ctx() -> &'static GpuContext {
+    static CTX: OnceLock<GpuContext> = OnceLock::new();
+    CTX.get_or_init(|| match GpuContext::new() {
+        Ok(c) => c,
+        Err(e) => panic!(
+            "GPU tests need an adapter (lavapipe is required in CI; they do not skip): {e}"
+        ),
+    })
+}
+
+pub fn scenes_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
+}
+
+/// `scenes/{name}.glb`.
+pub fn shipped(name: &str) -> scene::Scene {
+    let path = scenes_dir().join(format!("{name}.glb"));
+    scene::load(&path, &scene::LoadOptions::default())
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+pub const SHADER: &str = "test_tracer";
+
+/// The compute pipeline of `entry` in `shaders/test_tracer.wgsl`, compiled once per binary.
+pub fn pipeline(entry: &str) -> wgpu::ComputePipeline {
+    static CACHE: OnceLock<Mutex<HashMap<String, wgpu::ComputePipeline>>> = OnceLock::new();
+    let cache = CACHE.get_or_init(Default::default);
+    if let Some(p) = cache.lock().unwrap().get(entry) {
+        return p.clone();
+    }
+    let p = gpu::shader::compute_pipeline(ctx(), SHADER, entry)
+        .unwrap_or_else(|e| panic!("{SHADER}::{entry}: {e}"));
+    cache.lock().unwrap().insert(entry.to_owned(), p.clone());
+    p
+}
+
+/// Runs `entry` with `invocations` invocations (workgroups of 64): group 0 is the scene
+/// (`scene_bindings` of it; an empty group when `scene` is `None`), group 1 the given
+/// `(binding, buffer)` pairs. Blocks until done.
+pub fn dispatch(
+    entry: &str,
+    scene: Option<(&GpuScene, &[u32])>,
+    group1: &[(u32, &wgpu::Buffer)],
+    invocations: u32,
+) {
+    let c = ctx();
+    let pipeline = pipeline(entry);
+    let g0 = match scene {
+        Some((s, used)) => s.bind_group(c, &pipeline, used),
+        None => c.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("empty scene group"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[],
+        }),
+    };
+    let entries: Vec<wgpu::BindGroupEntry> = group1
+        .iter()
+        .map(|&(binding, buf)| wgpu::BindGroupEntry {
+            binding,
+            resource: buf.as_entire_binding(),
+        })
+        .collect();
+    let g1 = c
+        .with_validation(|| {
+            c.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(entry),
+                layout: &pipeline.get_bind_group_layout(1),
+                entries: &entries,
+            })
+        })
+        .unwrap_or_else(|e| panic!("{entry}: bind group: {e}"));
+    let groups = invocations.div_ceil(64);
+    let mut enc = c.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(entry),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &g0, &[]);
+        pass.set_bind_group(1, &g1, &[]);
+        // The kernels index by gid.x only: one row of at most 65535 workgroups.
+        assert!(groups <= 65535, "{entry}: {invocations} invocations is too many");
+        pass.dispatch_workgroups(groups, 1, 1);
+    }
+    c.submit_and_wait(enc)
+        .unwrap_or_else(|e| panic!("{entry}: {e}"));
+}
+
+/// Difference of two f32 in units in the last place (0 for equal bits, also for +0 / -0;
+/// `u32::MAX` when either is NaN or their signs differ away from zero).
+pub fn ulps(a: f32, b: f32) -> u32 {
+    if a == b {
+        return 0;
+    }
+    if a.is_nan() || b.is_nan() {
+        return u32::MAX;
+    }
+    let key = |x: f32| {
+        let b = x.to_bits() as i64;
+        if b >> 31 == 1 { -(b & 0x7fff_ffff) } else { b }
+    };
+    (key(a) - key(b)).unsigned_abs().min(u32::MAX as u64) as u32
+}
+
+/// Pearson's statistic for independent binomial cells, each `(successes, trials, p)`:
+/// `sum (x - n p)^2 / (n p (1 - p))`, chi-square with one degree of freedom per cell.
+/// Every cell must expect at least 5 of each outcome.
+pub fn binomial_chi_square(cells: &[(u64, u64, f64)]) -> ChiSquare {
+    let mut statistic = 0.0;
+    for &(x, n, p) in cells {
+        let (n, x) = (n as f64, x as f64);
+        assert!(
+            n * p >= 5.0 && n * (1.0 - p) >= 5.0,
+            "cell with {n} trials and p = {p} expects fewer than 5 of an outcome"
+        );
+        statistic += (x - n * p).powi(2) / (n * p * (1.0 - p));
+    }
+    ChiSquare {
+        statistic,
+        dof: cells.len(),
+        p_value: chi_square_sf(cells.len(), statistic),
+        cells: cells.len(),
+    }
+}

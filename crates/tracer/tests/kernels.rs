@@ -1,0 +1,1494 @@
+//! The tracer's WGSL building blocks run through the test kernels of
+//! `shaders/test_tracer.wgsl` and compared with their Rust twins: BVH traversal
+//! (`intersect_scene` / `occluded` vs `Bvh::intersect` / `Bvh::occluded`), emitter sampling
+//! (`pick_emitter` / `sample_emitter` vs `tracer::emitters`), the smooth dielectric
+//! (`fresnel_dielectric` / `sample_dielectric` vs `tracer::materials`) and `offset_ray`.
+//! Samplers also get chi-square tests (Pearson, low-count cells pooled, overall p >= 0.01
+//! with the Šidák correction over [`CHI_TESTS`] tests).
+
+mod common;
+
+use bytemuck::{Pod, Zeroable};
+use common::*;
+use glam::{DVec3, Vec2, Vec3};
+use gpu::sampling::Rng;
+use rand::{Rng as _, SeedableRng};
+use rand_pcg::Pcg64;
+use scene::{Aabb, Camera, Emitter, Material, MaterialKind, Scene, Settings, Triangle};
+use tracer::bvh::Bvh;
+use tracer::gpu_scene::{GpuScene, SceneData};
+
+/// Chi-square tests in this file (the Šidák family): emitter pick x 2 seeds, emitter point
+/// x 2 seeds, dielectric reflect / refract frequencies x 2 seeds.
+const CHI_TESTS: usize = 6;
+
+fn alpha() -> f64 {
+    sidak(0.01, CHI_TESTS)
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+struct TestParams {
+    count: u32,
+    emitter_count: u32,
+    mode: u32,
+    per_config: u32,
+    frame: u32,
+    seed: u32,
+    pad0: u32,
+    pad1: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+struct RayIn {
+    o: [f32; 3],
+    t_max: f32,
+    d: [f32; 3],
+    pad: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+struct HitOut {
+    t: f32,
+    prim: u32,
+    u: f32,
+    v: f32,
+    occluded: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+struct EmitterOut {
+    p: [f32; 3],
+    pdf_area: f32,
+    n: [f32; 3],
+    tri: u32,
+    pick: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+struct DielIn {
+    wi: [f32; 3],
+    eta: f32,
+    n: [f32; 3],
+    u: f32,
+    cos_i: f32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+struct DielOut {
+    wo: [f32; 3],
+    weight: f32,
+    refracted: u32,
+    f_wi: f32,
+    f_cos: f32,
+    pad: u32,
+}
+
+#[test]
+fn test_structs_match_wgsl() {
+    use gpu::layout::shader_struct_layout as l;
+    gpu::assert_wgsl_layout!(
+        l(SHADER, "TestParams"),
+        TestParams {
+            count,
+            emitter_count,
+            mode,
+            per_config,
+            frame,
+            seed,
+            pad0,
+            pad1
+        }
+    );
+    gpu::assert_wgsl_layout!(l(SHADER, "RayIn"), RayIn { o, t_max, d, pad });
+    gpu::assert_wgsl_layout!(
+        l(SHADER, "HitOut"),
+        HitOut {
+            t,
+            prim,
+            u,
+            v,
+            occluded,
+            pad0,
+            pad1,
+            pad2
+        }
+    );
+    gpu::assert_wgsl_layout!(
+        l(SHADER, "EmitterOut"),
+        EmitterOut {
+            p,
+            pdf_area,
+            n,
+            tri,
+            pick,
+            pad0,
+            pad1,
+            pad2
+        }
+    );
+    gpu::assert_wgsl_layout!(
+        l(SHADER, "DielIn"),
+        DielIn {
+            wi,
+            eta,
+            n,
+            u,
+            cos_i,
+            pad0,
+            pad1,
+            pad2
+        }
+    );
+    gpu::assert_wgsl_layout!(
+        l(SHADER, "DielOut"),
+        DielOut {
+            wo,
+            weight,
+            refracted,
+            f_wi,
+            f_cos,
+            pad
+        }
+    );
+}
+
+fn params(count: u32) -> TestParams {
+    TestParams {
+        count,
+        ..Default::default()
+    }
+}
+
+fn uniform(p: &TestParams) -> gpu::wgpu::Buffer {
+    gpu::uniform_buffer(ctx(), "test params", p)
+}
+
+fn storage<T: Pod>(label: &str, data: &[T]) -> gpu::wgpu::Buffer {
+    gpu::storage_buffer(ctx(), label, data).unwrap()
+}
+
+fn output<T: Pod>(label: &str, count: usize) -> gpu::wgpu::Buffer {
+    gpu::storage_buffer_zeroed(ctx(), label, (count * size_of::<T>()) as u64).unwrap()
+}
+
+fn read<T: Pod>(buf: &gpu::wgpu::Buffer, count: usize) -> Vec<T> {
+    gpu::read_buffer(ctx(), buf, 0..(count * size_of::<T>()) as u64).unwrap()
+}
+
+fn upload(scene: &Scene) -> (Bvh, SceneData, GpuScene) {
+    let bvh = Bvh::build(&scene.triangles);
+    let data = SceneData::new(scene, &bvh);
+    let gs = GpuScene::upload(ctx(), &data).unwrap();
+    (bvh, data, gs)
+}
+
+/// A scene of bare triangles: one diffuse material, no emitters (enough for traversal).
+fn scene_of(triangles: Vec<Triangle>) -> Scene {
+    let mut bounds = Aabb::EMPTY;
+    for t in &triangles {
+        for p in t.p {
+            bounds.grow(p);
+        }
+    }
+    Scene {
+        triangles,
+        materials: vec![Material {
+            name: "grey".into(),
+            kind: MaterialKind::Diffuse,
+            albedo: Vec3::splat(0.5),
+            emission: Vec3::ZERO,
+            two_sided_emission: false,
+            ior: 1.5,
+        }],
+        emitters: Vec::new(),
+        camera: Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 0.8),
+        bounds,
+        settings: Settings::default(),
+        warnings: Vec::new(),
+    }
+}
+
+fn tri(a: Vec3, b: Vec3, c: Vec3, material: u32) -> Triangle {
+    let n = (b - a).cross(c - a).normalize_or_zero();
+    Triangle {
+        p: [a, b, c],
+        n: [n; 3],
+        material,
+    }
+}
+
+fn rand_vec(rng: &mut Pcg64, lo: Vec3, hi: Vec3) -> Vec3 {
+    Vec3::new(
+        rng.random_range(lo.x..=hi.x),
+        rng.random_range(lo.y..=hi.y),
+        rng.random_range(lo.z..=hi.z),
+    )
+}
+
+fn rand_dir(rng: &mut Pcg64) -> Vec3 {
+    loop {
+        let v = rand_vec(rng, Vec3::splat(-1.0), Vec3::splat(1.0));
+        let l = v.length_squared();
+        if l > 1e-4 && l <= 1.0 {
+            return v / l.sqrt();
+        }
+    }
+}
+
+// ---- BVH traversal -----------------------------------------------------------------------
+
+/// Triangles of log-uniform size (0.005 .. 0.5) around uniform centres in [-1, 1]^3, plus a
+/// 12 x 12 grid of quads (shared vertices and edges) in the plane z = 0.25.
+fn soup(seed: u64, n: usize) -> Vec<Triangle> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut tris: Vec<Triangle> = (0..n)
+        .map(|i| {
+            let c = rand_vec(&mut rng, Vec3::splat(-1.0), Vec3::splat(1.0));
+            let s = 0.005 * 100f32.powf(rng.random::<f32>());
+            tri(
+                c + s * rand_dir(&mut rng),
+                c + s * rand_dir(&mut rng),
+                c + s * rand_dir(&mut rng),
+                0,
+            )
+        })
+        .collect();
+    let k = 12;
+    let at = |i: u32, j: u32| {
+        Vec3::new(
+            -0.9 + 1.8 * i as f32 / k as f32,
+            -0.9 + 1.8 * j as f32 / k as f32,
+            0.25,
+        )
+    };
+    for i in 0..k {
+        for j in 0..k {
+            tris.push(tri(at(i, j), at(i + 1, j), at(i + 1, j + 1), 0));
+            tris.push(tri(at(i, j), at(i + 1, j + 1), at(i, j + 1), 0));
+        }
+    }
+    tris
+}
+
+/// Rays for `tris`: random origins in the (padded) bounds with random and axis-aligned
+/// directions, random finite `t_max`, and rays aimed exactly at vertices and at points on
+/// edges (`t = 1` there, from unnormalised directions, and normalised copies). Every
+/// direction is non-zero.
+fn rays_for(tris: &[Triangle], seed: u64, count: usize) -> Vec<RayIn> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut b = Aabb::EMPTY;
+    for t in tris {
+        for p in t.p {
+            b.grow(p);
+        }
+    }
+    let pad = 0.1 * b.extent().max_element();
+    let (lo, hi) = (b.min - Vec3::splat(pad), b.max + Vec3::splat(pad));
+    let mut out = Vec::with_capacity(count);
+    while out.len() < count {
+        let o = rand_vec(&mut rng, lo, hi);
+        let kind = rng.random_range(0..10);
+        let (d, t_max) = match kind {
+            0..=2 => (rand_dir(&mut rng), f32::MAX),
+            3 => {
+                let mut d = Vec3::ZERO;
+                d[rng.random_range(0..3)] = if rng.random::<bool>() { 1.0 } else { -1.0 };
+                (d, f32::MAX)
+            }
+            4 => (
+                rand_dir(&mut rng),
+                rng.random_range(0.0..2.0) * b.extent().max_element(),
+            ),
+            _ => {
+                let t = &tris[rng.random_range(0..tris.len())];
+                let a = rng.random_range(0..3);
+                let target = if kind <= 6 {
+                    t.p[a]
+                } else {
+                    let s: f32 = if kind == 7 {
+                        0.5
+                    } else {
+                        rng.random_range(0.0..1.0)
+                    };
+                    t.p[a] + s * (t.p[(a + 1) % 3] - t.p[a])
+                };
+                let d = target - o;
+                if d.length_squared() < 1e-12 {
+                    continue;
+                }
+                if kind % 2 == 0 {
+                    (d.normalize(), f32::MAX)
+                } else {
+                    (d, f32::MAX)
+                }
+            }
+        };
+        out.push(RayIn {
+            o: o.to_array(),
+            t_max,
+            d: d.to_array(),
+            pad: 0,
+        });
+    }
+    out
+}
+
+fn trace_gpu(gs: &GpuScene, rays: &[RayIn]) -> Vec<HitOut> {
+    let p = params(rays.len() as u32);
+    let (pb, rb, hb) = (
+        uniform(&p),
+        storage("rays", rays),
+        output::<HitOut>("hits", rays.len()),
+    );
+    dispatch(
+        "trace",
+        Some((gs, &[0, 1])),
+        &[(0, &pb), (1, &rb), (2, &hb)],
+        rays.len() as u32,
+    );
+    read(&hb, rays.len())
+}
+
+// The device's floating-point behaviour, read once with the `fma_probe` kernel.
+
+/// How the device evaluates WGSL's `fma` and a plain `a * b + c`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct DeviceArith {
+    /// `fma(a, b, c)` is rounded once (fused). Vulkan also allows a multiply followed by an
+    /// add (precision "inherited from OpFMul followed by OpFAdd"), which lavapipe does.
+    fma_fused: bool,
+    /// `a * b + c` as written comes out fused (contracted) for some inputs.
+    contracts: bool,
+}
+
+fn probe_inputs() -> Vec<[f32; 4]> {
+    // (1 + 2^-12)^2 - 1 = 2^-11 + 2^-24 exactly; rounding the product first gives 2^-11.
+    let e = 1.0 + 1.0 / 4096.0;
+    let mut v = vec![[e, e, -1.0, 1.0], [e, -e, 1.0, 1.0], [3.0, 1.0 / 3.0, -1.0, 0.0]];
+    let mut rng = Pcg64::seed_from_u64(5);
+    while v.len() < 4096 {
+        let a: f32 = rng.random_range(-2.0..2.0);
+        let b: f32 = rng.random_range(-2.0..2.0);
+        // c near -a * b and d near a * b / c so both the fma and the difference of products
+        // are dominated by rounding.
+        let c = -(a * b) * (1.0 + rng.random_range(-1e-6..1e-6));
+        let d = if c != 0.0 { a * b / c } else { 1.0 };
+        v.push([a, b, c, -d]);
+    }
+    v
+}
+
+fn device_arith() -> DeviceArith {
+    static ARITH: std::sync::OnceLock<DeviceArith> = std::sync::OnceLock::new();
+    *ARITH.get_or_init(|| {
+        let inputs = probe_inputs();
+        let p = params(inputs.len() as u32);
+        let (pb, ib, ob) = (
+            uniform(&p),
+            storage("probe in", &inputs),
+            output::<[f32; 4]>("probe out", inputs.len()),
+        );
+        dispatch(
+            "fma_probe",
+            None,
+            &[(0, &pb), (11, &ib), (12, &ob)],
+            inputs.len() as u32,
+        );
+        let out: Vec<[f32; 4]> = read(&ob, inputs.len());
+        let (mut fused, mut unfused, mut contracted, mut plain) = (0, 0, 0, 0);
+        for (x, o) in inputs.iter().zip(&out) {
+            let f = x[0].mul_add(x[1], x[2]);
+            let u = x[0] * x[1] + x[2];
+            if f.to_bits() == u.to_bits() {
+                continue;
+            }
+            match o[0].to_bits() {
+                b if b == f.to_bits() => fused += 1,
+                b if b == u.to_bits() => unfused += 1,
+                _ => panic!("fma{x:?} = {} is neither fused ({f}) nor unfused ({u})", o[0]),
+            }
+            match o[1].to_bits() {
+                b if b == f.to_bits() => contracted += 1,
+                b if b == u.to_bits() => plain += 1,
+                _ => panic!("{x:?}: a * b + c = {} is neither {f} nor {u}", o[1]),
+            }
+        }
+        assert!(
+            fused == 0 || unfused == 0,
+            "fma is fused for {fused} inputs and unfused for {unfused}"
+        );
+        assert!(fused + unfused > 0, "no probe input tells fused from unfused");
+        let arith = DeviceArith {
+            fma_fused: fused > 0,
+            contracts: contracted > 0,
+        };
+        eprintln!(
+            "{}: {arith:?} ({fused} fused / {unfused} unfused fma, {contracted} contracted / \
+             {plain} plain a * b + c)",
+            ctx().info
+        );
+        arith
+    })
+}
+
+/// Reports the device's fma semantics and checks the claim of `diff_of_products` that its sign
+/// is exact, which holds where `fma` is fused.
+#[test]
+fn device_fma_semantics_and_diff_of_products() {
+    let arith = device_arith();
+    let inputs = probe_inputs();
+    let p = params(inputs.len() as u32);
+    let (pb, ib, ob) = (
+        uniform(&p),
+        storage("probe in", &inputs),
+        output::<[f32; 4]>("probe out", inputs.len()),
+    );
+    dispatch(
+        "fma_probe",
+        None,
+        &[(0, &pb), (11, &ib), (12, &ob)],
+        inputs.len() as u32,
+    );
+    let out: Vec<[f32; 4]> = read(&ob, inputs.len());
+    let mut wrong_sign = 0;
+    for (x, o) in inputs.iter().zip(&out) {
+        let exact = x[0] as f64 * x[1] as f64 - x[2] as f64 * x[3] as f64;
+        let cpu = tracer::bvh::diff_of_products(x[0], x[1], x[2], x[3]);
+        assert_eq!(
+            (cpu as f64).signum() * (cpu != 0.0) as i32 as f64,
+            exact.signum() * (exact != 0.0) as i32 as f64,
+            "the Rust twin's sign is wrong for {x:?}"
+        );
+        let g = o[2] as f64;
+        if g.signum() * (g != 0.0) as i32 as f64 != exact.signum() * (exact != 0.0) as i32 as f64 {
+            wrong_sign += 1;
+        }
+        if arith.fma_fused && !arith.contracts {
+            assert_eq!(o[2].to_bits(), cpu.to_bits(), "diff_of_products{x:?}");
+        }
+    }
+    eprintln!(
+        "diff_of_products: GPU sign wrong for {wrong_sign} of {} near-cancelling inputs",
+        inputs.len()
+    );
+    if arith.fma_fused {
+        assert_eq!(wrong_sign, 0, "fused fma, yet diff_of_products has wrong signs");
+    }
+}
+
+// ---- A model of the WGSL traversal for the device's arithmetic ---------------------------
+
+fn gamma(n: u32) -> f32 {
+    let nu = n as f32 * (f32::EPSILON * 0.5);
+    nu / (1.0 - nu)
+}
+
+/// `diff_of_products` with the device's `fma`: fused, as the Rust twin, or multiply-then-add.
+fn model_dop(a: f32, b: f32, c: f32, d: f32, fused: bool) -> f32 {
+    let cd = c * d;
+    if fused {
+        a.mul_add(b, -cd) + (-c).mul_add(d, cd)
+    } else {
+        (a * b + -cd) + ((-c) * d + cd)
+    }
+}
+
+/// `tracer::bvh::intersect_triangle` step for step, with [`model_dop`].
+fn model_triangle(
+    ray: &tracer::bvh::Ray,
+    [v0, v1, v2]: [Vec3; 3],
+    t_max: f32,
+    fused: bool,
+) -> Option<(f32, f32, f32)> {
+    let [kx, ky, kz] = ray.k;
+    let (a, b, c) = (v0 - ray.o, v1 - ray.o, v2 - ray.o);
+    let ax = a[kx] - ray.s.x * a[kz];
+    let ay = a[ky] - ray.s.y * a[kz];
+    let bx = b[kx] - ray.s.x * b[kz];
+    let by = b[ky] - ray.s.y * b[kz];
+    let cx = c[kx] - ray.s.x * c[kz];
+    let cy = c[ky] - ray.s.y * c[kz];
+    let u = model_dop(cx, by, cy, bx, fused);
+    let v = model_dop(ax, cy, ay, cx, fused);
+    let w = model_dop(bx, ay, by, ax, fused);
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return None;
+    }
+    let (az, bz, cz) = (ray.s.z * a[kz], ray.s.z * b[kz], ray.s.z * c[kz]);
+    let t = (u * az + v * bz + w * cz) / det;
+    if !(t > 0.0 && t < t_max) {
+        return None;
+    }
+    let max_x = ax.abs().max(bx.abs()).max(cx.abs());
+    let max_y = ay.abs().max(by.abs()).max(cy.abs());
+    let max_z = az.abs().max(bz.abs()).max(cz.abs());
+    let delta_x = gamma(5) * (max_x + max_z);
+    let delta_y = gamma(5) * (max_y + max_z);
+    let delta_z = gamma(3) * max_z;
+    let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+    let max_e = u.abs().max(v.abs()).max(w.abs());
+    let delta_t = 3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) / det.abs();
+    if t <= delta_t {
+        return None;
+    }
+    let rcp = 1.0 / det;
+    Some((t, v * rcp, w * rcp))
+}
+
+/// The WGSL `traverse` with [`model_triangle`]: `HitOut` as the kernel writes it (reordered
+/// prim, `t = t_max` on a miss).
+fn model_trace(bvh: &Bvh, r: &RayIn, fused: bool) -> HitOut {
+    use tracer::bvh::{NO_HIT, Ray, STACK_SIZE, slab};
+    let ray = Ray::new(Vec3::from(r.o), Vec3::from(r.d)).expect("test rays are finite");
+    let run = |any_hit: bool| {
+        let mut best = (r.t_max, u32::MAX, 0.0f32, 0.0f32);
+        let nodes = bvh.nodes();
+        let root = &nodes[0];
+        if (root.count == 0 && root.left_or_first == 0) || slab(&ray, root, best.0) == NO_HIT {
+            return best;
+        }
+        let mut stack = [0u32; STACK_SIZE];
+        let (mut sp, mut node) = (0usize, 0u32);
+        loop {
+            let n = &nodes[node as usize];
+            if n.count > 0 {
+                for i in n.left_or_first..n.left_or_first + n.count {
+                    let tri = bvh.triangles()[i as usize].vertices();
+                    if let Some((t, u, v)) = model_triangle(&ray, tri, best.0, fused) {
+                        best = (t, i, u, v);
+                        if any_hit {
+                            return best;
+                        }
+                    }
+                }
+                if sp == 0 {
+                    break;
+                }
+                sp -= 1;
+                node = stack[sp];
+                continue;
+            }
+            let (mut near, mut far) = (n.left_or_first, n.left_or_first + 1);
+            let mut dn = slab(&ray, &nodes[near as usize], best.0);
+            let mut df = slab(&ray, &nodes[far as usize], best.0);
+            if df < dn {
+                std::mem::swap(&mut near, &mut far);
+                std::mem::swap(&mut dn, &mut df);
+            }
+            if dn == NO_HIT {
+                if sp == 0 {
+                    break;
+                }
+                sp -= 1;
+                node = stack[sp];
+                continue;
+            }
+            node = near;
+            if df != NO_HIT {
+                stack[sp] = far;
+                sp += 1;
+            }
+        }
+        best
+    };
+    let (t, prim, u, v) = run(false);
+    let occluded = run(true).1 != u32::MAX;
+    HitOut {
+        t,
+        prim,
+        u,
+        v,
+        occluded: occluded as u32,
+        ..Default::default()
+    }
+}
+
+fn same_bits(a: &HitOut, b: &HitOut) -> bool {
+    a.t.to_bits() == b.t.to_bits()
+        && a.prim == b.prim
+        && a.u.to_bits() == b.u.to_bits()
+        && a.v.to_bits() == b.v.to_bits()
+        && a.occluded == b.occluded
+}
+
+// ---- Comparison with the Rust twin -------------------------------------------------------
+
+/// Where the ray meets the plane of `tri`, in f64: (t, barycentrics); `None` when parallel.
+fn plane_hit(o: Vec3, d: Vec3, tri: [Vec3; 3]) -> Option<(f64, [f64; 3])> {
+    let (o, d) = (o.as_dvec3(), d.as_dvec3());
+    let [p0, p1, p2] = tri.map(|p| p.as_dvec3());
+    let (e1, e2) = (p1 - p0, p2 - p0);
+    let n = e1.cross(e2);
+    let nn = n.length_squared();
+    let denom = d.dot(n);
+    if denom == 0.0 || nn == 0.0 {
+        return None;
+    }
+    let t = (p0 - o).dot(n) / denom;
+    let q = o + t * d - p0;
+    let b1 = q.cross(e2).dot(n) / nn;
+    let b2 = e1.cross(q).dot(n) / nn;
+    Some((t, [1.0 - b1 - b2, b1, b2]))
+}
+
+/// A ray whose answer rounding may decide: it meets the triangle's plane within `tol` (in
+/// barycentric units) of the triangle's boundary, or nearly parallel to it.
+fn marginal(o: Vec3, d: Vec3, tri: [Vec3; 3], tol: f64) -> bool {
+    match plane_hit(o, d, tri) {
+        None => true,
+        Some((_, b)) => {
+            let m = b[0].min(b[1]).min(b[2]);
+            let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).as_dvec3().normalize_or_zero();
+            m.abs() <= tol || n.dot(d.as_dvec3().normalize()).abs() < 1e-3
+        }
+    }
+}
+
+/// How the GPU's answers compare with `Bvh::intersect` / `Bvh::occluded`.
+#[derive(Debug, Default)]
+struct TraceStats {
+    rays: usize,
+    hits: usize,
+    /// Prim, t, u, v and occluded all equal, bit for bit.
+    exact: usize,
+    /// Bit-exact against the model of the WGSL traversal in the device's arithmetic.
+    model_exact: usize,
+    /// Among hits on the same prim: largest t difference (ulps), u / v difference (absolute).
+    max_ulps_t: u32,
+    max_duv: f32,
+    /// Different prims at t within `TIE_ULPS` (shared edges or vertices).
+    ties: usize,
+    /// Hit / miss, prim (not a tie) or occluded differ, on marginal rays.
+    marginal: usize,
+}
+
+/// A tie: two triangles hit at the same point; t within this many ulps.
+const TIE_ULPS: u32 = 8;
+/// Barycentric distance from the boundary under which rounding may decide a hit.
+const MARGIN: f64 = 1e-4;
+
+fn compare_traversal(name: &str, bvh: &Bvh, rays: &[RayIn], gpu: &[HitOut]) -> TraceStats {
+    let arith = device_arith();
+    let perm = bvh.perm();
+    let tris = bvh.triangles();
+    let verts = |reordered: u32| tris[reordered as usize].vertices();
+    let inverse = {
+        let mut inv = vec![0u32; perm.len()];
+        for (new, &old) in perm.iter().enumerate() {
+            inv[old as usize] = new as u32;
+        }
+        inv
+    };
+    let mut s = TraceStats {
+        rays: rays.len(),
+        ..Default::default()
+    };
+    let mut failures = Vec::new();
+    let mut model_failures = Vec::new();
+    for (i, (r, g)) in rays.iter().zip(gpu).enumerate() {
+        let (o, d) = (Vec3::from(r.o), Vec3::from(r.d));
+        // The model in the twin's own arithmetic is the twin: keeps the model honest.
+        let model_twin = model_trace(bvh, r, true);
+        let cpu = bvh.intersect(o, d, r.t_max);
+        let cpu_occ = bvh.occluded(o, d, r.t_max);
+        let twin_as_out = HitOut {
+            t: cpu.map_or(r.t_max, |h| h.t),
+            prim: cpu.map_or(u32::MAX, |h| inverse[h.prim as usize]),
+            u: cpu.map_or(0.0, |h| h.u),
+            v: cpu.map_or(0.0, |h| h.v),
+            occluded: cpu_occ as u32,
+            ..Default::default()
+        };
+        assert!(
+            same_bits(&model_twin, &twin_as_out),
+            "{name} ray {i}: the test's model {model_twin:?} differs from the Rust twin \
+             {twin_as_out:?}: update model_trace"
+        );
+        // Bit-exact against the model in the device's arithmetic.
+        if !arith.contracts {
+            let m = model_trace(bvh, r, arith.fma_fused);
+            if same_bits(&m, g) {
+                s.model_exact += 1;
+            } else {
+                model_failures.push(format!("ray {i} {r:?}: model {m:?}, gpu {g:?}"));
+            }
+        }
+        if same_bits(&twin_as_out, g) {
+            s.exact += 1;
+        }
+        if g.prim != u32::MAX {
+            s.hits += 1;
+        }
+        // Against the twin: equal up to rounding, and any other difference on a marginal ray.
+        let c = &twin_as_out;
+        let is_marginal = |prim: u32| prim != u32::MAX && marginal(o, d, verts(prim), MARGIN);
+        if c.prim == g.prim && c.prim != u32::MAX {
+            let dt = ulps(c.t, g.t);
+            let duv = (c.u - g.u).abs().max((c.v - g.v).abs());
+            s.max_ulps_t = s.max_ulps_t.max(dt);
+            s.max_duv = s.max_duv.max(duv);
+            let grazing = marginal(o, d, verts(c.prim), 0.0);
+            if !grazing && (dt > 64 || duv > 1e-4) {
+                failures.push(format!(
+                    "ray {i} {r:?}: prim {}: twin (t {}, u {}, v {}), gpu (t {}, u {}, v {}): \
+                     {dt} ulps in t",
+                    perm[c.prim as usize], c.t, c.u, c.v, g.t, g.u, g.v
+                ));
+            }
+        } else if c.prim != u32::MAX && g.prim != u32::MAX && ulps(c.t, g.t) <= TIE_ULPS {
+            s.ties += 1;
+        } else if c.prim != g.prim {
+            // The nearer of the two answers was missed by the other side: it must be marginal.
+            let nearer = if g.t < c.t { g.prim } else { c.prim };
+            let farther = if g.t < c.t { c.prim } else { g.prim };
+            if is_marginal(nearer) || (farther != u32::MAX && is_marginal(farther)) {
+                s.marginal += 1;
+            } else {
+                failures.push(format!(
+                    "ray {i} {r:?}: twin prim {:?} t {}, gpu prim {:?} t {}",
+                    (c.prim != u32::MAX).then(|| perm[c.prim as usize]),
+                    c.t,
+                    (g.prim != u32::MAX).then(|| perm[g.prim as usize]),
+                    g.t
+                ));
+            }
+        }
+        if c.occluded != g.occluded && c.prim == g.prim {
+            // Same nearest answer but a different any-hit answer: only on marginal rays.
+            s.marginal += 1;
+        }
+        if g.prim == u32::MAX && g.t.to_bits() != r.t_max.to_bits() {
+            failures.push(format!("ray {i}: a miss reports t {} != t_max", g.t));
+        }
+        if (g.prim == u32::MAX) == (g.occluded != 0) && g.prim == u32::MAX {
+            failures.push(format!("ray {i}: no nearest hit, yet occluded"));
+        }
+    }
+    eprintln!("{name}: {s:?}");
+    assert!(
+        model_failures.is_empty(),
+        "{name}: {} of {} rays differ from the model of the WGSL traversal in the device's \
+         arithmetic ({arith:?}); first:\n{}",
+        model_failures.len(),
+        rays.len(),
+        model_failures[..model_failures.len().min(10)].join("\n")
+    );
+    assert!(
+        failures.is_empty(),
+        "{name}: {} of {} rays disagree with the Rust twin beyond rounding; first:\n{}",
+        failures.len(),
+        rays.len(),
+        failures[..failures.len().min(10)].join("\n")
+    );
+    s
+}
+
+#[test]
+fn traversal_matches_cpu_on_random_soups() {
+    for (seed, n) in [(1u64, 1usize), (2, 7), (3, 200), (4, 3000)] {
+        let tris = soup(seed, n);
+        let (bvh, _, gs) = upload(&scene_of(tris.clone()));
+        let rays = rays_for(&tris, seed + 100, 8192);
+        let gpu = trace_gpu(&gs, &rays);
+        let s = compare_traversal(&format!("soup {n}"), &bvh, &rays, &gpu);
+        assert!(s.hits > rays.len() / 10, "too few hits to test anything: {s:?}");
+    }
+}
+
+#[test]
+fn traversal_matches_cpu_on_shipped_scenes() {
+    for name in ["cornell-wall", "underwater"] {
+        let scene = shipped(name);
+        let (bvh, _, gs) = upload(&scene);
+        let mut rays = rays_for(&scene.triangles, 7, 16384);
+        // Camera rays too: what the path tracer traces first.
+        let mut rng = Pcg64::seed_from_u64(8);
+        let cam = scene.camera;
+        let right = cam.forward.cross(cam.up).normalize();
+        let th = (cam.yfov * 0.5).tan();
+        for _ in 0..4096 {
+            let (x, y) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let d = (cam.forward + th * (x * right + y * cam.up)).normalize();
+            rays.push(RayIn {
+                o: cam.position.to_array(),
+                t_max: f32::MAX,
+                d: d.to_array(),
+                pad: 0,
+            });
+        }
+        let gpu = trace_gpu(&gs, &rays);
+        let s = compare_traversal(name, &bvh, &rays, &gpu);
+        assert!(s.hits > rays.len() / 2, "{name}: too few hits: {s:?}");
+    }
+}
+
+/// Empty scene: the GPU's early-out for the empty BVH (a single node with count 0 and
+/// left_or_first 0) misses everything, as the CPU does.
+#[test]
+fn traversal_of_an_empty_scene_misses() {
+    let (bvh, _, gs) = upload(&scene_of(Vec::new()));
+    let rays: Vec<RayIn> = (0..64)
+        .map(|i| RayIn {
+            o: [0.0, 0.0, i as f32],
+            t_max: f32::MAX,
+            d: [0.0, 0.0, -1.0],
+            pad: 0,
+        })
+        .collect();
+    let gpu = trace_gpu(&gs, &rays);
+    for g in &gpu {
+        assert_eq!(g.prim, u32::MAX);
+        assert_eq!(g.occluded, 0);
+    }
+    compare_traversal("empty", &bvh, &rays, &gpu);
+}
+
+
+// ---- Emitter sampling --------------------------------------------------------------------
+
+/// Powers of the emitters of [`emitter_scene`]: six orders of magnitude, so the alias table
+/// has columns of every kind (kept whole, split, aliased to a split column).
+const POWERS: [f32; 9] = [1000.0, 1.0, 0.001, 250.0, 3.0, 0.02, 40.0, 0.5, 7.0];
+
+/// Emissive triangles of varied shapes (thin, obtuse, large, tiny) with [`POWERS`], between
+/// non-emissive triangles (so BVH order differs from input order).
+fn emitter_scene() -> Scene {
+    let mut rng = Pcg64::seed_from_u64(17);
+    let mut triangles = Vec::new();
+    let mut emitters = Vec::new();
+    let shapes = [
+        [Vec3::ZERO, Vec3::X, Vec3::Y],
+        [Vec3::ZERO, Vec3::new(3.0, 0.0, 0.0), Vec3::new(1.5, 0.05, 0.1)],
+        [Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0), Vec3::new(2.5, 0.7, -0.3)],
+        [Vec3::ZERO, Vec3::new(0.01, 0.0, 0.0), Vec3::new(0.0, 0.01, 0.01)],
+        [Vec3::ZERO, Vec3::new(4.0, 0.0, 0.0), Vec3::new(0.0, 4.0, 2.0)],
+    ];
+    for (k, &power) in POWERS.iter().enumerate() {
+        for _ in 0..5 {
+            let c = rand_vec(&mut rng, Vec3::splat(-10.0), Vec3::splat(10.0));
+            let s = 0.5;
+            triangles.push(tri(
+                c + s * rand_dir(&mut rng),
+                c + s * rand_dir(&mut rng),
+                c + s * rand_dir(&mut rng),
+                0,
+            ));
+        }
+        let off = rand_vec(&mut rng, Vec3::splat(-10.0), Vec3::splat(10.0));
+        let [a, b, c] = shapes[k % shapes.len()];
+        let t = tri(a + off, b + off, c + off, 1 + k as u32);
+        emitters.push(Emitter {
+            triangle: triangles.len() as u32,
+            area: t.area(),
+            power,
+        });
+        triangles.push(t);
+    }
+    let mut scene = scene_of(triangles);
+    for k in 0..POWERS.len() {
+        scene.materials.push(Material {
+            name: format!("light {k}"),
+            kind: MaterialKind::Diffuse,
+            albedo: Vec3::ZERO,
+            emission: Vec3::ONE,
+            two_sided_emission: k % 2 == 0,
+            ior: 1.5,
+        });
+    }
+    scene.emitters = emitters;
+    scene
+}
+
+fn emitters_gpu(gs: &GpuScene, p: TestParams, inputs: &[[f32; 4]]) -> Vec<EmitterOut> {
+    let n = p.count as usize;
+    let dummy = [[0.0f32; 4]];
+    let (pb, ib, ob) = (
+        uniform(&p),
+        storage("emitter in", if inputs.is_empty() { &dummy } else { inputs }),
+        output::<EmitterOut>("emitter out", n),
+    );
+    dispatch(
+        "emitter_samples",
+        Some((gs, &[1, 4])),
+        &[(0, &pb), (3, &ib), (4, &ob)],
+        n as u32,
+    );
+    read(&ob, n)
+}
+
+/// Barycentrics (b0, b1, b2) of `p` on `tri` (f64 least squares in the triangle's plane) and
+/// the distance of `p` from that plane.
+fn barycentrics(p: Vec3, tri: [Vec3; 3]) -> ([f64; 3], f64) {
+    let [p0, p1, p2] = tri.map(|v| v.as_dvec3());
+    let (e1, e2, q) = (p1 - p0, p2 - p0, p.as_dvec3() - p0);
+    let (d11, d12, d22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let (q1, q2) = (q.dot(e1), q.dot(e2));
+    let den = d11 * d22 - d12 * d12;
+    let b1 = (d22 * q1 - d12 * q2) / den;
+    let b2 = (d11 * q2 - d12 * q1) / den;
+    let off = (q - b1 * e1 - b2 * e2).length();
+    ([1.0 - b1 - b2, b1, b2], off)
+}
+
+/// Checks one GPU emitter sample against the Rust twin for the same uniforms: the alias-table
+/// column bit-exact (`tracer::emitters::pick`), its triangle, pdf_area = pmf / area, the point
+/// `sample_triangle(u_point)` on the triangle and its unit normal.
+fn check_emitter_sample(
+    scene: &Scene,
+    data: &SceneData,
+    bvh: &Bvh,
+    (u_pick, u_point): (Vec2, Vec2),
+    g: &EmitterOut,
+) -> Result<usize, String> {
+    let pick = tracer::emitters::pick(&data.emitters, (u_pick.x, u_pick.y));
+    if g.pick as usize != pick {
+        return Err(format!("u {u_pick}: GPU picks column {}, Rust {pick}", g.pick));
+    }
+    let e = &data.emitters[pick];
+    if g.tri != e.tri {
+        return Err(format!("column {pick}: GPU triangle {}, table {}", g.tri, e.tri));
+    }
+    // SceneData pairs table column k with scene.emitters[k].
+    let se = &scene.emitters[pick];
+    assert_eq!(bvh.perm()[e.tri as usize], se.triangle);
+    let stored = f32::from_bits(data.triangles[e.tri as usize].pad0);
+    if g.pdf_area.to_bits() != stored.to_bits() {
+        return Err(format!("pdf_area {} != stored light_pdf {stored}", g.pdf_area));
+    }
+    let verts = scene.triangles[se.triangle as usize].p;
+    let area = 0.5 * (verts[1] - verts[0]).as_dvec3().cross((verts[2] - verts[0]).as_dvec3()).length();
+    let want = e.pmf as f64 / area;
+    if ((g.pdf_area as f64 - want) / want).abs() > 1e-5 {
+        return Err(format!("pdf_area {} != pmf / area = {want}", g.pdf_area));
+    }
+    let b = gpu::sampling::sample_triangle(u_point);
+    let p = b.x * verts[0] + b.y * verts[1] + b.z * verts[2];
+    let scale = verts.iter().fold(1.0f32, |m, v| m.max(v.abs().max_element()));
+    let dp = (Vec3::from(g.p) - p).abs().max_element();
+    if dp > 1e-6 * scale {
+        return Err(format!("u_point {u_point}: GPU point {:?}, Rust {p}", g.p));
+    }
+    let n = (verts[1] - verts[0]).cross(verts[2] - verts[0]).normalize();
+    if (Vec3::from(g.n) - n).abs().max_element() > 1e-6 {
+        return Err(format!("normal {:?}, expected {n}", g.n));
+    }
+    Ok(pick)
+}
+
+/// Uniforms on which the pick could go wrong: the ends of [0, 1), every column boundary
+/// `k / n` (and the next f32 below it), and coins exactly at and just below each column's
+/// `prob`.
+fn emitter_edge_inputs(data: &SceneData) -> Vec<[f32; 4]> {
+    let n = data.emitters.len();
+    let below = |x: f32| f32::from_bits(x.to_bits() - 1);
+    let top = 1.0 - gpu::sampling::INV_2_POW_24;
+    let mut xs = vec![0.0, top, 0.5];
+    for k in 1..n {
+        let x = k as f32 / n as f32;
+        xs.extend([x, below(x)]);
+    }
+    let mut v = Vec::new();
+    for &x in &xs {
+        for y in [0.0, top, 0.5] {
+            v.push([x, y, x, y]);
+        }
+    }
+    for (k, e) in data.emitters.iter().enumerate() {
+        let x = (k as f32 + 0.5) / n as f32;
+        for y in [e.prob, below(e.prob.max(f32::MIN_POSITIVE)), e.prob.min(top)] {
+            v.push([x, y, 0.25, 0.75]);
+        }
+    }
+    v
+}
+
+#[test]
+fn emitter_sampling_matches_rust_twin() {
+    for (name, scene) in [
+        ("emitter scene", emitter_scene()),
+        ("cornell-wall", shipped("cornell-wall")),
+        ("underwater", shipped("underwater")),
+    ] {
+        assert!(!scene.emitters.is_empty(), "{name} has no emitters");
+        let (bvh, data, gs) = upload(&scene);
+        let mut inputs = emitter_edge_inputs(&data);
+        let mut rng = Rng::new(3, 0, 11);
+        while inputs.len() < 8192 {
+            let (a, b) = (rng.next_2f(), rng.next_2f());
+            inputs.push([a.x, a.y, b.x, b.y]);
+        }
+        let p = TestParams {
+            count: inputs.len() as u32,
+            emitter_count: gs.emitter_count,
+            mode: 0,
+            ..Default::default()
+        };
+        let out = emitters_gpu(&gs, p, &inputs);
+        let mut errors = Vec::new();
+        for (i, (x, g)) in inputs.iter().zip(&out).enumerate() {
+            let u = (Vec2::new(x[0], x[1]), Vec2::new(x[2], x[3]));
+            if let Err(e) = check_emitter_sample(&scene, &data, &bvh, u, g) {
+                errors.push(format!("{name} input {i}: {e}"));
+            }
+        }
+        assert!(
+            errors.is_empty(),
+            "{} of {} samples disagree:\n{}",
+            errors.len(),
+            inputs.len(),
+            errors[..errors.len().min(10)].join("\n")
+        );
+        eprintln!("{name}: {} emitters, {} samples agree", data.emitters.len(), inputs.len());
+    }
+}
+
+/// Chi-square of the GPU's picks (GPU random numbers) against the power pmf, and of the points
+/// (barycentrics on their triangle, all triangles together) against the uniform density on the
+/// 256 equal-area cells of a 16 x 16 subdivision. Every sample is also checked against the Rust
+/// twin fed the same random numbers (`gpu::sampling::Rng` reproduces rng.wgsl bit for bit).
+#[test]
+fn emitter_sampling_passes_chi_square() {
+    let scene = emitter_scene();
+    let (bvh, data, gs) = upload(&scene);
+    let n: u32 = if ctx().info.is_software() { 1 << 19 } else { 1 << 21 };
+    let total: f64 = POWERS.iter().map(|&p| p as f64).sum();
+    let pmf: Vec<f64> = POWERS.iter().map(|&p| p as f64 / total).collect();
+    for seed in [21u32, 0xBEEF] {
+        let p = TestParams {
+            count: n,
+            emitter_count: gs.emitter_count,
+            mode: 1,
+            frame: 2,
+            seed,
+            ..Default::default()
+        };
+        let out = emitters_gpu(&gs, p, &[]);
+        let mut picks = vec![0u64; POWERS.len()];
+        let mut barys = Vec::with_capacity(n as usize);
+        let mut worst_off = 0.0f64;
+        for (i, g) in out.iter().enumerate() {
+            let mut r = Rng::new(i as u32, p.frame, seed);
+            let u = (r.next_2f(), r.next_2f());
+            let k = check_emitter_sample(&scene, &data, &bvh, u, g)
+                .unwrap_or_else(|e| panic!("seed {seed} sample {i}: {e}"));
+            picks[k] += 1;
+            let tri = scene.triangles[scene.emitters[k].triangle as usize].p;
+            let (b, off) = barycentrics(Vec3::from(g.p), tri);
+            let size = (tri[1] - tri[0]).length().max((tri[2] - tri[0]).length()) as f64;
+            worst_off = worst_off.max(off / size);
+            barys.push(b.map(|x| x as f32));
+        }
+        assert!(worst_off < 1e-5, "points off their triangle's plane by {worst_off} x size");
+        let expected: Vec<f64> = pmf.iter().map(|p| p * n as f64).collect();
+        let chi = chi_square(&picks, &expected);
+        eprintln!("emitter pick seed {seed}: {chi:?}, counts {picks:?}");
+        assert!(
+            chi.p_value >= alpha(),
+            "emitter picks fail chi-square (seed {seed}): {chi:?}, alpha {:e}",
+            alpha()
+        );
+        let (counts, outside) = bin_triangle(barys.iter().copied(), 16);
+        assert!(
+            outside as f64 <= 1e-4 * n as f64,
+            "{outside} points outside their triangle"
+        );
+        let inside = (n as u64 - outside) as f64;
+        let expected = vec![inside / counts.len() as f64; counts.len()];
+        let chi = chi_square(&counts, &expected);
+        eprintln!("emitter point seed {seed}: {chi:?}");
+        assert!(
+            chi.p_value >= alpha(),
+            "emitter points fail chi-square (seed {seed}): {chi:?}, alpha {:e}",
+            alpha()
+        );
+    }
+}
+
+// ---- Smooth dielectric -------------------------------------------------------------------
+
+const ETAS: [f32; 4] = [1.0 / 1.5, 1.5, 1.0 / 1.33, 1.33];
+
+/// A unit incident direction at angle `theta` from `-n` (towards the surface), in the plane
+/// spanned by `n` and a tangent rotated by `phi`.
+fn incident(n: Vec3, theta: f32, phi: f32) -> Vec3 {
+    let f = gpu::sampling::onb(n);
+    let local = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), -theta.cos());
+    (f * local).normalize()
+}
+
+fn diel_in(wi: Vec3, n: Vec3, eta: f32, u: f32, cos_i: f32) -> DielIn {
+    DielIn {
+        wi: wi.to_array(),
+        eta,
+        n: n.to_array(),
+        u,
+        cos_i,
+        ..Default::default()
+    }
+}
+
+fn dielectric_gpu(inputs: &[DielIn]) -> Vec<DielOut> {
+    let p = params(inputs.len() as u32);
+    let (pb, ib, ob) = (
+        uniform(&p),
+        storage("dielectric in", inputs),
+        output::<DielOut>("dielectric out", inputs.len()),
+    );
+    dispatch(
+        "dielectric",
+        None,
+        &[(0, &pb), (5, &ib), (6, &ob)],
+        inputs.len() as u32,
+    );
+    read(&ob, inputs.len())
+}
+
+/// Exact Fresnel reflectance in f64 (the expectation of the chi-square test).
+fn fresnel_f64(cos_i: f64, eta: f64) -> f64 {
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i).max(0.0);
+    if sin2_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    let rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    0.5 * (rs * rs + rp * rp)
+}
+
+/// `cos_i` for which `eta^2 (1 - cos_i^2)` is exactly 1 in f32 (total internal reflection
+/// starts there), searched around the true critical cosine; `None` if no f32 hits it.
+fn critical_cos(eta: f32) -> Option<f32> {
+    let c0 = (1.0 - 1.0 / (eta as f64 * eta as f64)).sqrt() as f32;
+    let mut c = f32::from_bits(c0.to_bits() - 64);
+    for _ in 0..128 {
+        if eta * eta * (1.0 - c * c).max(0.0) == 1.0 {
+            return Some(c);
+        }
+        c = f32::from_bits(c.to_bits() + 1);
+    }
+    None
+}
+
+/// Reflection law or Snell's law for a sample of `sample_dielectric(wi, n, eta, _)`, in f64:
+/// unit direction, on the right side, `cos_o = cos_i` (reflection) or `eta sin_i = sin_t`
+/// with parallel tangents (refraction). Returns the worst deviation.
+fn law_error(wi: Vec3, n: Vec3, eta: f32, wo: Vec3, refracted: bool) -> f64 {
+    let (wi, n, wo) = (wi.as_dvec3(), n.as_dvec3(), wo.as_dvec3());
+    let cos_i = -wi.dot(n);
+    let cos_o = wo.dot(n);
+    let ti = wi + cos_i * n;
+    let to = wo - cos_o * n;
+    if refracted {
+        let side = if cos_o < 0.0 { 0.0 } else { 1.0 };
+        let snell = (eta as f64 * ti - to).length();
+        side + snell + (wo.length() - 1.0).abs()
+    } else {
+        (cos_o - cos_i).abs() + (ti - to).length() + (wo.length() - wi.length()).abs()
+    }
+}
+
+#[test]
+fn dielectric_matches_rust_twins_and_obeys_the_laws() {
+    use tracer::materials::{fresnel_dielectric, sample_dielectric};
+    let mut rng = Pcg64::seed_from_u64(31);
+    let mut inputs = Vec::new();
+    let mut names = Vec::new();
+    // Hard cases, for both sides of each interface.
+    let axes = [Vec3::Z, -Vec3::X, Vec3::new(0.6, 0.0, 0.8), Vec3::new(0.0, -0.28, 0.96)];
+    for &eta in &ETAS {
+        for &n in &axes {
+            let t = gpu::sampling::onb(n).x_axis;
+            let mut push = |what: &str, wi: Vec3, cos_i: f32| {
+                for u in [0.0, 0.5, 1.0 - gpu::sampling::INV_2_POW_24] {
+                    inputs.push(diel_in(wi, n, eta, u, cos_i));
+                    names.push(format!("{what} eta {eta} n {n} u {u}"));
+                }
+            };
+            push("normal incidence", -n, 1.0);
+            push("grazing (cos_i = 0)", t, 0.0);
+            push("tiny cos_i", (t - 1e-7 * n).normalize(), 1e-7);
+            push("cos_i = 1e-30", (t - 1e-30 * n).normalize(), 1e-30);
+            push("slightly wrong side", (t + 1e-7 * n).normalize(), -1e-7);
+            if let Some(c) = critical_cos(eta) {
+                let s = (1.0 - c * c).sqrt();
+                push("critical angle", (s * t - c * n).normalize(), c);
+                let below = f32::from_bits(c.to_bits() + 1);
+                push("just inside critical", (s * t - below * n).normalize(), below);
+            }
+        }
+    }
+    let hard = inputs.len();
+    while inputs.len() < 8192 {
+        let eta = ETAS[rng.random_range(0..ETAS.len())];
+        let n = rand_dir(&mut rng);
+        let theta = rng.random_range(0.0..std::f32::consts::FRAC_PI_2);
+        let wi = incident(n, theta, rng.random_range(0.0..std::f32::consts::TAU));
+        let cos_i = rng.random_range(0.0..=1.0);
+        inputs.push(diel_in(wi, n, eta, rng.random(), cos_i));
+        names.push(format!("random {}", inputs.len()));
+    }
+    let out = dielectric_gpu(&inputs);
+    let (mut worst_f, mut worst_wo, mut worst_law, mut flips) = (0.0f32, 0.0f32, 0.0f64, 0);
+    for (i, (x, g)) in inputs.iter().zip(&out).enumerate() {
+        let what = &names[i];
+        let (wi, n) = (Vec3::from(x.wi), Vec3::from(x.n));
+        assert!(
+            g.wo.iter().chain([&g.weight, &g.f_wi, &g.f_cos]).all(|v| v.is_finite()),
+            "{what}: non-finite output {g:?}"
+        );
+        // Near the critical angle F is steep in cos_i (dF/dcos_i ~ 1/cos_t), so rounding that
+        // differs anywhere before it (a dot product, a fused multiply-add) moves F further.
+        let steep = |cos: f32| {
+            let sin2_t = x.eta as f64 * x.eta as f64 * (1.0 - cos as f64 * cos as f64);
+            (1.0 - sin2_t).abs().sqrt() < 1e-2
+        };
+        let tol = |cos: f32| if steep(cos) { 1e-3 } else { 1e-5 };
+        // Fresnel on identical cos_i.
+        let f = fresnel_dielectric(x.cos_i, x.eta);
+        let df = (f - g.f_cos).abs();
+        assert!(
+            df <= tol(x.cos_i),
+            "{what}: F({}, {}) gpu {} rust {f}",
+            x.cos_i,
+            x.eta,
+            g.f_cos
+        );
+        worst_f = worst_f.max(df);
+        let cos_wi = (-wi.dot(n)).min(1.0);
+        let f_wi = fresnel_dielectric(cos_wi, x.eta);
+        assert!(
+            (f_wi - g.f_wi).abs() <= tol(cos_wi),
+            "{what}: F(-dot(wi, n)) gpu {} rust {f_wi}",
+            g.f_wi
+        );
+        if what.starts_with("critical") {
+            // eta^2 (1 - cos_i^2) == 1 exactly: total internal reflection.
+            assert_eq!(g.f_cos, 1.0, "{what}: F at the critical angle");
+        }
+        if what.starts_with("grazing") {
+            assert_eq!(g.f_cos, 1.0, "{what}: F at grazing incidence");
+        }
+        let r = sample_dielectric(wi, n, x.eta, x.u);
+        if (g.refracted != 0) != r.refracted {
+            // The coin lands within rounding of F.
+            assert!(
+                (x.u - f_wi).abs() <= tol(cos_wi),
+                "{what}: refracted differs: {g:?} vs {r:?}"
+            );
+            flips += 1;
+            continue;
+        }
+        let dwo = (Vec3::from(g.wo) - r.wo).abs().max_element();
+        assert!(dwo <= 1e-5, "{what}: wo gpu {:?} rust {}", g.wo, r.wo);
+        worst_wo = worst_wo.max(dwo);
+        assert!(
+            (g.weight - r.weight).abs() <= 1e-5 * r.weight,
+            "{what}: weight gpu {} rust {}",
+            g.weight,
+            r.weight
+        );
+        let law = law_error(wi, n, x.eta, Vec3::from(g.wo), g.refracted != 0);
+        assert!(law < 1e-5, "{what}: GPU direction breaks the law by {law}: {g:?}");
+        worst_law = worst_law.max(law);
+    }
+    eprintln!(
+        "dielectric: {} inputs ({hard} hard cases): worst |dF| {worst_f:e}, |dwo| {worst_wo:e}, \
+         law error {worst_law:e}; {flips} coin flips within rounding of F",
+        inputs.len()
+    );
+}
+
+/// Reflection frequency of the GPU sampler (GPU random numbers) against the exact Fresnel
+/// term, for several incidence angles on both sides of glass and water; beyond the critical
+/// angle every sample must reflect. One chi-square test (a sum over independent binomials)
+/// per seed; the GPU also checks every sampled direction against the reflection law and
+/// Snell's law. The same counts against Schlick's approximation must fail (power check).
+#[test]
+fn dielectric_choice_frequency_is_fresnel() {
+    let per_config: u32 = if ctx().info.is_software() { 1 << 15 } else { 1 << 18 };
+    let angles_deg = [0.0f32, 15.0, 30.0, 40.0, 45.0, 48.0, 55.0, 65.0, 75.0, 85.0, 89.0];
+    let mut configs = Vec::new();
+    let mut rng = Pcg64::seed_from_u64(44);
+    for &eta in &ETAS {
+        for &a in &angles_deg {
+            let n = rand_dir(&mut rng);
+            let wi = incident(n, a.to_radians(), rng.random_range(0.0..std::f32::consts::TAU));
+            configs.push(diel_in(wi, n, eta, 0.0, 0.0));
+        }
+    }
+    let count = per_config * configs.len() as u32;
+    let mut tir_configs = 0;
+    for seed in [3u32, 0x5EED] {
+        let p = TestParams {
+            count,
+            per_config,
+            frame: 9,
+            seed,
+            ..Default::default()
+        };
+        let (pb, cb, ob) = (
+            uniform(&p),
+            storage("configs", &configs),
+            output::<u32>("counts", 2 * configs.len()),
+        );
+        dispatch(
+            "dielectric_chi",
+            None,
+            &[(0, &pb), (7, &cb), (8, &ob)],
+            count,
+        );
+        let counts: Vec<u32> = read(&ob, 2 * configs.len());
+        let mut cells = Vec::new();
+        let mut schlick = Vec::new();
+        tir_configs = 0;
+        for (k, c) in configs.iter().enumerate() {
+            let (reflected, bad) = (counts[2 * k] as u64, counts[2 * k + 1]);
+            let (wi, n) = (Vec3::from(c.wi).as_dvec3(), Vec3::from(c.n).as_dvec3());
+            let cos_i = (-wi.dot(n)).min(1.0);
+            let f = fresnel_f64(cos_i, c.eta as f64);
+            let what = format!(
+                "eta {} at {:.1} deg",
+                c.eta,
+                cos_i.clamp(-1.0, 1.0).acos().to_degrees()
+            );
+            assert_eq!(bad, 0, "{what}: {bad} sampled directions break the laws");
+            if f == 1.0 {
+                tir_configs += 1;
+                assert_eq!(
+                    reflected, per_config as u64,
+                    "{what}: total internal reflection, yet {} refractions",
+                    per_config as u64 - reflected
+                );
+                continue;
+            }
+            cells.push((reflected, per_config as u64, f));
+            // Schlick with the same eta (r0 from the index ratio; TIR configurations excluded).
+            let r0 = ((1.0 - c.eta as f64) / (1.0 + c.eta as f64)).powi(2);
+            let cos = if c.eta > 1.0 {
+                (1.0 - (c.eta as f64).powi(2) * (1.0 - cos_i * cos_i)).max(0.0).sqrt()
+            } else {
+                cos_i
+            };
+            let fs = (r0 + (1.0 - r0) * (1.0 - cos).powi(5)).clamp(1e-3, 1.0 - 1e-3);
+            schlick.push((reflected, per_config as u64, fs));
+        }
+        let chi = binomial_chi_square(&cells);
+        eprintln!(
+            "dielectric seed {seed}: {chi:?} over {} configurations ({tir_configs} TIR)",
+            cells.len()
+        );
+        assert!(
+            chi.p_value >= alpha(),
+            "reflection frequencies fail chi-square (seed {seed}): {chi:?}, alpha {:e}",
+            alpha()
+        );
+        let wrong = binomial_chi_square(&schlick);
+        assert!(
+            wrong.p_value < 1e-6,
+            "Schlick's approximation should be rejected: {wrong:?}"
+        );
+    }
+    assert!(tir_configs >= 4, "too few total-internal-reflection configurations");
+}
+
+// ---- offset_ray --------------------------------------------------------------------------
+
+/// The WGSL `offset_ray` in Rust (the test's model; scene.wgsl has no Rust twin).
+fn offset_model(p: Vec3, n: Vec3) -> Vec3 {
+    Vec3::from_array(std::array::from_fn(|i| {
+        if p[i].abs() < 1.0 / 32.0 {
+            p[i] + (1.0 / 32.0 / 65536.0) * n[i]
+        } else {
+            let of = (256.0 * n[i]) as i32;
+            let bits = p[i].to_bits() as i32;
+            let moved = if p[i] < 0.0 {
+                bits.wrapping_sub(of)
+            } else {
+                bits.wrapping_add(of)
+            };
+            f32::from_bits(moved as u32)
+        }
+    }))
+}
+
+#[test]
+fn offset_ray_moves_points_to_the_normal_side() {
+    let mags = [
+        0.0f32, 1e-38, 1e-30, 1e-8, 0.01, 0.031249998, 0.03125, 0.5, 1.0, 3.7, 1e3, 1e6, 1e20,
+        1e37,
+    ];
+    let mut rng = Pcg64::seed_from_u64(9);
+    let mut pts = Vec::new();
+    let normals: Vec<Vec3> = [Vec3::X, -Vec3::Y, Vec3::Z, Vec3::new(1e-3, 0.0, 1.0)]
+        .into_iter()
+        .map(Vec3::normalize)
+        .chain((0..12).map(|_| rand_dir(&mut rng)))
+        .collect();
+    for &n in &normals {
+        for &m in &mags {
+            for sign in [1.0f32, -1.0] {
+                // All components of one magnitude, and mixed with random magnitudes.
+                pts.push((Vec3::splat(sign * m), n));
+                let other = mags[rng.random_range(0..mags.len())];
+                pts.push((Vec3::new(sign * m, -other, other * 0.5), n));
+            }
+        }
+        pts.push((Vec3::splat(-0.0), n));
+    }
+    let inputs: Vec<[f32; 4]> = pts
+        .iter()
+        .flat_map(|(p, n)| [p.extend(0.0).to_array(), n.extend(0.0).to_array()])
+        .collect();
+    let p = params(pts.len() as u32);
+    let (pb, ib, ob) = (
+        uniform(&p),
+        storage("offset in", &inputs),
+        output::<[f32; 4]>("offset out", pts.len()),
+    );
+    dispatch(
+        "offset",
+        None,
+        &[(0, &pb), (9, &ib), (10, &ob)],
+        pts.len() as u32,
+    );
+    let out: Vec<[f32; 4]> = read(&ob, pts.len());
+    for (&(p, n), o) in pts.iter().zip(&out) {
+        let g = Vec3::new(o[0], o[1], o[2]);
+        assert!(g.is_finite(), "offset_ray({p}, {n}) = {g}");
+        let m = offset_model(p, n);
+        for i in 0..3 {
+            // Bit-exact on the integer path; within an ulp on the float path (the device may
+            // fuse p + k * n, or flush denormals).
+            let ok = if p[i].abs() < 1.0 / 32.0 {
+                ulps(g[i], m[i]) <= 1 || (g[i] - m[i]).abs() <= f32::MIN_POSITIVE
+            } else {
+                g[i].to_bits() == m[i].to_bits()
+            };
+            assert!(ok, "offset_ray({p}, {n})[{i}]: gpu {} model {}", g[i], m[i]);
+            // Each coordinate moves along n's component (or stays).
+            let moved = (g[i] as f64 - p[i] as f64) * n[i].signum() as f64;
+            assert!(moved >= 0.0, "offset_ray({p}, {n})[{i}] moved against n: {}", g[i]);
+        }
+        let along = (g.as_dvec3() - p.as_dvec3()).dot(n.as_dvec3());
+        assert!(along > 0.0, "offset_ray({p}, {n}) = {g} is not on the normal's side");
+    }
+}
