@@ -13,6 +13,7 @@ use crate::error::GpuError;
 /// - `TIMESTAMP_QUERY` (+ `_INSIDE_ENCODERS` / `_INSIDE_PASSES`): GPU timings
 ///   ([`crate::GpuTimer`]); without it timings fall back to wall clock.
 /// - `SHADER_F16`: wider records in half precision (a measured option).
+/// - `SHADER_F64`: the voxelizer's triangle/box test in double precision.
 /// - `SUBGROUP`: subgroup reductions in the guide passes.
 /// - `TEXTURE_ATOMIC`: r32uint storage-texture atomics for voxelization.
 /// - `IMMEDIATES`: small per-draw constants without a uniform buffer.
@@ -20,6 +21,7 @@ pub const OPTIONAL_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY
     .union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS)
     .union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_PASSES)
     .union(wgpu::Features::SHADER_F16)
+    .union(wgpu::Features::SHADER_F64)
     .union(wgpu::Features::SUBGROUP)
     .union(wgpu::Features::TEXTURE_ATOMIC)
     .union(wgpu::Features::IMMEDIATES);
@@ -94,6 +96,22 @@ impl fmt::Debug for GpuContext {
     }
 }
 
+/// Mesa's llvmpipe (lavapipe) ran compute dispatches on one thread here unless
+/// `LP_NUM_THREADS` is set (measured: 1.00 vs 1.80 M camera rays/s on 2 cores). It is read when
+/// the Vulkan driver loads, so it must be set before the first instance exists; a value the
+/// user set is kept.
+fn use_all_cores_on_llvmpipe() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os("LP_NUM_THREADS").is_none() {
+            let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+            // SAFETY: called once, before any Vulkan driver thread exists; nothing else in
+            // this library reads or writes the environment concurrently.
+            unsafe { std::env::set_var("LP_NUM_THREADS", n.to_string()) };
+        }
+    });
+}
+
 impl GpuContext {
     /// Opens the GPU, blocking. Adapter: the first whose name contains
     /// `$VOXGUIDE_ADAPTER` if that is set, else wgpu's high-performance
@@ -111,6 +129,7 @@ impl GpuContext {
     /// Like [`GpuContext::new`] with an explicit adapter-name filter (for a
     /// command-line flag); `None` ignores `$VOXGUIDE_ADAPTER`.
     pub fn with_adapter(name_filter: Option<&str>) -> Result<Self, GpuError> {
+        use_all_cores_on_llvmpipe();
         pollster::block_on(Self::open(name_filter))
     }
 

@@ -34,6 +34,16 @@ pub enum GpuError {
         adapter: String,
     },
 
+    #[error("{what} is not supported by adapter {adapter:?}: {why}")]
+    Unsupported {
+        what: String,
+        why: String,
+        adapter: String,
+    },
+
+    #[error("invalid setting: {0}")]
+    InvalidSetting(String),
+
     #[error("GPU validation error: {0}")]
     Validation(String),
 

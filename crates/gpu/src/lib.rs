@@ -4,15 +4,17 @@
 //! composition of `shaders/*.wgsl`, naga validation with file context, and
 //! naga-reflected struct layouts for checking `#[repr(C)]` twins.
 //!
-//! The guide-building passes (voxelize, RSM, inject, mip, cone trace) will
-//! live here too, on top of these pieces.
+//! The guide-building passes live in [`guide`]: voxelization so far (RSM,
+//! inject, mip and cone trace will follow), on top of these pieces.
 
 pub mod context;
 pub mod error;
+pub mod guide;
 pub mod layout;
 pub mod readback;
 pub mod sampling;
 pub mod shader;
+pub mod stats;
 pub mod timer;
 
 pub use context::{AdapterSummary, GpuContext, OPTIONAL_FEATURES};

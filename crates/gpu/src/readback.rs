@@ -137,6 +137,9 @@ pub fn read_buffer<T: Pod>(
     Ok(bytemuck::pod_collect_to_vec(&bytes))
 }
 
+/// How long [`map_read`] waits for its map callback after the device is idle.
+const MAP_CALLBACK_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(30);
+
 /// Maps `range` of a `MAP_READ` buffer, waits, copies the bytes out and
 /// unmaps. Reports uncaptured errors raised by the work waited for.
 pub(crate) fn map_read(
@@ -149,15 +152,29 @@ pub(crate) fn map_read(
         let _ = tx.send(r);
     });
     ctx.wait()?;
-    match rx.try_recv() {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(GpuError::Readback(e.to_string())),
-        Err(_) => {
-            return Err(GpuError::Readback(
-                "the map callback did not run after waiting for the device".into(),
-            ));
+    // Another thread polling the same device may have taken the callback and
+    // be about to run it: give it time (and keep polling) before giving up.
+    let deadline = std::time::Instant::now() + MAP_CALLBACK_TIMEOUT;
+    let result = loop {
+        match rx.recv_timeout(std::time::Duration::from_millis(1)) {
+            Ok(r) => break r,
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(GpuError::Readback(
+                    "the map callback was dropped without running".into(),
+                ));
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) if std::time::Instant::now() < deadline => {
+                ctx.wait()?;
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                return Err(GpuError::Readback(format!(
+                    "the map callback did not run within {MAP_CALLBACK_TIMEOUT:?} of waiting \
+                     for the device"
+                )));
+            }
         }
-    }
+    };
+    result.map_err(|e| GpuError::Readback(e.to_string()))?;
     let bytes = {
         let view = buffer
             .get_mapped_range(range)

@@ -393,7 +393,15 @@ fn with_origin_note(
 /// wgpu module inside an error scope.
 pub fn module(ctx: &GpuContext, name: &str) -> Result<wgpu::ShaderModule, GpuError> {
     let composed = compose_from(table::SHADERS, name)?;
-    validate_composed(&composed, ctx.naga_capabilities())?;
+    module_from_composed(ctx, &composed)
+}
+
+/// Like [`module`] for an already composed (possibly edited) source.
+pub fn module_from_composed(
+    ctx: &GpuContext,
+    composed: &Composed,
+) -> Result<wgpu::ShaderModule, GpuError> {
+    validate_composed(composed, ctx.naga_capabilities())?;
     ctx.with_validation(|| {
         ctx.device
             .create_shader_module(wgpu::ShaderModuleDescriptor {
