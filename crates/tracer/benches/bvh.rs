@@ -10,8 +10,8 @@ use tracer::bvh::{BuildOptions, Bvh};
 
 fn build(c: &mut Criterion) {
     let mut g = c.benchmark_group("bvh_build");
-    for (name, n) in common::SCENES {
-        let (label, tris) = common::bench_mesh(name, n);
+    for name in common::SCENES {
+        let (label, tris) = common::bench_mesh(name);
         g.throughput(Throughput::Elements(tris.len() as u64));
         let opts = |bins, parallel| BuildOptions {
             bins,
@@ -40,8 +40,8 @@ fn build(c: &mut Criterion) {
 
 fn traverse(c: &mut Criterion) {
     let mut g = c.benchmark_group("bvh_intersect");
-    for (name, n) in common::SCENES {
-        let (label, tris) = common::bench_mesh(name, n);
+    for name in common::SCENES {
+        let (label, tris) = common::bench_mesh(name);
         let bvh = Bvh::build(&tris);
         let rays = common::rays(&tris, 10_000);
         g.throughput(Throughput::Elements(rays.len() as u64));

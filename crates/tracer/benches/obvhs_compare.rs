@@ -63,8 +63,8 @@ fn obvhs_reachable(bvh: &obvhs::bvh2::Bvh2) -> (Vec<(glam::Vec3, glam::Vec3, u32
 
 fn compare(c: &mut Criterion) {
     let mut g = c.benchmark_group("obvhs_compare");
-    for (name, n) in common::SCENES {
-        let (label, tris) = common::bench_mesh(name, n);
+    for name in common::SCENES {
+        let (label, tris) = common::bench_mesh(name);
         let ours = Bvh::build(&tris).stats();
         eprintln!(
             "{label} binned-sah-32: SAH {:.3}, depth {}, nodes {}",
