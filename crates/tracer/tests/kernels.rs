@@ -5,12 +5,26 @@
 //! (`fresnel_dielectric` / `sample_dielectric` vs `tracer::materials`) and `offset_ray`.
 //! Samplers also get chi-square tests (Pearson, low-count cells pooled, overall p >= 0.01
 //! with the Šidák correction over [`CHI_TESTS`] tests).
+//!
+//! # Bit-exactness and the device's arithmetic
+//!
+//! Vulkan lets WGSL's `fma` be a multiply followed by an add, and lets `a * b + c` be
+//! contracted into an fma. The `fma_probe` kernel reads which the device does. lavapipe
+//! (Mesa 22.3, LLVM 15, on a CPU that has FMA) rounds `fma` twice and contracts nothing; its
+//! compiler also folds `fma(-c, d, c * d)` to 0, so `diff_of_products` there is
+//! `a * b - c * d` rounded twice and its sign is not exact (the Rust twin's is). The
+//! traversal therefore differs from `Bvh::intersect` by rounding (t, u, v within a few ulps of
+//! the vertices' distance; different triangles only on rays within rounding of an edge, a
+//! vertex or t_max), and is checked bit for bit against [`model_trace`]: the Rust twin step
+//! for step with the device's `fma` (which, with a fused `fma`, is checked to be the twin
+//! itself). Shared edges stay watertight either way: the edge functions are still exactly
+//! antisymmetric.
 
 mod common;
 
 use bytemuck::{Pod, Zeroable};
 use common::*;
-use glam::{DVec3, Vec2, Vec3};
+use glam::{Vec2, Vec3};
 use gpu::sampling::Rng;
 use rand::{Rng as _, SeedableRng};
 use rand_pcg::Pcg64;
@@ -223,15 +237,6 @@ fn scene_of(triangles: Vec<Triangle>) -> Scene {
     }
 }
 
-fn tri(a: Vec3, b: Vec3, c: Vec3, material: u32) -> Triangle {
-    let n = (b - a).cross(c - a).normalize_or_zero();
-    Triangle {
-        p: [a, b, c],
-        n: [n; 3],
-        material,
-    }
-}
-
 fn rand_vec(rng: &mut Pcg64, lo: Vec3, hi: Vec3) -> Vec3 {
     Vec3::new(
         rng.random_range(lo.x..=hi.x),
@@ -257,7 +262,7 @@ fn rand_dir(rng: &mut Pcg64) -> Vec3 {
 fn soup(seed: u64, n: usize) -> Vec<Triangle> {
     let mut rng = Pcg64::seed_from_u64(seed);
     let mut tris: Vec<Triangle> = (0..n)
-        .map(|i| {
+        .map(|_| {
             let c = rand_vec(&mut rng, Vec3::splat(-1.0), Vec3::splat(1.0));
             let s = 0.005 * 100f32.powf(rng.random::<f32>());
             tri(
@@ -379,8 +384,19 @@ struct DeviceArith {
 fn probe_inputs() -> Vec<[f32; 4]> {
     // (1 + 2^-12)^2 - 1 = 2^-11 + 2^-24 exactly; rounding the product first gives 2^-11.
     let e = 1.0 + 1.0 / 4096.0;
-    let mut v = vec![[e, e, -1.0, 1.0], [e, -e, 1.0, 1.0], [3.0, 1.0 / 3.0, -1.0, 0.0]];
+    let mut v = vec![
+        [e, e, -1.0, 1.0],
+        [e, -e, 1.0, 1.0],
+        [3.0, 1.0 / 3.0, -1.0, 0.0],
+    ];
     let mut rng = Pcg64::seed_from_u64(5);
+    // a * b - round(a * b) * 1: the rounding error of a product of two 13-bit mantissas,
+    // exact and non-zero for most; rounded twice it is 0.
+    for _ in 0..1024 {
+        let m = |rng: &mut Pcg64| 1.0 + rng.random_range(0..8192u32) as f32 / 8192.0;
+        let (a, b) = (m(&mut rng), m(&mut rng));
+        v.push([a, b, a * b, 1.0]);
+    }
     while v.len() < 4096 {
         let a: f32 = rng.random_range(-2.0..2.0);
         let b: f32 = rng.random_range(-2.0..2.0);
@@ -420,7 +436,10 @@ fn device_arith() -> DeviceArith {
             match o[0].to_bits() {
                 b if b == f.to_bits() => fused += 1,
                 b if b == u.to_bits() => unfused += 1,
-                _ => panic!("fma{x:?} = {} is neither fused ({f}) nor unfused ({u})", o[0]),
+                _ => panic!(
+                    "fma{x:?} = {} is neither fused ({f}) nor unfused ({u})",
+                    o[0]
+                ),
             }
             match o[1].to_bits() {
                 b if b == f.to_bits() => contracted += 1,
@@ -432,7 +451,10 @@ fn device_arith() -> DeviceArith {
             fused == 0 || unfused == 0,
             "fma is fused for {fused} inputs and unfused for {unfused}"
         );
-        assert!(fused + unfused > 0, "no probe input tells fused from unfused");
+        assert!(
+            fused + unfused > 0,
+            "no probe input tells fused from unfused"
+        );
         let arith = DeviceArith {
             fma_fused: fused > 0,
             contracts: contracted > 0,
@@ -483,11 +505,15 @@ fn device_fma_semantics_and_diff_of_products() {
         }
     }
     eprintln!(
-        "diff_of_products: GPU sign wrong for {wrong_sign} of {} near-cancelling inputs",
+        "diff_of_products: GPU sign wrong (or zero) for {wrong_sign} of {} near-cancelling \
+         inputs",
         inputs.len()
     );
     if arith.fma_fused {
-        assert_eq!(wrong_sign, 0, "fused fma, yet diff_of_products has wrong signs");
+        assert_eq!(
+            wrong_sign, 0,
+            "fused fma, yet diff_of_products has wrong signs"
+        );
     }
 }
 
@@ -498,13 +524,15 @@ fn gamma(n: u32) -> f32 {
     nu / (1.0 - nu)
 }
 
-/// `diff_of_products` with the device's `fma`: fused, as the Rust twin, or multiply-then-add.
+/// `diff_of_products` with the device's `fma`: fused, as the Rust twin, or multiply-then-add,
+/// where `fma(-c, d, c * d)` is exactly zero and the whole is `a * b - c * d` rounded twice
+/// (lavapipe's compiler folds it to that, so even the sign of a zero result matches).
 fn model_dop(a: f32, b: f32, c: f32, d: f32, fused: bool) -> f32 {
     let cd = c * d;
     if fused {
         a.mul_add(b, -cd) + (-c).mul_add(d, cd)
     } else {
-        (a * b + -cd) + ((-c) * d + cd)
+        a * b - cd
     }
 }
 
@@ -657,7 +685,10 @@ fn marginal(o: Vec3, d: Vec3, tri: [Vec3; 3], tol: f64) -> bool {
         None => true,
         Some((_, b)) => {
             let m = b[0].min(b[1]).min(b[2]);
-            let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).as_dvec3().normalize_or_zero();
+            let n = (tri[1] - tri[0])
+                .cross(tri[2] - tri[0])
+                .as_dvec3()
+                .normalize_or_zero();
             m.abs() <= tol || n.dot(d.as_dvec3().normalize()).abs() < 1e-3
         }
     }
@@ -665,6 +696,7 @@ fn marginal(o: Vec3, d: Vec3, tri: [Vec3; 3], tol: f64) -> bool {
 
 /// How the GPU's answers compare with `Bvh::intersect` / `Bvh::occluded`.
 #[derive(Debug, Default)]
+#[allow(dead_code)] // read through Debug
 struct TraceStats {
     rays: usize,
     hits: usize,
@@ -740,14 +772,28 @@ fn compare_traversal(name: &str, bvh: &Bvh, rays: &[RayIn], gpu: &[HitOut]) -> T
         }
         // Against the twin: equal up to rounding, and any other difference on a marginal ray.
         let c = &twin_as_out;
-        let is_marginal = |prim: u32| prim != u32::MAX && marginal(o, d, verts(prim), MARGIN);
+        // Rounding may decide a hit near the triangle's boundary, or at t within rounding of
+        // t_max (the strict t < t_max).
+        let is_marginal = |prim: u32, t: f32| {
+            prim != u32::MAX
+                && (marginal(o, d, verts(prim), MARGIN)
+                    || ulps(t, r.t_max) <= 8
+                    || (t - r.t_max).abs() * d.length() <= 1e-5 * (o.length() + 1.0))
+        };
         if c.prim == g.prim && c.prim != u32::MAX {
             let dt = ulps(c.t, g.t);
             let duv = (c.u - g.u).abs().max((c.v - g.v).abs());
             s.max_ulps_t = s.max_ulps_t.max(dt);
             s.max_duv = s.max_duv.max(duv);
+            // t is a weighted mean of the vertices' sheared z: its rounding error is absolute,
+            // a few ulps of the vertices' distance from the origin, not of t itself.
+            let reach = verts(c.prim)
+                .iter()
+                .fold(0.0f32, |m, v| m.max((*v - o).length()));
+            let t_err = (c.t - g.t).abs() * d.length();
+            let t_ok = dt <= 8 || t_err <= 1e-5 * reach;
             let grazing = marginal(o, d, verts(c.prim), 0.0);
-            if !grazing && (dt > 64 || duv > 1e-4) {
+            if !grazing && (!t_ok || duv > 2e-5) {
                 failures.push(format!(
                     "ray {i} {r:?}: prim {}: twin (t {}, u {}, v {}), gpu (t {}, u {}, v {}): \
                      {dt} ulps in t",
@@ -758,9 +804,8 @@ fn compare_traversal(name: &str, bvh: &Bvh, rays: &[RayIn], gpu: &[HitOut]) -> T
             s.ties += 1;
         } else if c.prim != g.prim {
             // The nearer of the two answers was missed by the other side: it must be marginal.
-            let nearer = if g.t < c.t { g.prim } else { c.prim };
-            let farther = if g.t < c.t { c.prim } else { g.prim };
-            if is_marginal(nearer) || (farther != u32::MAX && is_marginal(farther)) {
+            let (nearer, farther) = if g.t < c.t { (g, c) } else { (c, g) };
+            if is_marginal(nearer.prim, nearer.t) || is_marginal(farther.prim, farther.t) {
                 s.marginal += 1;
             } else {
                 failures.push(format!(
@@ -772,15 +817,15 @@ fn compare_traversal(name: &str, bvh: &Bvh, rays: &[RayIn], gpu: &[HitOut]) -> T
                 ));
             }
         }
-        if c.occluded != g.occluded && c.prim == g.prim {
-            // Same nearest answer but a different any-hit answer: only on marginal rays.
-            s.marginal += 1;
-        }
         if g.prim == u32::MAX && g.t.to_bits() != r.t_max.to_bits() {
             failures.push(format!("ray {i}: a miss reports t {} != t_max", g.t));
         }
-        if (g.prim == u32::MAX) == (g.occluded != 0) && g.prim == u32::MAX {
-            failures.push(format!("ray {i}: no nearest hit, yet occluded"));
+        // The any-hit traversal stops at the nearest traversal's first hit: same answer.
+        if (g.prim != u32::MAX) != (g.occluded != 0) {
+            failures.push(format!(
+                "ray {i}: nearest hit {} but occluded {}",
+                g.prim, g.occluded
+            ));
         }
     }
     eprintln!("{name}: {s:?}");
@@ -807,10 +852,24 @@ fn traversal_matches_cpu_on_random_soups() {
     for (seed, n) in [(1u64, 1usize), (2, 7), (3, 200), (4, 3000)] {
         let tris = soup(seed, n);
         let (bvh, _, gs) = upload(&scene_of(tris.clone()));
-        let rays = rays_for(&tris, seed + 100, 8192);
+        let mut rays = rays_for(&tris, seed + 100, 8192);
+        // t_max exactly at a hit (strict t < t_max: that triangle must be missed) and one ulp
+        // beyond it, with the hit's t as the device computes it.
+        let arith = device_arith();
+        for r in rays.clone().iter().take(2048) {
+            let h = model_trace(&bvh, r, arith.fma_fused);
+            if h.prim != u32::MAX && !arith.contracts {
+                for t_max in [h.t, f32::from_bits(h.t.to_bits() + 1)] {
+                    rays.push(RayIn { t_max, ..*r });
+                }
+            }
+        }
         let gpu = trace_gpu(&gs, &rays);
         let s = compare_traversal(&format!("soup {n}"), &bvh, &rays, &gpu);
-        assert!(s.hits > rays.len() / 10, "too few hits to test anything: {s:?}");
+        assert!(
+            s.hits > rays.len() / 10,
+            "too few hits to test anything: {s:?}"
+        );
     }
 }
 
@@ -841,11 +900,180 @@ fn traversal_matches_cpu_on_shipped_scenes() {
     }
 }
 
+/// Closed meshes seen from inside: rays at every vertex, every edge midpoint and in random
+/// directions all hit on the GPU (intersect_scene and occluded), and a flat grid hit straight
+/// down (zero x and y direction) at its shared vertices and edges.
+#[test]
+fn gpu_traversal_is_watertight() {
+    let cube = grid_cube(8);
+    let sphere = icosphere(3);
+    let plane: Vec<Triangle> = grid_cube(6)
+        .into_iter()
+        .filter(|t| t.p.iter().all(|p| p.z == 1.0))
+        .collect();
+    let cases: [(&str, &Vec<Triangle>, Vec<Vec3>); 2] = [
+        (
+            "grid cube",
+            &cube,
+            vec![
+                Vec3::ZERO,
+                Vec3::new(0.25, 0.0, 0.0),
+                Vec3::new(0.5, 0.5, -0.25),
+                Vec3::new(-0.3, 0.123, 0.77),
+                Vec3::new(0.999, -0.999, 0.5),
+            ],
+        ),
+        (
+            "icosphere",
+            &sphere,
+            vec![
+                Vec3::ZERO,
+                Vec3::new(0.3, -0.2, 0.1),
+                Vec3::new(-0.61, 0.4, 0.55),
+                Vec3::new(0.0, 0.9, 0.0),
+            ],
+        ),
+    ];
+    let mut rng = Pcg64::seed_from_u64(43);
+    for (name, tris, origins) in cases {
+        let (bvh, _, gs) = upload(&scene_of(tris.clone()));
+        let mut rays = Vec::new();
+        for &o in &origins {
+            for t in tris.iter() {
+                for e in 0..3 {
+                    for p in [t.p[e], 0.5 * (t.p[e] + t.p[(e + 1) % 3])] {
+                        rays.push(RayIn {
+                            o: o.to_array(),
+                            t_max: f32::MAX,
+                            d: (p - o).to_array(),
+                            pad: 0,
+                        });
+                    }
+                }
+            }
+            for _ in 0..2000 {
+                rays.push(RayIn {
+                    o: o.to_array(),
+                    t_max: f32::MAX,
+                    d: rand_dir(&mut rng).to_array(),
+                    pad: 0,
+                });
+            }
+        }
+        let gpu = trace_gpu(&gs, &rays);
+        let misses: Vec<&RayIn> = rays
+            .iter()
+            .zip(&gpu)
+            .filter(|(_, g)| g.prim == u32::MAX || g.occluded == 0)
+            .map(|(r, _)| r)
+            .collect();
+        assert!(
+            misses.is_empty(),
+            "{name}: {} of {} GPU rays from inside escape, e.g. {:?}",
+            misses.len(),
+            rays.len(),
+            &misses[..misses.len().min(4)]
+        );
+        compare_traversal(name, &bvh, &rays, &gpu);
+    }
+
+    let (bvh, _, gs) = upload(&scene_of(plane.clone()));
+    let mut rays = Vec::new();
+    for t in &plane {
+        for e in 0..3 {
+            for p in [t.p[e], 0.5 * (t.p[e] + t.p[(e + 1) % 3])] {
+                if p.x.abs() >= 1.0 || p.y.abs() >= 1.0 {
+                    continue; // the plane's outer border
+                }
+                for o in [
+                    p + Vec3::Z,
+                    p + Vec3::new(0.3, -0.2, 2.0),
+                    p - Vec3::Z,
+                    p + Vec3::new(0.0, 0.5, 1.0),
+                ] {
+                    rays.push(RayIn {
+                        o: o.to_array(),
+                        t_max: f32::MAX,
+                        d: (p - o).to_array(),
+                        pad: 0,
+                    });
+                }
+            }
+        }
+    }
+    let gpu = trace_gpu(&gs, &rays);
+    let misses = gpu.iter().filter(|g| g.prim == u32::MAX).count();
+    assert_eq!(
+        misses,
+        0,
+        "plane: {misses} of {} GPU rays at shared vertices / edges miss",
+        rays.len()
+    );
+    compare_traversal("plane", &bvh, &rays, &gpu);
+}
+
+/// Degenerate triangles (points, collinear, repeated vertices) among a soup: the GPU never
+/// hits them and writes no NaN; rays with zero direction components and t_max = f32::MAX.
+#[test]
+fn gpu_traversal_ignores_degenerate_triangles() {
+    let mut tris = soup(51, 300);
+    let p = Vec3::new(0.1, 0.2, 0.3);
+    for i in 0..200 {
+        let q = p + Vec3::splat(i as f32 * 0.01);
+        tris.push(tri(q, q, q, 9));
+        tris.push(tri(q, q + Vec3::X * 0.1, q + Vec3::X * 0.3, 9));
+        tris.push(tri(q, q + Vec3::Y, q, 9));
+    }
+    let mut scene = scene_of(tris.clone());
+    scene
+        .materials
+        .extend(std::iter::repeat_n(scene.materials[0].clone(), 9));
+    let (bvh, _, gs) = upload(&scene);
+    let mut rays = rays_for(&tris, 52, 8192);
+    // Along the degenerate triangles' line and at their points.
+    for i in 0..200 {
+        let q = p + Vec3::splat(i as f32 * 0.01);
+        for d in [Vec3::X, Vec3::Y, Vec3::ONE.normalize(), -Vec3::Z] {
+            rays.push(RayIn {
+                o: (q - d).to_array(),
+                t_max: f32::MAX,
+                d: d.to_array(),
+                pad: 0,
+            });
+        }
+    }
+    let gpu = trace_gpu(&gs, &rays);
+    for (r, g) in rays.iter().zip(&gpu) {
+        assert!(
+            g.t.is_finite() && g.u.is_finite() && g.v.is_finite(),
+            "{r:?}: {g:?}"
+        );
+        if g.prim != u32::MAX {
+            let input = bvh.perm()[g.prim as usize] as usize;
+            assert_ne!(
+                tris[input].material, 9,
+                "{r:?} hit degenerate triangle {input}"
+            );
+        }
+    }
+    compare_traversal("degenerate", &bvh, &rays, &gpu);
+}
+
 /// Empty scene: the GPU's early-out for the empty BVH (a single node with count 0 and
 /// left_or_first 0) misses everything, as the CPU does.
 #[test]
 fn traversal_of_an_empty_scene_misses() {
-    let (bvh, _, gs) = upload(&scene_of(Vec::new()));
+    let bvh = Bvh::build(&[]);
+    // GpuScene::upload gives empty arrays 4-byte buffers, less than one struct: bind one
+    // zeroed element each instead (the kernel must not read them).
+    let gs = GpuScene {
+        nodes: storage("nodes", bvh.nodes()),
+        triangles: storage("triangles", &[tracer::bvh::GpuTriangle::default()]),
+        normals: storage("normals", &[tracer::gpu_scene::TriNormals::default()]),
+        materials: storage("materials", &[tracer::gpu_scene::GpuMaterial::default()]),
+        emitters: storage("emitters", &[tracer::emitters::AliasEntry::default()]),
+        emitter_count: 0,
+    };
     let rays: Vec<RayIn> = (0..64)
         .map(|i| RayIn {
             o: [0.0, 0.0, i as f32],
@@ -862,7 +1090,6 @@ fn traversal_of_an_empty_scene_misses() {
     compare_traversal("empty", &bvh, &rays, &gpu);
 }
 
-
 // ---- Emitter sampling --------------------------------------------------------------------
 
 /// Powers of the emitters of [`emitter_scene`]: six orders of magnitude, so the alias table
@@ -877,10 +1104,26 @@ fn emitter_scene() -> Scene {
     let mut emitters = Vec::new();
     let shapes = [
         [Vec3::ZERO, Vec3::X, Vec3::Y],
-        [Vec3::ZERO, Vec3::new(3.0, 0.0, 0.0), Vec3::new(1.5, 0.05, 0.1)],
-        [Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0), Vec3::new(2.5, 0.7, -0.3)],
-        [Vec3::ZERO, Vec3::new(0.01, 0.0, 0.0), Vec3::new(0.0, 0.01, 0.01)],
-        [Vec3::ZERO, Vec3::new(4.0, 0.0, 0.0), Vec3::new(0.0, 4.0, 2.0)],
+        [
+            Vec3::ZERO,
+            Vec3::new(3.0, 0.0, 0.0),
+            Vec3::new(1.5, 0.05, 0.1),
+        ],
+        [
+            Vec3::ZERO,
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(2.5, 0.7, -0.3),
+        ],
+        [
+            Vec3::ZERO,
+            Vec3::new(0.01, 0.0, 0.0),
+            Vec3::new(0.0, 0.01, 0.01),
+        ],
+        [
+            Vec3::ZERO,
+            Vec3::new(4.0, 0.0, 0.0),
+            Vec3::new(0.0, 4.0, 2.0),
+        ],
     ];
     for (k, &power) in POWERS.iter().enumerate() {
         for _ in 0..5 {
@@ -923,7 +1166,10 @@ fn emitters_gpu(gs: &GpuScene, p: TestParams, inputs: &[[f32; 4]]) -> Vec<Emitte
     let dummy = [[0.0f32; 4]];
     let (pb, ib, ob) = (
         uniform(&p),
-        storage("emitter in", if inputs.is_empty() { &dummy } else { inputs }),
+        storage(
+            "emitter in",
+            if inputs.is_empty() { &dummy } else { inputs },
+        ),
         output::<EmitterOut>("emitter out", n),
     );
     dispatch(
@@ -961,28 +1207,43 @@ fn check_emitter_sample(
 ) -> Result<usize, String> {
     let pick = tracer::emitters::pick(&data.emitters, (u_pick.x, u_pick.y));
     if g.pick as usize != pick {
-        return Err(format!("u {u_pick}: GPU picks column {}, Rust {pick}", g.pick));
+        return Err(format!(
+            "u {u_pick}: GPU picks column {}, Rust {pick}",
+            g.pick
+        ));
     }
     let e = &data.emitters[pick];
     if g.tri != e.tri {
-        return Err(format!("column {pick}: GPU triangle {}, table {}", g.tri, e.tri));
+        return Err(format!(
+            "column {pick}: GPU triangle {}, table {}",
+            g.tri, e.tri
+        ));
     }
     // SceneData pairs table column k with scene.emitters[k].
     let se = &scene.emitters[pick];
     assert_eq!(bvh.perm()[e.tri as usize], se.triangle);
     let stored = f32::from_bits(data.triangles[e.tri as usize].pad0);
     if g.pdf_area.to_bits() != stored.to_bits() {
-        return Err(format!("pdf_area {} != stored light_pdf {stored}", g.pdf_area));
+        return Err(format!(
+            "pdf_area {} != stored light_pdf {stored}",
+            g.pdf_area
+        ));
     }
     let verts = scene.triangles[se.triangle as usize].p;
-    let area = 0.5 * (verts[1] - verts[0]).as_dvec3().cross((verts[2] - verts[0]).as_dvec3()).length();
+    let area = 0.5
+        * (verts[1] - verts[0])
+            .as_dvec3()
+            .cross((verts[2] - verts[0]).as_dvec3())
+            .length();
     let want = e.pmf as f64 / area;
     if ((g.pdf_area as f64 - want) / want).abs() > 1e-5 {
         return Err(format!("pdf_area {} != pmf / area = {want}", g.pdf_area));
     }
     let b = gpu::sampling::sample_triangle(u_point);
     let p = b.x * verts[0] + b.y * verts[1] + b.z * verts[2];
-    let scale = verts.iter().fold(1.0f32, |m, v| m.max(v.abs().max_element()));
+    let scale = verts
+        .iter()
+        .fold(1.0f32, |m, v| m.max(v.abs().max_element()));
     let dp = (Vec3::from(g.p) - p).abs().max_element();
     if dp > 1e-6 * scale {
         return Err(format!("u_point {u_point}: GPU point {:?}, Rust {p}", g.p));
@@ -1014,7 +1275,11 @@ fn emitter_edge_inputs(data: &SceneData) -> Vec<[f32; 4]> {
     }
     for (k, e) in data.emitters.iter().enumerate() {
         let x = (k as f32 + 0.5) / n as f32;
-        for y in [e.prob, below(e.prob.max(f32::MIN_POSITIVE)), e.prob.min(top)] {
+        for y in [
+            e.prob,
+            below(e.prob.max(f32::MIN_POSITIVE)),
+            e.prob.min(top),
+        ] {
             v.push([x, y, 0.25, 0.75]);
         }
     }
@@ -1057,7 +1322,11 @@ fn emitter_sampling_matches_rust_twin() {
             inputs.len(),
             errors[..errors.len().min(10)].join("\n")
         );
-        eprintln!("{name}: {} emitters, {} samples agree", data.emitters.len(), inputs.len());
+        eprintln!(
+            "{name}: {} emitters, {} samples agree",
+            data.emitters.len(),
+            inputs.len()
+        );
     }
 }
 
@@ -1069,7 +1338,11 @@ fn emitter_sampling_matches_rust_twin() {
 fn emitter_sampling_passes_chi_square() {
     let scene = emitter_scene();
     let (bvh, data, gs) = upload(&scene);
-    let n: u32 = if ctx().info.is_software() { 1 << 19 } else { 1 << 21 };
+    let n: u32 = if ctx().info.is_software() {
+        1 << 20
+    } else {
+        1 << 22
+    };
     let total: f64 = POWERS.iter().map(|&p| p as f64).sum();
     let pmf: Vec<f64> = POWERS.iter().map(|&p| p as f64 / total).collect();
     for seed in [21u32, 0xBEEF] {
@@ -1093,14 +1366,20 @@ fn emitter_sampling_passes_chi_square() {
             picks[k] += 1;
             let tri = scene.triangles[scene.emitters[k].triangle as usize].p;
             let (b, off) = barycentrics(Vec3::from(g.p), tri);
-            let size = (tri[1] - tri[0]).length().max((tri[2] - tri[0]).length()) as f64;
-            worst_off = worst_off.max(off / size);
+            let scale = tri.iter().fold(1.0f32, |m, v| m.max(v.abs().max_element())) as f64;
+            worst_off = worst_off.max(off / scale);
             barys.push(b.map(|x| x as f32));
         }
-        assert!(worst_off < 1e-5, "points off their triangle's plane by {worst_off} x size");
+        assert!(
+            worst_off < 1e-6,
+            "points off their triangle's plane by {worst_off} x their coordinates"
+        );
         let expected: Vec<f64> = pmf.iter().map(|p| p * n as f64).collect();
         let chi = chi_square(&picks, &expected);
-        eprintln!("emitter pick seed {seed}: {chi:?}, counts {picks:?}");
+        eprintln!(
+            "emitter pick seed {seed}: {chi:?}, counts {picks:?}, expected {:?}",
+            expected.iter().map(|e| e.round()).collect::<Vec<_>>()
+        );
         assert!(
             chi.p_value >= alpha(),
             "emitter picks fail chi-square (seed {seed}): {chi:?}, alpha {:e}",
@@ -1131,7 +1410,11 @@ const ETAS: [f32; 4] = [1.0 / 1.5, 1.5, 1.0 / 1.33, 1.33];
 /// spanned by `n` and a tangent rotated by `phi`.
 fn incident(n: Vec3, theta: f32, phi: f32) -> Vec3 {
     let f = gpu::sampling::onb(n);
-    let local = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), -theta.cos());
+    let local = Vec3::new(
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        -theta.cos(),
+    );
     (f * local).normalize()
 }
 
@@ -1174,18 +1457,19 @@ fn fresnel_f64(cos_i: f64, eta: f64) -> f64 {
     0.5 * (rs * rs + rp * rp)
 }
 
-/// `cos_i` for which `eta^2 (1 - cos_i^2)` is exactly 1 in f32 (total internal reflection
-/// starts there), searched around the true critical cosine; `None` if no f32 hits it.
-fn critical_cos(eta: f32) -> Option<f32> {
+/// The f32 cosines on both sides of the critical angle of `eta > 1`, as
+/// `fresnel_dielectric` computes `sin2_t = eta^2 (1 - cos_i^2)`: the largest `cos_i` with
+/// `sin2_t >= 1` (total internal reflection, F = 1) and the next f32 (`sin2_t < 1`, cos_t
+/// tiny). f32 steps skip `sin2_t == 1` itself for glass and water.
+fn critical_cos(eta: f32) -> (f32, f32) {
+    let sin2_t = |c: f32| eta * eta * (1.0 - c * c).max(0.0);
     let c0 = (1.0 - 1.0 / (eta as f64 * eta as f64)).sqrt() as f32;
     let mut c = f32::from_bits(c0.to_bits() - 64);
-    for _ in 0..128 {
-        if eta * eta * (1.0 - c * c).max(0.0) == 1.0 {
-            return Some(c);
-        }
+    assert!(sin2_t(c) >= 1.0);
+    while sin2_t(f32::from_bits(c.to_bits() + 1)) >= 1.0 {
         c = f32::from_bits(c.to_bits() + 1);
     }
-    None
+    (c, f32::from_bits(c.to_bits() + 1))
 }
 
 /// Reflection law or Snell's law for a sample of `sample_dielectric(wi, n, eta, _)`, in f64:
@@ -1213,7 +1497,12 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
     let mut inputs = Vec::new();
     let mut names = Vec::new();
     // Hard cases, for both sides of each interface.
-    let axes = [Vec3::Z, -Vec3::X, Vec3::new(0.6, 0.0, 0.8), Vec3::new(0.0, -0.28, 0.96)];
+    let axes = [
+        Vec3::Z,
+        -Vec3::X,
+        Vec3::new(0.6, 0.0, 0.8),
+        Vec3::new(0.0, -0.28, 0.96),
+    ];
     for &eta in &ETAS {
         for &n in &axes {
             let t = gpu::sampling::onb(n).x_axis;
@@ -1228,11 +1517,14 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
             push("tiny cos_i", (t - 1e-7 * n).normalize(), 1e-7);
             push("cos_i = 1e-30", (t - 1e-30 * n).normalize(), 1e-30);
             push("slightly wrong side", (t + 1e-7 * n).normalize(), -1e-7);
-            if let Some(c) = critical_cos(eta) {
-                let s = (1.0 - c * c).sqrt();
-                push("critical angle", (s * t - c * n).normalize(), c);
-                let below = f32::from_bits(c.to_bits() + 1);
-                push("just inside critical", (s * t - below * n).normalize(), below);
+            if eta > 1.0 {
+                let (tir, inside) = critical_cos(eta);
+                for (what, c) in [
+                    ("critical angle (TIR side)", tir),
+                    ("just inside critical", inside),
+                ] {
+                    push(what, ((1.0 - c * c).sqrt() * t - c * n).normalize(), c);
+                }
             }
         }
     }
@@ -1252,7 +1544,9 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
         let what = &names[i];
         let (wi, n) = (Vec3::from(x.wi), Vec3::from(x.n));
         assert!(
-            g.wo.iter().chain([&g.weight, &g.f_wi, &g.f_cos]).all(|v| v.is_finite()),
+            g.wo.iter()
+                .chain([&g.weight, &g.f_wi, &g.f_cos])
+                .all(|v| v.is_finite()),
             "{what}: non-finite output {g:?}"
         );
         // Near the critical angle F is steep in cos_i (dF/dcos_i ~ 1/cos_t), so rounding that
@@ -1281,8 +1575,10 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
             g.f_wi
         );
         if what.starts_with("critical") {
-            // eta^2 (1 - cos_i^2) == 1 exactly: total internal reflection.
             assert_eq!(g.f_cos, 1.0, "{what}: F at the critical angle");
+        }
+        if what.starts_with("just inside") {
+            assert!(g.f_cos < 1.0, "{what}: F {} is total", g.f_cos);
         }
         if what.starts_with("grazing") {
             assert_eq!(g.f_cos, 1.0, "{what}: F at grazing incidence");
@@ -1307,7 +1603,10 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
             r.weight
         );
         let law = law_error(wi, n, x.eta, Vec3::from(g.wo), g.refracted != 0);
-        assert!(law < 1e-5, "{what}: GPU direction breaks the law by {law}: {g:?}");
+        assert!(
+            law < 1e-5,
+            "{what}: GPU direction breaks the law by {law}: {g:?}"
+        );
         worst_law = worst_law.max(law);
     }
     eprintln!(
@@ -1324,14 +1623,24 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
 /// Snell's law. The same counts against Schlick's approximation must fail (power check).
 #[test]
 fn dielectric_choice_frequency_is_fresnel() {
-    let per_config: u32 = if ctx().info.is_software() { 1 << 15 } else { 1 << 18 };
-    let angles_deg = [0.0f32, 15.0, 30.0, 40.0, 45.0, 48.0, 55.0, 65.0, 75.0, 85.0, 89.0];
+    let per_config: u32 = if ctx().info.is_software() {
+        1 << 15
+    } else {
+        1 << 18
+    };
+    let angles_deg = [
+        0.0f32, 15.0, 30.0, 40.0, 45.0, 48.0, 55.0, 65.0, 75.0, 85.0, 89.0,
+    ];
     let mut configs = Vec::new();
     let mut rng = Pcg64::seed_from_u64(44);
     for &eta in &ETAS {
         for &a in &angles_deg {
             let n = rand_dir(&mut rng);
-            let wi = incident(n, a.to_radians(), rng.random_range(0.0..std::f32::consts::TAU));
+            let wi = incident(
+                n,
+                a.to_radians(),
+                rng.random_range(0.0..std::f32::consts::TAU),
+            );
             configs.push(diel_in(wi, n, eta, 0.0, 0.0));
         }
     }
@@ -1374,7 +1683,8 @@ fn dielectric_choice_frequency_is_fresnel() {
             if f == 1.0 {
                 tir_configs += 1;
                 assert_eq!(
-                    reflected, per_config as u64,
+                    reflected,
+                    per_config as u64,
                     "{what}: total internal reflection, yet {} refractions",
                     per_config as u64 - reflected
                 );
@@ -1384,7 +1694,9 @@ fn dielectric_choice_frequency_is_fresnel() {
             // Schlick with the same eta (r0 from the index ratio; TIR configurations excluded).
             let r0 = ((1.0 - c.eta as f64) / (1.0 + c.eta as f64)).powi(2);
             let cos = if c.eta > 1.0 {
-                (1.0 - (c.eta as f64).powi(2) * (1.0 - cos_i * cos_i)).max(0.0).sqrt()
+                (1.0 - (c.eta as f64).powi(2) * (1.0 - cos_i * cos_i))
+                    .max(0.0)
+                    .sqrt()
             } else {
                 cos_i
             };
@@ -1407,7 +1719,10 @@ fn dielectric_choice_frequency_is_fresnel() {
             "Schlick's approximation should be rejected: {wrong:?}"
         );
     }
-    assert!(tir_configs >= 4, "too few total-internal-reflection configurations");
+    assert!(
+        tir_configs >= 4,
+        "too few total-internal-reflection configurations"
+    );
 }
 
 // ---- offset_ray --------------------------------------------------------------------------
@@ -1433,7 +1748,19 @@ fn offset_model(p: Vec3, n: Vec3) -> Vec3 {
 #[test]
 fn offset_ray_moves_points_to_the_normal_side() {
     let mags = [
-        0.0f32, 1e-38, 1e-30, 1e-8, 0.01, 0.031249998, 0.03125, 0.5, 1.0, 3.7, 1e3, 1e6, 1e20,
+        0.0f32,
+        1e-38,
+        1e-30,
+        1e-8,
+        0.01,
+        0.031249998,
+        0.03125,
+        0.5,
+        1.0,
+        3.7,
+        1e3,
+        1e6,
+        1e20,
         1e37,
     ];
     let mut rng = Pcg64::seed_from_u64(9);
@@ -1486,9 +1813,16 @@ fn offset_ray_moves_points_to_the_normal_side() {
             assert!(ok, "offset_ray({p}, {n})[{i}]: gpu {} model {}", g[i], m[i]);
             // Each coordinate moves along n's component (or stays).
             let moved = (g[i] as f64 - p[i] as f64) * n[i].signum() as f64;
-            assert!(moved >= 0.0, "offset_ray({p}, {n})[{i}] moved against n: {}", g[i]);
+            assert!(
+                moved >= 0.0,
+                "offset_ray({p}, {n})[{i}] moved against n: {}",
+                g[i]
+            );
         }
         let along = (g.as_dvec3() - p.as_dvec3()).dot(n.as_dvec3());
-        assert!(along > 0.0, "offset_ray({p}, {n}) = {g} is not on the normal's side");
+        assert!(
+            along > 0.0,
+            "offset_ray({p}, {n}) = {g} is not on the normal's side"
+        );
     }
 }

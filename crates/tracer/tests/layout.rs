@@ -114,7 +114,13 @@ fn frame_params() {
             max_depth,
             emitter_count,
             rr_depth,
-            flags
+            flags,
+            grid_min,
+            alpha,
+            grid_inv_size,
+            curve,
+            grid_dims,
+            pad0
         }
     );
 }

@@ -23,4 +23,6 @@ pub fn ctx() -> &'static GpuContext {
     })
 }
 
+// Not every test binary uses every helper.
+#[allow(unused_imports)]
 pub use gpu::stats::{ChiSquare, bin_cosine, bin_triangle, chi_square, sidak};

@@ -7,7 +7,9 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
 
+use glam::Vec3;
 use gpu::{GpuContext, wgpu};
+use scene::Triangle;
 use tracer::gpu_scene::GpuScene;
 
 pub use gpu::stats::{ChiSquare, bin_triangle, chi_square, chi_square_sf, sidak};
@@ -18,9 +20,9 @@ pub fn ctx() -> &'static GpuContext {
     static CTX: OnceLock<GpuContext> = OnceLock::new();
     CTX.get_or_init(|| match GpuContext::new() {
         Ok(c) => c,
-        Err(e) => panic!(
-            "GPU tests need an adapter (lavapipe is required in CI; they do not skip): {e}"
-        ),
+        Err(e) => {
+            panic!("GPU tests need an adapter (lavapipe is required in CI; they do not skip): {e}")
+        }
     })
 }
 
@@ -96,7 +98,10 @@ pub fn dispatch(
         pass.set_bind_group(0, &g0, &[]);
         pass.set_bind_group(1, &g1, &[]);
         // The kernels index by gid.x only: one row of at most 65535 workgroups.
-        assert!(groups <= 65535, "{entry}: {invocations} invocations is too many");
+        assert!(
+            groups <= 65535,
+            "{entry}: {invocations} invocations is too many"
+        );
         pass.dispatch_workgroups(groups, 1, 1);
     }
     c.submit_and_wait(enc)
@@ -138,4 +143,113 @@ pub fn binomial_chi_square(cells: &[(u64, u64, f64)]) -> ChiSquare {
         p_value: chi_square_sf(cells.len(), statistic),
         cells: cells.len(),
     }
+}
+
+/// A triangle with its geometric normal as the shading normals.
+pub fn tri(a: Vec3, b: Vec3, c: Vec3, material: u32) -> Triangle {
+    let n = (b - a).cross(c - a).normalize_or_zero();
+    Triangle {
+        p: [a, b, c],
+        n: [n; 3],
+        material,
+    }
+}
+
+// Closed meshes for watertightness (as in tests/bvh.rs).
+
+/// An icosphere of radius 1 with `levels` subdivisions; shared vertices are bitwise equal.
+pub fn icosphere(levels: u32) -> Vec<Triangle> {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let mut verts: Vec<Vec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let mut faces: Vec<[usize; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..levels {
+        let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut midpoint = |a: usize, b: usize, verts: &mut Vec<Vec3>| {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                verts.push(((verts[a] + verts[b]) * 0.5).normalize());
+                verts.len() - 1
+            })
+        };
+        let mut next = Vec::with_capacity(faces.len() * 4);
+        for [a, b, c] in faces {
+            let ab = midpoint(a, b, &mut verts);
+            let bc = midpoint(b, c, &mut verts);
+            let ca = midpoint(c, a, &mut verts);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = next;
+    }
+    faces
+        .iter()
+        .map(|&[a, b, c]| tri(verts[a], verts[b], verts[c], 0))
+        .collect()
+}
+
+/// The surface of [-1, 1]^3, each face a k x k grid of quads (two triangles each); vertices on
+/// shared cube edges are computed by the same formula and so are bitwise equal.
+pub fn grid_cube(k: u32) -> Vec<Triangle> {
+    let a = |i: u32| -1.0 + 2.0 * i as f32 / k as f32;
+    let mut tris = Vec::new();
+    for axis in 0..3 {
+        for side in [-1.0f32, 1.0] {
+            let p = |i: u32, j: u32| {
+                let mut v = Vec3::ZERO;
+                v[axis] = side;
+                v[(axis + 1) % 3] = a(i);
+                v[(axis + 2) % 3] = a(j);
+                v
+            };
+            for i in 0..k {
+                for j in 0..k {
+                    let (p00, p10, p01, p11) = (p(i, j), p(i + 1, j), p(i, j + 1), p(i + 1, j + 1));
+                    // Alternate the diagonal so that vertices have fans of 4 and 8 triangles.
+                    if (i + j) % 2 == 0 {
+                        tris.push(tri(p00, p10, p11, 0));
+                        tris.push(tri(p00, p11, p01, 0));
+                    } else {
+                        tris.push(tri(p00, p10, p01, 0));
+                        tris.push(tri(p10, p11, p01, 0));
+                    }
+                }
+            }
+        }
+    }
+    tris
 }
