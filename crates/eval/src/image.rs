@@ -39,8 +39,12 @@ pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<(), Ima
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(format!(".{}.tmp", std::process::id()));
     let tmp = PathBuf::from(tmp);
-    write(&tmp)?;
-    std::fs::rename(&tmp, path).map_err(|e| ImageError::Io { path: path.into(), source: e })
+    // A failed write leaves the old file as it was and removes its half-written temporary.
+    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| ImageError::Io { path: path.into(), source: e }));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 /// Linear f32 RGB EXR (ZIP-compressed, lossless) with `metadata` as string attributes.
@@ -109,14 +113,24 @@ pub fn to_srgb8(img: &RgbImage, exposure: f32) -> Vec<u8> {
 
 /// Writes an 8-bit RGB PNG from sRGB bytes.
 pub fn write_png_rgb8(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), ImageError> {
+    write_png_rgb8_with_text(path, width, height, rgb, &[])
+}
+
+/// [`write_png_rgb8`] with `(keyword, text)` tEXt chunks (Latin-1), e.g. an error map's range.
+pub fn write_png_rgb8_with_text(path: &Path, width: u32, height: u32, rgb: &[u8], text: &[(&str, String)]) -> Result<(), ImageError> {
     write_atomically(path, |tmp| {
         let io = |e: std::io::Error| ImageError::Io { path: tmp.into(), source: e };
         let file = std::fs::File::create(tmp).map_err(io)?;
         let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
+        // Per-row filter choice: plots and previews come out several times smaller.
+        enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
         enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         let fmt = |e: png::EncodingError| ImageError::Format { path: tmp.into(), message: e.to_string() };
+        for (k, v) in text {
+            enc.add_text_chunk(k.to_string(), v.clone()).map_err(fmt)?;
+        }
         let mut w = enc.write_header().map_err(fmt)?;
         w.write_image_data(rgb).map_err(fmt)?;
         w.finish().map_err(fmt)

@@ -1,5 +1,21 @@
-//! Evaluation: image files, and (from the reproduce issue on) metrics, references, the
-//! experiment runner and plots.
+//! Evaluation: image files, error metrics, references and their checkpoints, per-frame CSV,
+//! the run summary, plots, error maps and the Markdown report that `cargo xtask reproduce`
+//! writes under `results/`.
+//!
+//! Data flows one way: frames -> [`metrics`] -> [`csv::FrameRow`]s (CSV files) ->
+//! [`summary::Summary`] (`summary.json`) -> [`report`] and [`plots`], so every number shown
+//! can be traced back to a CSV row.
+pub mod csv;
+pub mod errormap;
 pub mod image;
+pub mod metrics;
+pub mod plots;
+pub mod reference;
+pub mod report;
+pub mod summary;
 
+pub use crate::csv::{FrameRow, Mode};
 pub use image::{ImageError, RgbImage, read_exr, write_exr, write_png_preview};
+pub use metrics::{Metrics, compare, compare_images, efficiency, efficiency_ratio};
+pub use reference::{Accumulation, ReferenceMeta, StaleReference};
+pub use summary::{RunMeta, Summary};

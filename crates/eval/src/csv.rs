@@ -1,0 +1,166 @@
+//! Per-frame measurements as CSV: one [`FrameRow`] per (scene, mode, seed, frame). These files
+//! are the raw data of a run; the summary, the plots and the report are computed from them, so
+//! every number in the report can be traced back to a row.
+//!
+//! (This module is `eval::csv`; the `csv` crate is reached as `::csv`.)
+
+use crate::image::{ImageError, write_atomically};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Unguided (BSDF sampling only) or guided (the irradiance-record mixture).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    Unguided,
+    Guided,
+}
+
+impl Mode {
+    pub const ALL: [Mode; 2] = [Mode::Unguided, Mode::Guided];
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Mode::Unguided => "unguided",
+            Mode::Guided => "guided",
+        }
+    }
+}
+
+impl std::fmt::Display for Mode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Mode, String> {
+        match s {
+            "unguided" => Ok(Mode::Unguided),
+            "guided" => Ok(Mode::Guided),
+            _ => Err(format!("unknown mode {s:?} (expected unguided or guided)")),
+        }
+    }
+}
+
+/// One frame of one run. Times are milliseconds; the error columns are those of the running
+/// mean after this frame against the reference (see [`crate::metrics`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameRow {
+    pub scene: String,
+    pub mode: Mode,
+    pub seed: u64,
+    /// 1-based frame number.
+    pub frame: u32,
+    /// Samples per pixel accumulated so far (after this frame).
+    pub spp: u32,
+    /// GPU time of this frame from timestamp queries, guide build included.
+    pub gpu_ms: f64,
+    /// Wall-clock time of this frame (submit to readback).
+    pub wall_ms: f64,
+    /// Sum of `gpu_ms` over frames 1..=frame.
+    pub cum_gpu_ms: f64,
+    /// Sum of `wall_ms` over frames 1..=frame.
+    pub cum_wall_ms: f64,
+    pub mse: f64,
+    pub relmse: f64,
+    pub mse_srgb: f64,
+    /// GPU time of this frame's guide build (all passes), part of `gpu_ms`; 0 when unguided.
+    pub guide_ms: f64,
+    /// Pixels of the running mean with a NaN/Inf channel, left out of the error columns.
+    pub nonfinite: u64,
+}
+
+/// The header line, in column order.
+pub const FRAME_COLUMNS: [&str; 14] = [
+    "scene",
+    "mode",
+    "seed",
+    "frame",
+    "spp",
+    "gpu_ms",
+    "wall_ms",
+    "cum_gpu_ms",
+    "cum_wall_ms",
+    "mse",
+    "relmse",
+    "mse_srgb",
+    "guide_ms",
+    "nonfinite",
+];
+
+#[derive(Debug, thiserror::Error)]
+pub enum CsvError {
+    #[error("{}: {source}", path.display())]
+    Csv { path: PathBuf, source: ::csv::Error },
+    #[error("{}: header is {found:?}, expected {expected:?}", path.display())]
+    Header {
+        path: PathBuf,
+        found: Vec<String>,
+        expected: Vec<String>,
+    },
+    #[error(transparent)]
+    Io(#[from] ImageError),
+}
+
+/// Writes `rows` (with a header) to any writer.
+pub fn write_rows_to<W: std::io::Write>(w: W, rows: &[FrameRow]) -> Result<(), ::csv::Error> {
+    let mut wr = ::csv::Writer::from_writer(w);
+    if rows.is_empty() {
+        wr.write_record(FRAME_COLUMNS)?;
+    }
+    for r in rows {
+        wr.serialize(r)?;
+    }
+    wr.flush()?;
+    Ok(())
+}
+
+/// Writes `rows` to `path` atomically (temporary file + rename).
+pub fn write_rows(path: &Path, rows: &[FrameRow]) -> Result<(), CsvError> {
+    write_atomically(path, |tmp| {
+        let file = std::fs::File::create(tmp).map_err(|e| ImageError::Io {
+            path: tmp.into(),
+            source: e,
+        })?;
+        write_rows_to(std::io::BufWriter::new(file), rows).map_err(|e| ImageError::Format {
+            path: tmp.into(),
+            message: e.to_string(),
+        })
+    })?;
+    Ok(())
+}
+
+/// Reads rows written by [`write_rows`]; the header must be exactly [`FRAME_COLUMNS`].
+pub fn read_rows(path: &Path) -> Result<Vec<FrameRow>, CsvError> {
+    let csv_err = |source| CsvError::Csv {
+        path: path.into(),
+        source,
+    };
+    let mut rd = ::csv::Reader::from_path(path).map_err(csv_err)?;
+    let header: Vec<String> = rd
+        .headers()
+        .map_err(csv_err)?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    if header != FRAME_COLUMNS {
+        return Err(CsvError::Header {
+            path: path.into(),
+            found: header,
+            expected: FRAME_COLUMNS.iter().map(|s| s.to_string()).collect(),
+        });
+    }
+    rd.deserialize()
+        .collect::<Result<Vec<FrameRow>, _>>()
+        .map_err(csv_err)
+}
+
+/// Reads and concatenates several CSV files (e.g. one per scene and mode).
+pub fn read_all(paths: &[PathBuf]) -> Result<Vec<FrameRow>, CsvError> {
+    let mut rows = Vec::new();
+    for p in paths {
+        rows.extend(read_rows(p)?);
+    }
+    Ok(rows)
+}

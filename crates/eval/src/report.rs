@@ -1,0 +1,379 @@
+//! `results/report.md`: the poster's results table (FPS and MSE per scene and mode) beside the
+//! poster's own numbers, the efficiency comparison, and the plots and images, linked
+//! relatively so the folder can be moved or browsed as is. Everything in it comes from a
+//! [`Summary`], which comes from the CSVs: the report adds no numbers of its own except the
+//! poster's, which are quoted from its figure captions.
+
+use crate::csv::Mode;
+use crate::image::{ImageError, write_atomically};
+use crate::summary::{ModeSummary, SceneSummary, Stat, Summary};
+use std::fmt::Write as _;
+use std::path::{Component, Path};
+
+/// One result the poster reports (Figures 3 and 4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PosterResult {
+    /// The poster's name for the scene.
+    pub scene: &'static str,
+    /// A scene whose name contains this (case-insensitive) is this poster scene.
+    pub key: &'static str,
+    pub mode: Mode,
+    pub fps: f64,
+    pub mse: f64,
+}
+
+/// The poster's numbers, from the captions of its Figures 3 and 4.
+pub const POSTER: [PosterResult; 4] = [
+    PosterResult {
+        scene: "Cornell box",
+        key: "cornell",
+        mode: Mode::Unguided,
+        fps: 26.3,
+        mse: 0.044,
+    },
+    PosterResult {
+        scene: "Cornell box",
+        key: "cornell",
+        mode: Mode::Guided,
+        fps: 25.8,
+        mse: 0.039,
+    },
+    PosterResult {
+        scene: "under water",
+        key: "underwater",
+        mode: Mode::Unguided,
+        fps: 15.4,
+        mse: 0.045,
+    },
+    PosterResult {
+        scene: "under water",
+        key: "underwater",
+        mode: Mode::Guided,
+        fps: 15.0,
+        mse: 0.036,
+    },
+];
+
+/// How the poster's numbers were made.
+pub const POSTER_SETUP: &str =
+    "NVIDIA GeForce GTX 1070 (notebook), 1024 x 1024, 30 frames, MSE against the converged image";
+
+/// The poster's result for a scene (matched by name, ignoring case and `-`/`_`) and mode.
+pub fn poster_result(scene: &str, mode: Mode) -> Option<&'static PosterResult> {
+    let name: String = scene
+        .to_lowercase()
+        .chars()
+        .filter(|c| !matches!(c, '-' | '_' | ' '))
+        .collect();
+    POSTER
+        .iter()
+        .find(|p| p.mode == mode && name.contains(p.key))
+}
+
+/// A figure to embed: caption and path (relative to the report's folder, or made so).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Figure {
+    pub caption: String,
+    pub path: String,
+}
+
+impl Figure {
+    /// A figure at `path`, linked relative to `report_dir`.
+    pub fn new(caption: impl Into<String>, report_dir: &Path, path: &Path) -> Figure {
+        Figure {
+            caption: caption.into(),
+            path: relative_link(report_dir, path),
+        }
+    }
+}
+
+/// Plots and images of one scene.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct SceneFigures {
+    pub scene: String,
+    pub plots: Vec<Figure>,
+    /// Renders, reference, error maps.
+    pub images: Vec<Figure>,
+}
+
+/// Everything the report links to.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ReportLinks {
+    pub scenes: Vec<SceneFigures>,
+    /// Files worth pointing at (CSV, summary.json), as (label, path).
+    pub data: Vec<Figure>,
+}
+
+/// `path` relative to `base` as a Markdown link with `/` separators (as given if unrelated).
+pub fn relative_link(base: &Path, path: &Path) -> String {
+    let rel = path.strip_prefix(base).unwrap_or(path);
+    rel.components()
+        .filter_map(|c| match c {
+            Component::Normal(s) => Some(s.to_string_lossy().into_owned()),
+            Component::ParentDir => Some("..".into()),
+            _ => None,
+        })
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
+/// A number to three significant figures, in exponent form when very small or large.
+pub fn sig3(v: f64) -> String {
+    if !v.is_finite() {
+        return if v.is_nan() {
+            "n/a".into()
+        } else {
+            format!("{v}")
+        };
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let e = v.abs().log10().floor() as i32;
+    if (-4..5).contains(&e) {
+        format!("{:.*}", (2 - e).max(0) as usize, v)
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+/// `mean ± std` (std only with more than one seed, to two significant figures).
+fn pm(s: &Stat, f: impl Fn(f64) -> String) -> String {
+    if s.n > 1 {
+        format!("{} ± {}", f(s.mean), sig2(s.std))
+    } else {
+        f(s.mean)
+    }
+}
+
+/// Two significant figures (a spread needs no more).
+pub fn sig2(v: f64) -> String {
+    if !v.is_finite() {
+        return "n/a".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let e = v.abs().log10().floor() as i32;
+    if (-4..5).contains(&e) {
+        format!("{:.*}", (1 - e).max(0) as usize, v)
+    } else {
+        format!("{v:.1e}")
+    }
+}
+
+fn fps1(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.1}")
+    } else {
+        "n/a".into()
+    }
+}
+
+fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
+    v.map_or_else(|| "–".into(), f)
+}
+
+fn ratio(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3}")
+    } else {
+        "n/a".into()
+    }
+}
+
+fn mode_row(out: &mut String, summary: &Summary, scene: &SceneSummary, m: &ModeSummary) {
+    let poster = poster_result(&scene.scene, m.mode);
+    let eff = if m.mode == Mode::Guided {
+        opt(scene.efficiency_ratio_gpu, ratio)
+    } else {
+        "1 (baseline)".into()
+    };
+    let guide = if m.mode == Mode::Guided {
+        pm(&m.guide_ms_per_frame, |v| format!("{v:.2}"))
+    } else {
+        "–".into()
+    };
+    let meta = &summary.meta;
+    let _ = writeln!(
+        out,
+        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+        scene.scene,
+        m.mode,
+        pm(&m.fps_gpu, fps1),
+        pm(&m.fps_wall, fps1),
+        poster.map_or("–".into(), |p| format!("{:.1}", p.fps)),
+        pm(&m.final_mse_srgb, sig3),
+        poster.map_or("–".into(), |p| format!("{:.3}", p.mse)),
+        pm(&m.final_mse, sig3),
+        pm(&m.final_relmse, sig3),
+        eff,
+        guide,
+        meta.adapter,
+        meta.date,
+        meta.revision,
+    );
+}
+
+/// The report's Markdown.
+pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
+    let meta = &summary.meta;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# voxguide: reproduction of \"An Unbiased Hybrid Rendering Approach to Path Guiding\"\n"
+    );
+    let seeds: Vec<String> = meta.seeds.iter().map(u64::to_string).collect();
+    let _ = writeln!(
+        out,
+        "Run on **{}**, {} (revision `{}`): {} x {}, {} frames at {} spp per frame, seeds {}.\n",
+        meta.adapter,
+        meta.date,
+        meta.revision,
+        meta.width,
+        meta.height,
+        meta.frames,
+        meta.spp_per_frame,
+        if seeds.is_empty() {
+            "–".into()
+        } else {
+            seeds.join(", ")
+        },
+    );
+    let _ = writeln!(out, "Poster: {POSTER_SETUP}.\n");
+
+    let _ = writeln!(out, "## Frame rate and error after the last frame\n");
+    let _ = writeln!(
+        out,
+        "Mean ± standard deviation over seeds. *MSE (sRGB)* is the MSE of the clamped sRGB image in [0, 1], the scale the \
+         poster's MSE is compared on; *MSE (linear)* and *relMSE* are of linear RGB. FPS (GPU) is frames / total GPU time \
+         (timestamp queries, guide build included); FPS (wall) uses wall-clock time. Efficiency ratio = \
+         (MSE_u x t_u) / (MSE_g x t_g) with linear MSE and GPU time: above 1, guiding pays for its cost.\n"
+    );
+    let _ = writeln!(
+        out,
+        "| Scene | Mode | FPS (GPU) | FPS (wall) | Poster FPS | MSE (sRGB) | Poster MSE | MSE (linear) | relMSE | Efficiency ratio | Guide build [ms/frame] | Adapter | Date | Revision |"
+    );
+    let _ = writeln!(out, "|{}", "---|".repeat(14));
+    for scene in &summary.scenes {
+        for mode in Mode::ALL {
+            if let Some(m) = scene.mode(mode) {
+                mode_row(&mut out, summary, scene, m);
+            }
+        }
+    }
+    out.push('\n');
+
+    let _ = writeln!(out, "## Guided against unguided\n");
+    let _ = writeln!(
+        out,
+        "| Scene | Efficiency ratio (GPU time) | per-seed ratio (mean ± std, min..max) | Efficiency ratio (wall time) | MSE ratio g/u (ours) | MSE ratio g/u (poster) | FPS ratio g/u (ours) | FPS ratio g/u (poster) | Guide build total [ms] |"
+    );
+    let _ = writeln!(out, "|{}", "---|".repeat(9));
+    for s in &summary.scenes {
+        let pu = poster_result(&s.scene, Mode::Unguided);
+        let pg = poster_result(&s.scene, Mode::Guided);
+        let poster_mse = pu.zip(pg).map(|(u, g)| g.mse / u.mse);
+        let poster_fps = pu.zip(pg).map(|(u, g)| g.fps / u.fps);
+        let fps = s
+            .unguided
+            .as_ref()
+            .zip(s.guided.as_ref())
+            .map(|(u, g)| g.fps_gpu.mean / u.fps_gpu.mean);
+        let per_seed = s.efficiency_ratio_gpu_per_seed.map_or("–".into(), |st| {
+            format!("{}, {}..{}", pm(&st, ratio), ratio(st.min), ratio(st.max))
+        });
+        let guide = s.guided.as_ref().map_or("–".into(), |g| {
+            pm(&g.guide_ms_total, |v| format!("{v:.1}"))
+        });
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            s.scene,
+            opt(s.efficiency_ratio_gpu, ratio),
+            per_seed,
+            opt(s.efficiency_ratio_wall, ratio),
+            opt(s.mse_ratio, ratio),
+            opt(poster_mse, ratio),
+            opt(fps, ratio),
+            opt(poster_fps, ratio),
+            guide,
+        );
+    }
+    out.push('\n');
+
+    let warnings: Vec<String> = summary
+        .scenes
+        .iter()
+        .flat_map(|s| Mode::ALL.into_iter().filter_map(move |m| s.mode(m).map(|ms| (s, ms))))
+        .filter(|(_, m)| m.nonfinite_max > 0)
+        .map(|(s, m)| {
+            format!(
+                "- **{} {}**: up to {} non-finite pixels in a frame ({} at the last frame, all seeds); they are left out of the error columns.",
+                s.scene, m.mode, m.nonfinite_max, m.nonfinite_final
+            )
+        })
+        .collect();
+    if !warnings.is_empty() {
+        let _ = writeln!(out, "## Warnings\n\n{}\n", warnings.join("\n"));
+    }
+
+    for s in &links.scenes {
+        let _ = writeln!(out, "## {}\n", s.scene);
+        for f in s.plots.iter().chain(&s.images) {
+            let _ = writeln!(out, "![{}]({})\n\n*{}*\n", f.caption, f.path, f.caption);
+        }
+    }
+    if !links.data.is_empty() {
+        let _ = writeln!(out, "## Data\n");
+        for d in &links.data {
+            let _ = writeln!(out, "- [{}]({})", d.caption, d.path);
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Writes [`render_report`] to `path` atomically.
+pub fn write_report(path: &Path, summary: &Summary, links: &ReportLinks) -> Result<(), ImageError> {
+    let text = render_report(summary, links);
+    write_atomically(path, |tmp| {
+        std::fs::write(tmp, text.as_bytes()).map_err(|e| ImageError::Io {
+            path: tmp.into(),
+            source: e,
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn poster_lookup_and_numbers() {
+        assert_eq!(
+            poster_result("cornell-wall", Mode::Guided).unwrap().mse,
+            0.039
+        );
+        assert_eq!(
+            poster_result("Under_Water", Mode::Unguided).unwrap().fps,
+            15.4
+        );
+        assert!(poster_result("sponza", Mode::Guided).is_none());
+    }
+
+    #[test]
+    fn number_format() {
+        assert_eq!(sig3(0.044), "0.0440");
+        assert_eq!(sig3(1.234e-5), "1.23e-5");
+        assert_eq!(sig3(26.34), "26.3");
+        assert_eq!(sig3(f64::NAN), "n/a");
+        assert_eq!(sig2(0.03924), "0.039");
+        assert_eq!(sig2(0.0), "0");
+        assert_eq!(sig2(1.5e-5), "1.5e-5");
+        assert_eq!(
+            relative_link(Path::new("results"), Path::new("results/plots/a.png")),
+            "plots/a.png"
+        );
+    }
+}
