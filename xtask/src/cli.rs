@@ -36,6 +36,8 @@ pub enum Command {
     },
     /// Render a scene with the path tracer into a linear EXR (and a PNG preview beside it).
     Render(RenderArgs),
+    /// Render a high-spp reference (resumable) into results/reference/.
+    Reference(ReferenceArgs),
     /// Run the test suite (what CI runs).
     Test {
         /// Extra arguments passed to `cargo test`.
@@ -65,6 +67,24 @@ pub struct RenderArgs {
     /// Preview exposure in stops.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
+}
+
+#[derive(Args, Clone)]
+pub struct ReferenceArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Samples per pixel; the scene's `reference_spp` by default.
+    #[arg(long)]
+    pub spp: Option<u32>,
+    #[arg(long, default_value = "1024x1024", value_parser = parse_size)]
+    pub size: (u32, u32),
+    #[arg(long, default_value_t = 1_000_000)]
+    pub seed: u32,
+    /// Frames between checkpoints.
+    #[arg(long, default_value_t = 32)]
+    pub chunk: u32,
+    #[arg(long, default_value = "results/reference")]
+    pub dir: PathBuf,
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -148,6 +168,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Scenes { check, dir } => crate::scenes::run(&dir, check),
         Command::Info { scene, dims } => crate::info::run(&scene, dims),
         Command::Render(r) => crate::render::run(&r),
+        Command::Reference(r) => crate::reference::run(&r),
         Command::Test { rest } => crate::test::run(&rest),
     }
 }

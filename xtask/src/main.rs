@@ -3,6 +3,7 @@
 
 mod cli;
 mod info;
+mod reference;
 mod render;
 mod scenes;
 mod test;
@@ -42,4 +43,26 @@ fn is_setup_error(e: &(dyn std::error::Error + 'static)) -> bool {
         (_, Some(tracer::TracerError::Settings(_))) => true,
         _ => false,
     }
+}
+
+/// The renderer's revision: the git commit, with `-dirty` when the work tree has changes.
+pub fn revision() -> String {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git").args(args).output().ok().filter(|o| o.status.success()).map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    match git(&["rev-parse", "--short=12", "HEAD"]) {
+        Some(rev) => {
+            let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+            if dirty { format!("{rev}-dirty") } else { rev }
+        }
+        None => "unknown".into(),
+    }
+}
+
+/// A progress bar on stderr that stays quiet when stderr is not a terminal.
+pub fn progress(len: u64, unit: &str) -> indicatif::ProgressBar {
+    indicatif::ProgressBar::new(len).with_style(
+        indicatif::ProgressStyle::with_template(&format!("{{bar:40}} {{pos}}/{{len}} {unit}  {{elapsed}} < {{eta}}  {{msg}}"))
+            .expect("progress template"),
+    )
 }

@@ -15,9 +15,7 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     settings.seed = args.seed;
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
 
-    let bar = indicatif::ProgressBar::new(args.spp as u64).with_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} spp  {elapsed} < {eta}  {msg}").expect("template"),
-    );
+    let bar = crate::progress(args.spp as u64, "spp");
     let t0 = Instant::now();
     let (mut gpu_ms, mut rays, mut bad) = (0.0, 0u64, 0u64);
     for _ in 0..args.spp {

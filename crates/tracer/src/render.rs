@@ -157,8 +157,11 @@ pub struct Renderer<'a> {
     counters: wgpu::Buffer,
     timer: GpuTimer,
     base: FrameParams,
+    /// Index of the next frame (seeds its random numbers).
     frame: u32,
-    _scene: GpuScene,
+    /// Frames in the accumulation.
+    accumulated: u32,
+    scene: GpuScene,
 }
 
 pub const SHADER: &str = "pathtrace";
@@ -225,32 +228,7 @@ impl<'a> Renderer<'a> {
             flags: if settings.jitter { 0 } else { FLAG_NO_JITTER },
             ..Default::default()
         };
-        let mut base = base;
-        let dummy;
-        let records = match guiding {
-            Some(g) => {
-                if !(0.0..=1.0).contains(&g.alpha) {
-                    return Err(TracerError::Settings(format!("alpha must be in [0, 1], got {}", g.alpha)));
-                }
-                let inv = g.grid.voxel_size().recip();
-                base.flags |= FLAG_GUIDED;
-                base.grid_min = g.grid.bounds.min.into();
-                base.grid_inv_size = inv.into();
-                base.grid_dims = g.grid.dims;
-                base.alpha = g.alpha;
-                base.curve = g.curve.id();
-                g.records
-            }
-            None => {
-                dummy = gpu::storage_buffer_zeroed(ctx, "no records", 64)?;
-                &dummy
-            }
-        };
-        let guide_bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("guide"),
-            layout: &pipeline.get_bind_group_layout(2),
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: records.as_entire_binding() }],
-        });
+        let (guide_bg, base) = guide_binding(ctx, &pipeline, base, guiding)?;
         let tile = settings.tile.max(8);
         let mut tiles = Vec::new();
         for ty in (0..settings.height).step_by(tile as usize) {
@@ -292,7 +270,8 @@ impl<'a> Renderer<'a> {
             timer,
             base,
             frame: 0,
-            _scene: gscene,
+            accumulated: 0,
+            scene: gscene,
         })
     }
 
@@ -336,6 +315,7 @@ impl<'a> Renderer<'a> {
         let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
         ctx.check_errors()?;
         self.frame += 1;
+        self.accumulated += 1;
         let stamps = timings.source == gpu::TimingSource::Timestamps;
         let gpu_ms = if stamps {
             timings.passes.iter().flatten().sum()
@@ -361,17 +341,75 @@ impl<'a> Renderer<'a> {
         Ok(Accumulation {
             width: self.settings.width,
             height: self.settings.height,
-            frames: self.frame,
+            frames: self.accumulated,
             sum,
             sum_sq,
         })
     }
 
+    /// Switches guiding on (with these records) or off, keeping the uploaded scene; the
+    /// accumulation is cleared since its samples came from another estimator.
+    pub fn set_guiding(&mut self, guiding: Option<&Guiding>) -> Result<(), TracerError> {
+        let (bg, base) = guide_binding(self.ctx, &self.pipeline, self.base, guiding)?;
+        self.guide_bg = bg;
+        self.base = base;
+        self.restart_at(0);
+        Ok(())
+    }
+
+    /// The uploaded scene, for passes that trace the same BVH (the guide builder).
+    pub fn scene_buffers(&self) -> &GpuScene {
+        &self.scene
+    }
+
     /// Clears the accumulation; the next frame is frame 0 again.
     pub fn reset(&mut self) {
-        self.ctx
-            .queue
-            .write_buffer(&self.accum, 0, &vec![0u8; self.accum.size() as usize]);
-        self.frame = 0;
+        self.restart_at(0);
     }
+
+    /// Clears the accumulation and makes the next frame `frame`: a resumed run continues the
+    /// random sequence of an uninterrupted one.
+    pub fn restart_at(&mut self, frame: u32) {
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        enc.clear_buffer(&self.accum, 0, None);
+        self.ctx.queue.submit([enc.finish()]);
+        self.frame = frame;
+        self.accumulated = 0;
+    }
+}
+
+/// Group 2 and the guide fields of the frame parameters; an unguided renderer binds one empty
+/// record and clears the guided flag.
+fn guide_binding(
+    ctx: &GpuContext,
+    pipeline: &wgpu::ComputePipeline,
+    mut base: FrameParams,
+    guiding: Option<&Guiding>,
+) -> Result<(wgpu::BindGroup, FrameParams), TracerError> {
+    let dummy;
+    let records = match guiding {
+        Some(g) => {
+            if !(0.0..=1.0).contains(&g.alpha) {
+                return Err(TracerError::Settings(format!("alpha must be in [0, 1], got {}", g.alpha)));
+            }
+            base.flags |= FLAG_GUIDED;
+            base.grid_min = g.grid.bounds.min.into();
+            base.grid_inv_size = g.grid.voxel_size().recip().into();
+            base.grid_dims = g.grid.dims;
+            base.alpha = g.alpha;
+            base.curve = g.curve.id();
+            g.records
+        }
+        None => {
+            base.flags &= !FLAG_GUIDED;
+            dummy = gpu::storage_buffer_zeroed(ctx, "no records", 64)?;
+            &dummy
+        }
+    };
+    let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("guide"),
+        layout: &pipeline.get_bind_group_layout(2),
+        entries: &[wgpu::BindGroupEntry { binding: 0, resource: records.as_entire_binding() }],
+    });
+    Ok((bg, base))
 }
