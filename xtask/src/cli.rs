@@ -38,6 +38,11 @@ pub enum Command {
     Render(RenderArgs),
     /// Render a high-spp reference (resumable) into results/reference/.
     Reference(ReferenceArgs),
+    /// The experiment: guided vs unguided, frames 1..F, several seeds, against references;
+    /// writes CSVs, summary.json, plots, images and report.md.
+    Reproduce(ReproduceArgs),
+    /// Build the guide of a scene and write its files and pictures.
+    Guide(GuideArgs),
     /// Run the test suite (what CI runs).
     Test {
         /// Extra arguments passed to `cargo test`.
@@ -67,6 +72,18 @@ pub struct RenderArgs {
     /// Preview exposure in stops.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
+    /// Path guiding: off, or records built by voxel cone tracing.
+    #[arg(long, value_enum, default_value_t = GuideMode::Off)]
+    pub guide: GuideMode,
+    /// Probability of sampling the guide at a vertex with a non-empty record.
+    #[arg(long, default_value_t = 0.5)]
+    pub alpha: f32,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq)]
+pub enum GuideMode {
+    Off,
+    Vct,
 }
 
 #[derive(Args, Clone)]
@@ -85,6 +102,56 @@ pub struct ReferenceArgs {
     pub chunk: u32,
     #[arg(long, default_value = "results/reference")]
     pub dir: PathBuf,
+}
+
+#[derive(Args, Clone)]
+pub struct ReproduceArgs {
+    /// Image side (square images, as in the poster).
+    #[arg(long, default_value_t = 1024)]
+    pub size: u32,
+    #[arg(long, default_value_t = 30)]
+    pub frames: u32,
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u32,
+    /// Scene names (scenes/<name>.glb) or files, comma-separated.
+    #[arg(long, default_value = "cornell-wall,underwater")]
+    pub scenes: String,
+    /// Make missing references first (otherwise they are an error naming the command).
+    #[arg(long)]
+    pub make_reference: bool,
+    /// Samples per pixel of references made with --make-reference (default: the scene's).
+    #[arg(long)]
+    pub reference_spp: Option<u32>,
+    /// Where references live (default: OUT/reference).
+    #[arg(long)]
+    pub reference_dir: Option<PathBuf>,
+    /// Probability of sampling the guide at a vertex with a non-empty record.
+    #[arg(long, default_value_t = 0.5)]
+    pub alpha: f32,
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Clone)]
+pub struct GuideArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Voxel dims X,Y,Z (the scene's setting by default).
+    #[arg(long, value_parser = parse_dims)]
+    pub dims: Option<[u32; 3]>,
+    /// Also draw this voxel's record as a heat map, as I,J,K.
+    #[arg(long, value_parser = parse_dims_zero)]
+    pub voxel: Option<[u32; 3]>,
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn parse_dims_zero(s: &str) -> Result<[u32; 3], String> {
+    let v = numbers(s, 3)?;
+    if v.iter().any(|&x| x < 0.0 || x.fract() != 0.0) {
+        return Err(format!("expected three non-negative integers, got '{s}'"));
+    }
+    Ok([v[0] as u32, v[1] as u32, v[2] as u32])
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -169,6 +236,8 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Info { scene, dims } => crate::info::run(&scene, dims),
         Command::Render(r) => crate::render::run(&r),
         Command::Reference(r) => crate::reference::run(&r),
+        Command::Reproduce(r) => crate::reproduce::run(&r),
+        Command::Guide(g) => crate::guide::run(&g),
         Command::Test { rest } => crate::test::run(&rest),
     }
 }

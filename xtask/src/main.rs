@@ -2,8 +2,10 @@
 //! line naming the file and the problem when the input is bad, never with a panic.
 
 mod cli;
+mod guide;
 mod info;
 mod reference;
+mod reproduce;
 mod render;
 mod scenes;
 mod test;

@@ -14,6 +14,15 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     let mut settings = tracer::RenderSettings::new(w, h, args.max_depth.unwrap_or(scene.settings.max_depth));
     settings.seed = args.seed;
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
+    let built = match args.guide {
+        crate::cli::GuideMode::Off => None,
+        crate::cli::GuideMode::Vct => {
+            let b = crate::guide::Builder::new(&ctx)?.build(&ctx, &scene, &r, scene.settings.voxel_dims)?;
+            eprintln!("guide: {:.1} ms ({})", b.ms, b.guide.timings.iter().map(|(n, ms)| format!("{n} {ms:.1}")).collect::<Vec<_>>().join(", "));
+            if std::env::var_os("VOXGUIDE_DEBUG_NOSET").is_none() { r.set_guiding(Some(&crate::guide::guiding(&b, args.alpha)))?; }
+            Some(b)
+        }
+    };
 
     let bar = crate::progress(args.spp as u64, "spp");
     let t0 = Instant::now();
@@ -24,6 +33,7 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
         rays += f.rays;
         bad += f.nonfinite as u64;
         bar.set_message(format!("{:.1} ms/spp", f.gpu_ms));
+        if std::env::var_os("VOXGUIDE_DEBUG_FRAMES").is_some() { eprintln!("frame gpu {:.2} wall {:.2} stamps {}", f.gpu_ms, f.wall_ms, f.gpu_timestamps); }
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -49,7 +59,9 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
         ("spp".into(), args.spp.to_string()),
         ("seed".into(), args.seed.to_string()),
         ("max_depth".into(), r.settings.max_depth.to_string()),
-        ("guide".into(), "off".into()),
+        ("guide".into(), format!("{:?}", args.guide).to_lowercase()),
+        ("alpha".into(), args.alpha.to_string()),
+        ("guide_ms".into(), built.as_ref().map_or(0.0, |b| b.ms).to_string()),
         ("adapter".into(), ctx.info.name.clone()),
         ("backend".into(), format!("{:?}", ctx.info.backend)),
         ("driver".into(), format!("{} {}", ctx.info.driver, ctx.info.driver_info)),

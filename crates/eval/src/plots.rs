@@ -160,6 +160,14 @@ fn extent(values: impl Iterator<Item = f64>, log: bool) -> Option<(f64, f64)> {
 
 /// A log axis range with a margin, spanning at least a factor 3 so that a 1-2-5 tick falls in it.
 fn log_range(lo: f64, hi: f64) -> (f64, f64) {
+    // Zero, negative or non-finite values have no place on a log axis (a broken timer can
+    // report 0 ms, i.e. infinite FPS): fall back to a decade around whatever is usable.
+    let (lo, hi) = match (lo.is_finite() && lo > 0.0, hi.is_finite() && hi > 0.0) {
+        (true, true) => (lo, hi),
+        (true, false) => (lo, lo * 10.0),
+        (false, true) => (hi / 10.0, hi),
+        (false, false) => (0.1, 1.0),
+    };
     let (mut lo, mut hi) = (lo / 1.2, hi * 1.2);
     if hi / lo < 3.0 {
         let c = (lo * hi).sqrt();
@@ -171,6 +179,10 @@ fn log_range(lo: f64, hi: f64) -> (f64, f64) {
 /// Ticks of a log axis: labelled ones at 1, 2, 5 x 10^k (only 10^k when the range is wide),
 /// grid lines at 1..9 x 10^k. (plotters' own log ticks skip everything below the first decade.)
 fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    // Also called for linear axes, whose range may start at 0.
+    if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+        return (Vec::new(), Vec::new());
+    }
     let (e0, e1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
     let wide = e1 - e0 > 4;
     let (mut bold, mut light) = (Vec::new(), Vec::new());

@@ -1,0 +1,198 @@
+//! Building the guide for a renderer's scene, and `cargo xtask guide`: the guide's files and
+//! pictures (tag slices, per-voxel record heat maps, a slice's record atlas).
+
+use anyhow::Result;
+use gpu::GpuContext;
+use gpu::guide::build::{GuideBuilder, GuideSettings, SceneBuffers};
+use gpu::guide::{GpuVoxelizer, VoxelizeSettings};
+
+/// A built guide and its GPU cost (all passes, voxelization included).
+pub struct Built {
+    pub guide: gpu::guide::build::Guide,
+    pub ms: f64,
+}
+
+/// Pipelines compiled once, reused for every build of a run.
+pub struct Builder {
+    builder: GuideBuilder,
+    voxelizer: GpuVoxelizer,
+}
+
+impl Builder {
+    pub fn new(ctx: &GpuContext) -> Result<Builder> {
+        Ok(Builder {
+            builder: GuideBuilder::new(ctx, GuideSettings::default())?,
+            voxelizer: GpuVoxelizer::new(ctx, VoxelizeSettings::default())?,
+        })
+    }
+
+    /// Voxelizes `scene` on `dims` and builds the records from the renderer's own buffers.
+    pub fn build(&self, ctx: &GpuContext, scene: &scene::Scene, renderer: &tracer::Renderer, dims: [u32; 3]) -> Result<Built> {
+        let grid = voxel::VoxelGrid::padded(scene.bounds, dims)?;
+        let s = renderer.scene_buffers();
+        let buffers = SceneBuffers::new(&s.nodes, &s.triangles, &s.normals, &s.materials);
+        let guide = gpu::guide::build::build_guide_voxelized(ctx, &self.builder, &self.voxelizer, scene, buffers, &grid)?;
+        let ms = if guide.timings.is_empty() { guide.total_ms } else { guide.timings.iter().map(|(_, ms)| ms).sum() };
+        Ok(Built { guide, ms })
+    }
+}
+
+/// The tracer's view of a built guide.
+pub fn guiding(b: &Built, alpha: f32) -> tracer::Guiding<'_> {
+    tracer::Guiding { records: &b.guide.records, grid: b.guide.grid, alpha, curve: b.guide.settings.curve }
+}
+
+/// `cargo xtask guide`: builds the guide and writes guide.json, tags.bin, records.bin and the
+/// pictures a person looks at to see where the light comes from.
+pub fn run(args: &crate::cli::GuideArgs) -> Result<std::process::ExitCode> {
+    use voxel::{CAUSTIC, EMITTER, LIT, OCCUPIED};
+    let scene = args.scene.load()?;
+    let ctx = GpuContext::new()?;
+    eprintln!("adapter: {}", ctx.info);
+    let dims = args.dims.unwrap_or(scene.settings.voxel_dims);
+    let renderer = tracer::Renderer::new(&ctx, &scene, tracer::RenderSettings::new(8, 8, scene.settings.max_depth))?;
+    let built = Builder::new(&ctx)?.build(&ctx, &scene, &renderer, dims)?;
+    let g = &built.guide;
+    let tags = g.read_tags(&ctx)?;
+    let records = g.read_records(&ctx)?;
+    let out = &args.out;
+    std::fs::create_dir_all(out)?;
+
+    let count = |f: u32| tags.count_with(f);
+    let json = serde_json::json!({
+        "scene": args.scene.scene.display().to_string(),
+        "dims": dims,
+        "bounds": { "min": g.grid.bounds.min.to_array(), "max": g.grid.bounds.max.to_array() },
+        "voxel_size": g.grid.voxel_size().to_array(),
+        "tags": { "O": count(OCCUPIED), "L": count(EMITTER), "P": count(LIT), "caustic": count(CAUSTIC), "empty": g.grid.count() - count(OCCUPIED) },
+        "passes_ms": g.timings.iter().map(|(n, ms)| (n.to_string(), serde_json::json!(ms))).collect::<serde_json::Map<_, _>>(),
+        "total_ms": built.ms,
+        "adapter": ctx.info.to_string(),
+        "files": {
+            "tags.bin": "one little-endian u32 per voxel, x fastest then y then z; bits O=1, L=2, P=4, caustic=8",
+            "records.bin": "16 little-endian u32 per voxel (same order); bin b = polar * 16 + azimuth is the 4-bit level at bits 4*(b%8) of word b/8",
+        },
+    });
+    std::fs::write(out.join("guide.json"), serde_json::to_string_pretty(&json)?)?;
+    std::fs::write(out.join("tags.bin"), bytemuck_bytes(&tags.bits))?;
+    std::fs::write(out.join("records.bin"), bytemuck_bytes(&records.concat()))?;
+
+    pictures::tag_slices(&out.join("tags.png"), &tags)?;
+    let voxel = args.voxel.unwrap_or([dims[0] / 2, dims[1] / 2, dims[2] / 2]);
+    if voxel.iter().zip(&dims).any(|(v, d)| v >= d) {
+        anyhow::bail!("--voxel {voxel:?} is outside the grid {dims:?}");
+    }
+    let rec = |c: [u32; 3]| records[g.grid.linear_index(c)];
+    pictures::record_heat_map(&out.join(format!("record-{}-{}-{}.png", voxel[0], voxel[1], voxel[2])), &rec(voxel))?;
+    pictures::slice_atlas(&out.join(format!("atlas-y{}.png", voxel[1])), dims, voxel[1], rec)?;
+    println!(
+        "{}: O {} L {} P {} caustic {}; guide built in {:.1} ms ({})",
+        out.display(),
+        count(OCCUPIED),
+        count(EMITTER),
+        count(LIT),
+        count(CAUSTIC),
+        built.ms,
+        g.timings.iter().map(|(n, ms)| format!("{n} {ms:.1}")).collect::<Vec<_>>().join(", ")
+    );
+    Ok(std::process::ExitCode::SUCCESS)
+}
+
+fn bytemuck_bytes(words: &[u32]) -> Vec<u8> {
+    words.iter().flat_map(|w| w.to_le_bytes()).collect()
+}
+
+mod pictures {
+    //! The guide as pictures: nearest-neighbour blow-ups, viridis for record levels.
+    use anyhow::Result;
+    use std::path::Path;
+    use voxel::{CAUSTIC, EMITTER, LIT, OCCUPIED, VoxelTags};
+
+    struct Canvas {
+        w: u32,
+        h: u32,
+        px: Vec<u8>,
+    }
+
+    impl Canvas {
+        fn new(w: u32, h: u32, bg: [u8; 3]) -> Canvas {
+            Canvas { w, h, px: bg.repeat((w * h) as usize) }
+        }
+        fn rect(&mut self, x0: u32, y0: u32, w: u32, h: u32, c: [u8; 3]) {
+            for y in y0..(y0 + h).min(self.h) {
+                for x in x0..(x0 + w).min(self.w) {
+                    let i = 3 * (y * self.w + x) as usize;
+                    self.px[i..i + 3].copy_from_slice(&c);
+                }
+            }
+        }
+        fn save(&self, path: &Path) -> Result<()> {
+            eval::image::write_png_rgb8(path, self.w, self.h, &self.px)?;
+            Ok(())
+        }
+    }
+
+    /// Emitter white, caustic-lit cyan, directly lit yellow, occupied grey, empty dark.
+    fn tag_colour(bits: u32) -> [u8; 3] {
+        if bits & EMITTER != 0 {
+            [255, 255, 255]
+        } else if bits & CAUSTIC != 0 {
+            [40, 220, 230]
+        } else if bits & LIT != 0 {
+            [250, 200, 40]
+        } else if bits & OCCUPIED != 0 {
+            [120, 120, 120]
+        } else {
+            [28, 28, 32]
+        }
+    }
+
+    /// One X x Z picture per Y layer (bottom layer first, left to right, top to bottom).
+    pub fn tag_slices(path: &Path, tags: &VoxelTags) -> Result<()> {
+        let [dx, dy, dz] = tags.dims;
+        let cell = (192 / dx.max(dz)).max(4);
+        let cols = (dy as f32).sqrt().ceil() as u32;
+        let rows = dy.div_ceil(cols);
+        let (tw, th) = (dx * cell + 6, dz * cell + 6);
+        let mut c = Canvas::new(cols * tw, rows * th, [0, 0, 0]);
+        for y in 0..dy {
+            let (ox, oy) = ((y % cols) * tw + 3, (y / cols) * th + 3);
+            for z in 0..dz {
+                for x in 0..dx {
+                    c.rect(ox + x * cell, oy + z * cell, cell - 1, cell - 1, tag_colour(tags.get([x, y, z])));
+                }
+            }
+        }
+        c.save(path)
+    }
+
+    fn draw_record(c: &mut Canvas, ox: u32, oy: u32, cell: u32, rec: &[u32; 16]) {
+        for b in 0..128u32 {
+            let level = (rec[(b / 8) as usize] >> (4 * (b % 8))) & 15;
+            let (az, polar) = (b % 16, b / 16);
+            let col = if level == 0 { [0, 0, 0] } else { eval::errormap::viridis(level as f32 / 15.0) };
+            c.rect(ox + az * cell, oy + polar * cell, cell, cell, col);
+        }
+    }
+
+    /// 16 azimuth bins across (phi from +X towards +Z), 8 polar bins down (from +Y, the top,
+    /// to -Y); black is level 0, viridis 1..15.
+    pub fn record_heat_map(path: &Path, rec: &[u32; 16]) -> Result<()> {
+        let mut c = Canvas::new(16 * 32, 8 * 32, [0, 0, 0]);
+        draw_record(&mut c, 0, 0, 32, rec);
+        c.save(path)
+    }
+
+    /// Every voxel of the Y layer `y` as a small heat map, laid out X across and Z down.
+    pub fn slice_atlas(path: &Path, dims: [u32; 3], y: u32, rec: impl Fn([u32; 3]) -> [u32; 16]) -> Result<()> {
+        let cell = 3;
+        let (tw, th) = (16 * cell + 4, 8 * cell + 4);
+        let mut c = Canvas::new(dims[0] * tw, dims[2] * th, [60, 60, 60]);
+        for z in 0..dims[2] {
+            for x in 0..dims[0] {
+                draw_record(&mut c, x * tw + 2, z * th + 2, cell, &rec([x, y, z]));
+            }
+        }
+        c.save(path)
+    }
+}

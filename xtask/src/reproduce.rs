@@ -1,0 +1,187 @@
+//! `cargo xtask reproduce`: the poster's experiment done properly. Per scene and mode, per
+//! seed: (guided: build the guide), render frames 1..F at 1 spp, and after every frame measure
+//! the running mean against the reference. Writes CSVs, summary.json, plots, final images,
+//! error maps and report.md under the output folder; every number in the report comes from
+//! the CSVs beside it.
+
+use crate::cli::ReproduceArgs;
+use anyhow::{Context, Result};
+use eval::plots::PlotSize;
+use eval::report::{Figure, ReportLinks, SceneFigures};
+use eval::{FrameRow, Mode, RgbImage};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
+    let ctx = gpu::GpuContext::new()?;
+    eprintln!("adapter: {}", ctx.info);
+    let (w, h) = (args.size, args.size);
+    let out = &args.out;
+    let ref_dir = args.reference_dir.clone().unwrap_or_else(|| out.join("reference"));
+    let scenes: Vec<PathBuf> = args.scenes.split(',').map(|s| scene_path(s.trim())).collect();
+    let seeds: Vec<u64> = (0..args.seeds as u64).collect();
+
+    // References first: missing ones are an error naming the command, or made now.
+    let mut refs = Vec::new();
+    for path in &scenes {
+        let exr = eval::reference::reference_path(&ref_dir, path, w, h);
+        if !exr.exists() && args.make_reference {
+            let r = crate::cli::ReferenceArgs {
+                scene: crate::cli::SceneArgs { scene: path.clone(), camera: None, lenient: false },
+                spp: args.reference_spp,
+                size: (w, h),
+                seed: 1_000_000,
+                chunk: 32,
+                dir: ref_dir.clone(),
+            };
+            crate::reference::run(&r)?;
+        }
+        let (img, meta) = eval::reference::load_reference(&exr, path, w, h).map_err(|e| {
+            anyhow::anyhow!("{e} (or pass --make-reference to make missing references first)")
+        })?;
+        refs.push((img, meta));
+    }
+
+    let total = (scenes.len() * Mode::ALL.len() * seeds.len()) as u64 * args.frames as u64;
+    let bar = crate::progress(total, "frames");
+    let builder = crate::guide::Builder::new(&ctx)?;
+    let mut all_rows = Vec::new();
+    let mut figures = Vec::new();
+    let mut ref_noise = Vec::new();
+    for (path, (reference, meta)) in scenes.iter().zip(&refs) {
+        let scene = scene::load(path, &Default::default())?;
+        let name = stem(path);
+        let dir = out.join(&name);
+        std::fs::create_dir_all(&dir)?;
+        ref_noise.push((name.clone(), meta.spp_done));
+        let mut images = Vec::new();
+        for mode in Mode::ALL {
+            let mut rows = Vec::new();
+            for &seed in &seeds {
+                bar.set_message(format!("{name} {mode} seed {seed}"));
+                let mut settings = tracer::RenderSettings::new(w, h, scene.settings.max_depth);
+                settings.seed = seed as u32;
+                let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
+                let built = match mode {
+                    Mode::Guided => {
+                        let b = builder.build(&ctx, &scene, &r, scene.settings.voxel_dims)?;
+                        r.set_guiding(Some(&crate::guide::guiding(&b, args.alpha)))?;
+                        Some(b)
+                    }
+                    Mode::Unguided => None,
+                };
+                let guide_ms = built.as_ref().map_or(0.0, |b| b.ms);
+                let (mut cum_gpu, mut cum_wall) = (0.0, 0.0);
+                for frame in 1..=args.frames {
+                    let f = r.render_frame()?;
+                    let g = if frame == 1 { guide_ms } else { 0.0 };
+                    cum_gpu += f.gpu_ms + g;
+                    cum_wall += f.wall_ms + g;
+                    let acc = r.accumulation()?;
+                    let img = RgbImage::new(w, h, acc.mean());
+                    let m = eval::compare_images(&img, reference)?;
+                    rows.push(FrameRow {
+                        scene: name.clone(),
+                        mode,
+                        seed,
+                        frame,
+                        spp: frame,
+                        gpu_ms: f.gpu_ms + g,
+                        wall_ms: f.wall_ms + g,
+                        cum_gpu_ms: cum_gpu,
+                        cum_wall_ms: cum_wall,
+                        mse: m.mse,
+                        relmse: m.relmse,
+                        mse_srgb: m.mse_srgb,
+                        guide_ms: g,
+                        nonfinite: m.non_finite,
+                    });
+                    bar.inc(1);
+                    if frame == args.frames && seed == seeds[0] {
+                        images.extend(final_images(&dir, mode, &img, reference)?);
+                    }
+                }
+                drop(built);
+            }
+            eval::csv::write_rows(&dir.join(format!("{mode}.csv")), &rows)?;
+            all_rows.extend(rows);
+        }
+        let plots = eval::plots::plot_scene(&dir, &all_rows, &name, PlotSize::default())?;
+        let mut ref_png = dir.join("reference.png");
+        eval::write_png_preview(&ref_png, reference, 0.0)?;
+        images.insert(0, ("reference".to_string(), std::mem::take(&mut ref_png)));
+        figures.push((name, plots, images));
+    }
+    bar.finish_and_clear();
+
+    let mut extra = std::collections::BTreeMap::new();
+    for (name, spp) in &ref_noise {
+        extra.insert(format!("reference_spp.{name}"), spp.to_string());
+    }
+    extra.insert("alpha".into(), args.alpha.to_string());
+    let meta = eval::RunMeta {
+        adapter: ctx.info.to_string(),
+        date: eval::summary::utc_date(std::time::SystemTime::now()),
+        revision: crate::revision(),
+        frames: args.frames,
+        width: w,
+        height: h,
+        seeds: seeds.clone(),
+        spp_per_frame: 1,
+        extra,
+    };
+    let summary = eval::Summary::from_rows(meta, &all_rows)?;
+    summary.write_json(&out.join("summary.json"))?;
+    let report_path = out.join("report.md");
+    let links = ReportLinks {
+        scenes: figures
+            .iter()
+            .map(|(scene, plots, images)| SceneFigures {
+                scene: scene.clone(),
+                plots: vec![
+                    Figure::new("MSE vs frame", out, &plots.mse_vs_frame),
+                    Figure::new("FPS vs frame", out, &plots.fps_vs_frame),
+                    Figure::new("MSE vs GPU time (equal-time view)", out, &plots.mse_vs_time),
+                ],
+                images: images.iter().map(|(c, p)| Figure::new(c.clone(), out, p)).collect(),
+            })
+            .collect(),
+        data: vec![Figure::new("summary.json", out, &out.join("summary.json"))],
+    };
+    eval::report::write_report(&report_path, &summary, &links)?;
+    for s in &summary.scenes {
+        println!(
+            "{}: efficiency ratio (GPU time) {}",
+            s.scene,
+            s.efficiency_ratio_gpu.map_or("-".into(), |r| format!("{r:.3}"))
+        );
+    }
+    println!("wrote {}", report_path.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn stem(path: &Path) -> String {
+    path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// A scene by name (`cornell-wall`) or by path.
+fn scene_path(s: &str) -> PathBuf {
+    let p = PathBuf::from(s);
+    if p.extension().is_some() || p.exists() { p } else { PathBuf::from("scenes").join(format!("{s}.glb")) }
+}
+
+/// The final image of a mode (EXR + PNG) and its error map against the reference.
+fn final_images(dir: &Path, mode: Mode, img: &RgbImage, reference: &RgbImage) -> Result<Vec<(String, PathBuf)>> {
+    let exr = dir.join(format!("{mode}.exr"));
+    eval::write_exr(&exr, img, &Default::default())?;
+    let png = exr.with_extension("png");
+    eval::write_png_preview(&png, img, 0.0)?;
+    let map = eval::errormap::write_error_map(
+        &dir.join(format!("{mode}-error.png")),
+        img,
+        reference,
+        eval::errormap::ErrorRange::Log10 { min: -4.0, max: 1.0 },
+    )
+    .context("error map")?;
+    Ok(vec![(format!("{mode}, final frame"), png), (format!("{mode}, relative squared error (log10 -4..1)"), map.path)])
+}
