@@ -7,3 +7,11 @@ pub mod voxelize;
 pub use voxelize::{
     GpuTags, GpuVoxelizer, Precision, VoxTriangle, VoxelizeParams, VoxelizeSettings, VoxelizeStats,
 };
+
+// Guide passes after voxelization (RSM, inject + caustics, radiance volume + mips, cone
+// tracing into records); the entry point is `build::build_guide`.
+pub mod build;
+pub mod cone;
+pub mod inject;
+pub mod rsm;
+pub mod volume;

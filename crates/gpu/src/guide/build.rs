@@ -1,0 +1,808 @@
+//! The guide after voxelization, end to end (DESIGN.md, method steps 4-7): reflective shadow
+//! maps ([`super::rsm`]), flux injection and caustics ([`super::inject`]), the radiance volume
+//! and its mip chain ([`super::volume`]), cone tracing into the packed 4-bit records
+//! ([`super::cone`]). Everything is recorded into one command encoder and submitted once; each
+//! pass is timed with [`GpuTimer`].
+//!
+//! ```ignore
+//! let buffers = SceneBuffers::new(&gpu_scene.nodes, &gpu_scene.triangles,
+//!     &gpu_scene.normals, &gpu_scene.materials);
+//! let (tags, _) = voxelizer.run_scene(&ctx, &grid, &scene)?;
+//! let guide = build_guide(&ctx, &scene, buffers, &grid, tags, &GuideSettings::default())?;
+//! // guide.records: array<IrradianceRecord> (64 B per voxel), for the tracer's group 2.
+//! for (pass, ms) in &guide.timings { println!("{pass}: {ms:.3} ms"); }
+//! ```
+//!
+//! The scene buffers are the tracer's (`tracer::gpu_scene::GpuScene`), passed by reference
+//! because this crate sits below the tracer; the CPU [`Scene`] supplies the emitters'
+//! geometry (grouping, RSM eyes, emission samples). Triangle indices in the RSM are in the
+//! buffers' (BVH) order; the emitter list is independent of that order.
+
+use bytemuck::Zeroable;
+use record::IrradianceRecord;
+use scene::{MaterialKind, Scene};
+use voxel::{VoxelGrid, VoxelTags};
+
+use super::cone::{self, ConePipelines, DEFAULT_CONES_PER_BIN, MAX_CONES_PER_BIN};
+use super::inject::{self, COUNTERS, DEFAULT_MAX_CAUSTIC_BOUNCES, EmitterTri, InjectPipelines};
+use super::rsm::{
+    self, DEFAULT_MAX_RSM, DEFAULT_RESOLUTION, EmitterGroup, RsmAtlas, RsmFace,
+    RsmPipeline, RsmView,
+};
+use super::volume::{self, LevelInfo, MAX_LEVELS, VolumeCell, VolumePipelines};
+use super::voxelize::{GpuTags, GpuVoxelizer, VoxelizeSettings};
+use crate::context::GpuContext;
+use crate::error::GpuError;
+use crate::readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
+use crate::timer::{GpuTimer, TimingSource};
+
+/// Bytes of one WGSL `GpuTriangle` (shaders/bvh.wgsl).
+pub const GPU_TRIANGLE_BYTES: u64 = 48;
+
+/// The tracer's scene buffers (group 0 of `shaders/scene.wgsl`, bindings 0..=3). The emitter
+/// alias table (binding 4) is not needed.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneBuffers<'a> {
+    pub nodes: &'a wgpu::Buffer,
+    pub triangles: &'a wgpu::Buffer,
+    pub normals: &'a wgpu::Buffer,
+    pub materials: &'a wgpu::Buffer,
+}
+
+impl<'a> SceneBuffers<'a> {
+    pub fn new(
+        nodes: &'a wgpu::Buffer,
+        triangles: &'a wgpu::Buffer,
+        normals: &'a wgpu::Buffer,
+        materials: &'a wgpu::Buffer,
+    ) -> Self {
+        SceneBuffers {
+            nodes,
+            triangles,
+            normals,
+            materials,
+        }
+    }
+
+    /// Triangles in the buffer (its size over 48 bytes; an empty scene's 4-byte placeholder
+    /// buffer holds none).
+    pub fn triangle_count(&self) -> u64 {
+        self.triangles.size() / GPU_TRIANGLE_BYTES
+    }
+}
+
+/// The choices of the guide passes (each documented in its module).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuideSettings {
+    /// RSM front-face resolution N (even, 8..=4096; a view is 3N x N texels).
+    pub rsm_resolution: u32,
+    /// Most RSM views (emitter sides), the most powerful first (0..=64).
+    pub max_rsm: u32,
+    /// Dielectric interfaces a caustic path may cross.
+    pub max_caustic_bounces: u32,
+    /// Cones per direction bin, `K` (1..=64; the cone set has 128 K directions).
+    pub cones_per_bin: u32,
+    /// Quantisation curve of the records.
+    pub curve: record::Curve,
+    /// Cap on the mip levels (1..=16; the chain stops earlier when every dim is 1).
+    pub max_mip_levels: u32,
+    /// Keep every voxel's 128 unquantised bin radiances ([`Guide::bin_radiance`]; 512 B per
+    /// voxel) for tests and diagnostics.
+    pub keep_radiance: bool,
+    /// How the passes are timed.
+    pub pass_timing: PassTiming,
+}
+
+/// How [`Guide::timings`] are measured.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PassTiming {
+    /// Timestamps on a GPU; [`PassTiming::WallClock`] on a CPU adapter (or without
+    /// timestamp queries).
+    #[default]
+    Auto,
+    /// One submission, timestamp queries at every pass boundary (falls back to the wall clock
+    /// without them). On lavapipe these under-report compute passes: its timestamps are
+    /// taken by the command thread while llvmpipe's compute threads may still be running
+    /// (measured: the cone pass of cornell-wall reads 0.07 ms while it takes 750 ms).
+    Timestamps,
+    /// One submission per pass, each waited for, timed by the CPU clock (includes the
+    /// submission's overhead, a fraction of a millisecond).
+    WallClock,
+}
+
+impl Default for GuideSettings {
+    fn default() -> Self {
+        GuideSettings {
+            rsm_resolution: DEFAULT_RESOLUTION,
+            max_rsm: DEFAULT_MAX_RSM,
+            max_caustic_bounces: DEFAULT_MAX_CAUSTIC_BOUNCES,
+            cones_per_bin: DEFAULT_CONES_PER_BIN,
+            curve: record::Curve::DEFAULT,
+            max_mip_levels: MAX_LEVELS as u32,
+            keep_radiance: false,
+            pass_timing: PassTiming::Auto,
+        }
+    }
+}
+
+impl GuideSettings {
+    pub fn validate(&self) -> Result<(), GpuError> {
+        let bad = |m: String| Err(GpuError::InvalidSetting(m));
+        if !(8..=4096).contains(&self.rsm_resolution) || self.rsm_resolution % 2 != 0 {
+            return bad(format!(
+                "rsm_resolution {} must be even and in 8..=4096",
+                self.rsm_resolution
+            ));
+        }
+        if self.max_rsm > 64 {
+            return bad(format!("max_rsm {} is above 64", self.max_rsm));
+        }
+        if !(1..=MAX_CONES_PER_BIN).contains(&self.cones_per_bin) {
+            return bad(format!(
+                "cones_per_bin {} is outside 1..={MAX_CONES_PER_BIN}",
+                self.cones_per_bin
+            ));
+        }
+        if !(1..=MAX_LEVELS as u32).contains(&self.max_mip_levels) {
+            return bad(format!(
+                "max_mip_levels {} is outside 1..={MAX_LEVELS}",
+                self.max_mip_levels
+            ));
+        }
+        if self.max_caustic_bounces > 64 {
+            return bad(format!(
+                "max_caustic_bounces {} is above 64",
+                self.max_caustic_bounces
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The guide on the GPU, with what built it.
+pub struct Guide {
+    /// `array<IrradianceRecord>`: 64 bytes per voxel of the grid, in linear voxel order.
+    pub records: wgpu::Buffer,
+    /// The voxel tags: the voxelizer's, plus LIT and CAUSTIC.
+    pub tags: GpuTags,
+    pub grid: VoxelGrid,
+    /// The radiance volume, every level ([`VolumeCell`]s at [`Guide::levels`]' offsets).
+    pub volume: wgpu::Buffer,
+    pub levels: Vec<LevelInfo>,
+    /// The flux volume: 6 fixed-point u32 per voxel (see [`super::inject`]).
+    pub flux: wgpu::Buffer,
+    /// [`COUNTERS`] u32s indexed by [`inject::Counter`].
+    pub counters: wgpu::Buffer,
+    /// With [`GuideSettings::keep_radiance`]: 128 f32 bin radiances per voxel.
+    pub bin_radiance: Option<wgpu::Buffer>,
+    pub groups: Vec<EmitterGroup>,
+    pub views: Vec<RsmView>,
+    /// Emitted power, channel mean, every side (W).
+    pub total_power: f32,
+    /// Fixed-point units per watt of the flux volume.
+    pub flux_scale: f32,
+    /// Directions in the cone set.
+    pub cone_count: usize,
+    /// Time per pass in ms, in order: rsm, inject, caustics, volume, mip (all levels), cone;
+    /// measured as [`GuideSettings::pass_timing`] says ([`Guide::timing_source`]).
+    pub timings: Vec<(&'static str, f64)>,
+    pub timing_source: TimingSource,
+    /// Timestamps: first pass start to last pass end; wall clock: all the passes'
+    /// submissions.
+    pub total_ms: f64,
+    pub settings: GuideSettings,
+}
+
+impl Guide {
+    /// The records as 16 words each (blocking).
+    pub fn read_records(&self, ctx: &GpuContext) -> Result<Vec<[u32; 16]>, GpuError> {
+        read_buffer(ctx, &self.records, 0..self.grid.count() as u64 * 64)
+    }
+
+    /// The records as [`IrradianceRecord`]s (blocking).
+    pub fn read_irradiance_records(
+        &self,
+        ctx: &GpuContext,
+    ) -> Result<Vec<IrradianceRecord>, GpuError> {
+        read_buffer(ctx, &self.records, 0..self.grid.count() as u64 * 64)
+    }
+
+    pub fn read_tags(&self, ctx: &GpuContext) -> Result<VoxelTags, GpuError> {
+        self.tags.read(ctx)
+    }
+
+    /// Level `level` of the radiance volume.
+    pub fn read_volume_level(
+        &self,
+        ctx: &GpuContext,
+        level: usize,
+    ) -> Result<Vec<VolumeCell>, GpuError> {
+        let l = self.levels.get(level).ok_or_else(|| {
+            GpuError::Readback(format!(
+                "mip level {level} of {} does not exist",
+                self.levels.len()
+            ))
+        })?;
+        let start = l.offset as u64 * 64;
+        read_buffer(ctx, &self.volume, start..start + l.count() as u64 * 64)
+    }
+
+    /// The flux volume in watts: per voxel, the channels +x, -x, +y, -y, +z, -z.
+    pub fn read_flux(&self, ctx: &GpuContext) -> Result<Vec<[f32; 6]>, GpuError> {
+        let raw: Vec<[u32; 6]> = read_buffer(ctx, &self.flux, 0..self.grid.count() as u64 * 24)?;
+        let inv = if self.flux_scale > 0.0 {
+            1.0 / self.flux_scale
+        } else {
+            0.0
+        };
+        Ok(raw
+            .iter()
+            .map(|c| c.map(|u| (u as f64 * inv as f64) as f32))
+            .collect())
+    }
+
+    pub fn read_counters(&self, ctx: &GpuContext) -> Result<[u32; COUNTERS], GpuError> {
+        let v: Vec<u32> = read_buffer(ctx, &self.counters, 0..COUNTERS as u64 * 4)?;
+        let mut out = [0; COUNTERS];
+        out.copy_from_slice(&v);
+        Ok(out)
+    }
+
+    /// The unquantised bin radiances (with [`GuideSettings::keep_radiance`]).
+    pub fn read_bin_radiance(&self, ctx: &GpuContext) -> Result<Option<Vec<[f32; 128]>>, GpuError> {
+        match &self.bin_radiance {
+            None => Ok(None),
+            Some(b) => read_buffer(ctx, b, 0..self.grid.count() as u64 * 512).map(Some),
+        }
+    }
+
+    /// Sum of the per-pass GPU times (ms).
+    pub fn passes_ms(&self) -> f64 {
+        self.timings.iter().map(|(_, t)| t).sum()
+    }
+}
+
+/// Group-0 layout of the scene buffers as the guide passes bind them.
+fn scene_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
+    let entry = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    ctx.device
+        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("guide scene"),
+            entries: &[entry(0), entry(1), entry(2), entry(3)],
+        })
+}
+
+/// Workgroup grid for `groups` workgroups: x up to 65535, then rows.
+fn grid2d(groups: u64) -> (u32, u32) {
+    if groups == 0 {
+        return (0, 0);
+    }
+    let x = groups.min(65535);
+    (x as u32, groups.div_ceil(x) as u32)
+}
+
+fn entries<'a>(list: &[(u32, wgpu::BindingResource<'a>)]) -> Vec<wgpu::BindGroupEntry<'a>> {
+    list.iter()
+        .map(|(binding, resource)| wgpu::BindGroupEntry {
+            binding: *binding,
+            resource: resource.clone(),
+        })
+        .collect()
+}
+
+/// The bind groups of one build.
+struct BindGroups {
+    scene: wgpu::BindGroup,
+    faces: wgpu::BindGroup,
+    inject: wgpu::BindGroup,
+    volume: Vec<wgpu::BindGroup>,
+    cone: wgpu::BindGroup,
+}
+
+/// The guide pipelines, compiled once per device and reused for every build.
+pub struct GuideBuilder {
+    scene_layout: wgpu::BindGroupLayout,
+    rsm: RsmPipeline,
+    inject: InjectPipelines,
+    volume: VolumePipelines,
+    cone: ConePipelines,
+    settings: GuideSettings,
+    cones: (Vec<[f32; 4]>, Vec<[u32; 2]>),
+}
+
+impl GuideBuilder {
+    pub fn new(ctx: &GpuContext, settings: GuideSettings) -> Result<Self, GpuError> {
+        settings.validate()?;
+        let scene_layout = ctx.with_validation(|| scene_layout(ctx))?;
+        Ok(GuideBuilder {
+            rsm: RsmPipeline::new(ctx, &scene_layout)?,
+            inject: InjectPipelines::new(ctx, &scene_layout)?,
+            volume: VolumePipelines::new(ctx)?,
+            cone: ConePipelines::new(ctx)?,
+            scene_layout,
+            settings,
+            cones: cone::cone_table(settings.cones_per_bin),
+        })
+    }
+
+    pub fn settings(&self) -> &GuideSettings {
+        &self.settings
+    }
+
+    /// Builds the guide from voxel tags (the voxelizer's; they become [`Guide::tags`], with
+    /// LIT and CAUSTIC added). Waits for the GPU.
+    pub fn build(
+        &self,
+        ctx: &GpuContext,
+        scene: &Scene,
+        buffers: SceneBuffers<'_>,
+        grid: &VoxelGrid,
+        tags: GpuTags,
+    ) -> Result<Guide, GpuError> {
+        let s = &self.settings;
+        if tags.dims != grid.dims {
+            return Err(GpuError::InvalidSetting(format!(
+                "voxel tags of dims {:?} for a grid of dims {:?}",
+                tags.dims, grid.dims
+            )));
+        }
+        let triangle_count = buffers.triangle_count();
+        if triangle_count > rsm::MAX_TRIANGLES {
+            return Err(GpuError::Unsupported {
+                what: format!("reflective shadow maps of {triangle_count} triangles"),
+                why: format!(
+                    "triangle indices are stored as f32, exact up to {}",
+                    rsm::MAX_TRIANGLES
+                ),
+                adapter: ctx.info.name.clone(),
+            });
+        }
+        let triangle_count = triangle_count as u32;
+        let voxel_count = grid.count() as u64;
+
+        // Emitters, views, fixed point.
+        let groups = rsm::emitter_groups(scene);
+        let extent = grid.bounds.extent().max_element();
+        let eps = rsm::EYE_OFFSET_REL * extent;
+        let views = rsm::select_views(&groups, s.max_rsm as usize, eps);
+        let (emitter_tris, total_power) = inject::emitter_tris(scene, grid);
+        let flux_scale = inject::flux_scale(total_power);
+        if flux_scale == 0.0 && total_power != 0.0 {
+            log::warn!(
+                "guide: emitted power {total_power} is not finite; nothing is injected"
+            );
+        }
+        let n = s.rsm_resolution;
+        let flux_norm = (1.0 / rsm::form_factor_sum(n)) as f32;
+        let near = 0.1 * eps;
+        let faces: Vec<RsmFace> = views
+            .iter()
+            .enumerate()
+            .flat_map(|(i, v)| rsm::hemicube_faces(v, i as u32, n, near, flux_norm))
+            .collect();
+        let stride = (std::mem::size_of::<RsmFace>() as u32)
+            .next_multiple_of(ctx.limits.min_uniform_buffer_offset_alignment);
+        let mut face_bytes = vec![0u8; stride as usize * faces.len().max(1)];
+        for (i, f) in faces.iter().enumerate() {
+            let o = i * stride as usize;
+            face_bytes[o..o + std::mem::size_of::<RsmFace>()]
+                .copy_from_slice(bytemuck::bytes_of(f));
+        }
+        let atlas = RsmAtlas::new(ctx, n, views.len() as u32)?;
+
+        // Buffers.
+        let levels = volume::mip_levels(grid.dims, s.max_mip_levels as usize);
+        let face_uniform = ctx.with_validation(|| {
+            use wgpu::util::DeviceExt;
+            ctx.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("rsm faces"),
+                    contents: &face_bytes,
+                    usage: wgpu::BufferUsages::UNIFORM,
+                })
+        })?;
+        let eyes: Vec<[f32; 4]> = if views.is_empty() {
+            vec![[0.0; 4]]
+        } else {
+            views.iter().map(|v| v.eye.extend(0.0).to_array()).collect()
+        };
+        let eye_buf = storage_buffer(ctx, "rsm eyes", &eyes)?;
+        let emitter_data = if emitter_tris.is_empty() {
+            vec![EmitterTri::zeroed()]
+        } else {
+            emitter_tris.clone()
+        };
+        let emitter_buf = storage_buffer(ctx, "emitter triangles", &emitter_data)?;
+        let flux = storage_buffer_zeroed(ctx, "flux volume", voxel_count * 24)?;
+        let counters = storage_buffer_zeroed(ctx, "guide counters", COUNTERS as u64 * 4)?;
+        let cells = volume::total_cells(&levels);
+        let volume_buf = storage_buffer_zeroed(ctx, "radiance volume", cells * 64)?;
+        let records = storage_buffer_zeroed(ctx, "irradiance records", voxel_count * 64)?;
+        let bin_radiance = if s.keep_radiance {
+            Some(storage_buffer_zeroed(
+                ctx,
+                "bin radiance",
+                voxel_count * 512,
+            )?)
+        } else {
+            None
+        };
+        let bin_placeholder = storage_buffer_zeroed(ctx, "bin radiance (unused)", 4)?;
+        let (cone_dirs, cone_ranges) = &self.cones;
+        let cone_buf = storage_buffer(ctx, "cone directions", cone_dirs)?;
+        let range_buf = storage_buffer(ctx, "bin cones", cone_ranges)?;
+
+        let inject_params = inject::params(
+            grid,
+            flux_scale,
+            emitter_tris.len() as u32,
+            s.max_caustic_bounces,
+            atlas.size,
+            n,
+            views.len() as u32,
+        );
+        let inject_uniform = uniform_buffer(ctx, "inject params", &inject_params);
+        let inv_flux_scale = if flux_scale > 0.0 {
+            1.0 / flux_scale
+        } else {
+            0.0
+        };
+        let vol_uniforms: Vec<wgpu::Buffer> = volume::params(grid, &levels, inv_flux_scale)
+            .iter()
+            .map(|p| uniform_buffer(ctx, "volume params", p))
+            .collect();
+        let cone_params = cone::params(grid, &levels, s.curve, s.keep_radiance);
+        let cone_uniform = uniform_buffer(ctx, "cone params", &cone_params);
+        let level_uniform = uniform_buffer(ctx, "mip levels", &cone::level_table(&levels));
+
+        let tags_binding = || {
+            wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: &tags.buffer,
+                offset: 0,
+                size: wgpu::BufferSize::new(tags.bytes().max(4)),
+            })
+        };
+        let pos_view = atlas.pos.create_view(&Default::default());
+        let data_view = atlas.data.create_view(&Default::default());
+
+        let groups_gpu = ctx.with_validation(|| {
+            let dev = &ctx.device;
+            let scene = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("guide scene"),
+                layout: &self.scene_layout,
+                entries: &entries(&[
+                    (0, buffers.nodes.as_entire_binding()),
+                    (1, buffers.triangles.as_entire_binding()),
+                    (2, buffers.normals.as_entire_binding()),
+                    (3, buffers.materials.as_entire_binding()),
+                ]),
+            });
+            let faces = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("rsm faces"),
+                layout: &self.rsm.face_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &face_uniform,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(std::mem::size_of::<RsmFace>() as u64),
+                    }),
+                }],
+            });
+            let inject = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("inject"),
+                layout: &self.inject.layout,
+                entries: &entries(&[
+                    (0, inject_uniform.as_entire_binding()),
+                    (1, wgpu::BindingResource::TextureView(&pos_view)),
+                    (2, wgpu::BindingResource::TextureView(&data_view)),
+                    (3, flux.as_entire_binding()),
+                    (4, tags_binding()),
+                    (5, emitter_buf.as_entire_binding()),
+                    (6, eye_buf.as_entire_binding()),
+                    (7, counters.as_entire_binding()),
+                ]),
+            });
+            let volume: Vec<wgpu::BindGroup> = vol_uniforms
+                .iter()
+                .map(|u| {
+                    dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some("volume"),
+                        layout: &self.volume.layout,
+                        entries: &entries(&[
+                            (0, u.as_entire_binding()),
+                            (1, flux.as_entire_binding()),
+                            (2, tags_binding()),
+                            (3, volume_buf.as_entire_binding()),
+                        ]),
+                    })
+                })
+                .collect();
+            let cone = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("cone"),
+                layout: &self.cone.layout,
+                entries: &entries(&[
+                    (0, cone_uniform.as_entire_binding()),
+                    (1, level_uniform.as_entire_binding()),
+                    (2, volume_buf.as_entire_binding()),
+                    (3, tags_binding()),
+                    (4, cone_buf.as_entire_binding()),
+                    (5, range_buf.as_entire_binding()),
+                    (6, records.as_entire_binding()),
+                    (
+                        7,
+                        bin_radiance
+                            .as_ref()
+                            .unwrap_or(&bin_placeholder)
+                            .as_entire_binding(),
+                    ),
+                ]),
+            });
+            BindGroups {
+                scene,
+                faces,
+                inject,
+                volume,
+                cone,
+            }
+        })?;
+        let bg = &groups_gpu;
+        let has_dielectric = scene
+            .materials
+            .iter()
+            .any(|m| m.kind == MaterialKind::Dielectric);
+
+        // The passes in order: rsm, inject, caustics, volume, one per mip level, cone.
+        let pass_count = 4 + levels.len();
+        let name_of = |i: usize| match i {
+            0 => "rsm",
+            1 => "inject",
+            2 => "caustics",
+            3 => "volume",
+            i if i + 1 == pass_count => "cone",
+            _ => "mip",
+        };
+        let record = |enc: &mut wgpu::CommandEncoder, i: usize, timer: Option<&GpuTimer>| {
+            if i == 0 {
+                rsm::encode(
+                    enc,
+                    &self.rsm,
+                    &atlas,
+                    &bg.scene,
+                    &bg.faces,
+                    stride,
+                    faces.len(),
+                    triangle_count,
+                    timer.and_then(|t| t.render_pass_timestamp_writes(0)),
+                );
+                return;
+            }
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(name_of(i)),
+                timestamp_writes: timer.and_then(|t| t.compute_pass_timestamp_writes(i as u32)),
+            });
+            let texels = (atlas.size[0].div_ceil(8), atlas.size[1].div_ceil(8));
+            match i {
+                1 => {
+                    pass.set_bind_group(0, &bg.scene, &[]);
+                    pass.set_bind_group(1, &bg.inject, &[]);
+                    if !emitter_tris.is_empty() && flux_scale > 0.0 {
+                        pass.set_pipeline(&self.inject.emitters);
+                        let (x, y) = grid2d(emitter_tris.len() as u64);
+                        pass.dispatch_workgroups(x, y, 1);
+                    }
+                    if !views.is_empty() {
+                        pass.set_pipeline(&self.inject.rsm);
+                        pass.dispatch_workgroups(texels.0, texels.1, 1);
+                    }
+                }
+                2 => {
+                    if !views.is_empty() && has_dielectric {
+                        pass.set_bind_group(0, &bg.scene, &[]);
+                        pass.set_bind_group(1, &bg.inject, &[]);
+                        pass.set_pipeline(&self.inject.caustics);
+                        pass.dispatch_workgroups(texels.0, texels.1, 1);
+                    }
+                }
+                i if i + 1 == pass_count => {
+                    pass.set_pipeline(&self.cone.trace);
+                    pass.set_bind_group(0, &bg.cone, &[]);
+                    let (x, y) = grid2d(voxel_count);
+                    pass.dispatch_workgroups(x, y, 1);
+                }
+                i => {
+                    let l = i - 3;
+                    pass.set_pipeline(if l == 0 {
+                        &self.volume.init
+                    } else {
+                        &self.volume.mip
+                    });
+                    pass.set_bind_group(0, &bg.volume[l], &[]);
+                    let (x, y) = grid2d((levels[l].count() as u64).div_ceil(64));
+                    pass.dispatch_workgroups(x, y, 1);
+                }
+            }
+        };
+
+        let wall_clock = match s.pass_timing {
+            PassTiming::Auto => ctx.info.is_software() || !ctx.has_timestamps(),
+            PassTiming::Timestamps => !ctx.has_timestamps(),
+            PassTiming::WallClock => true,
+        };
+        let mut per_pass = vec![0.0f64; pass_count];
+        let (timing_source, total_ms) = if wall_clock {
+            // One submission per pass, each waited for: wall-clock times that include the
+            // work however the driver schedules it (see `PassTiming`).
+            let start = std::time::Instant::now();
+            for (i, slot) in per_pass.iter_mut().enumerate() {
+                let mut enc = ctx
+                    .device
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                        label: Some(name_of(i)),
+                    });
+                ctx.with_validation(|| record(&mut enc, i, None))?;
+                let t = std::time::Instant::now();
+                ctx.submit_and_wait(enc)?;
+                *slot = t.elapsed().as_secs_f64() * 1e3;
+            }
+            (
+                TimingSource::WallClock,
+                start.elapsed().as_secs_f64() * 1e3,
+            )
+        } else {
+            let timer = GpuTimer::new(ctx, pass_count as u32);
+            let mut enc = ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("guide"),
+                });
+            ctx.with_validation(|| {
+                for i in 0..pass_count {
+                    record(&mut enc, i, Some(&timer));
+                }
+                timer.resolve(&mut enc);
+            })?;
+            ctx.submit_and_wait(enc)?;
+            let t = timer.read(ctx)?;
+            for (i, slot) in per_pass.iter_mut().enumerate() {
+                *slot = t.pass_ms(i as u32).unwrap_or(0.0);
+            }
+            (t.source, t.total_ms)
+        };
+        let mut timings: Vec<(&'static str, f64)> = Vec::new();
+        for (i, ms) in per_pass.iter().enumerate() {
+            let name = name_of(i);
+            match timings.last_mut() {
+                Some((last, acc)) if *last == name => *acc += ms,
+                _ => timings.push((name, *ms)),
+            }
+        }
+        drop(groups_gpu);
+        Ok(Guide {
+            records,
+            tags,
+            grid: *grid,
+            volume: volume_buf,
+            levels,
+            flux,
+            counters,
+            bin_radiance,
+            groups,
+            views,
+            total_power,
+            flux_scale,
+            cone_count: cone_dirs.len(),
+            timings,
+            timing_source,
+            total_ms,
+            settings: *s,
+        })
+    }
+
+    /// Runs only the quantise-and-pack half of the cone pass (`pack_bins`) on given bin
+    /// radiances, one record per entry (for tests: the GPU twin of
+    /// [`record::quantize_bins`]).
+    pub fn pack(
+        &self,
+        ctx: &GpuContext,
+        radiance: &[[f32; 128]],
+        curve: record::Curve,
+    ) -> Result<Vec<IrradianceRecord>, GpuError> {
+        let count = radiance.len() as u64;
+        if count == 0 {
+            return Ok(Vec::new());
+        }
+        let params = cone::ConeParams {
+            voxel_count: count as u32,
+            curve: curve.id(),
+            level_count: 1,
+            max_steps: cone::MAX_STEPS,
+            ..cone::ConeParams::zeroed()
+        };
+        let uniform = uniform_buffer(ctx, "pack params", &params);
+        let levels = uniform_buffer(ctx, "pack levels", &cone::level_table(&[]));
+        let placeholder = storage_buffer_zeroed(ctx, "pack placeholder", 64)?;
+        let bins = storage_buffer(ctx, "pack bins", radiance)?;
+        let records = storage_buffer_zeroed(ctx, "pack records", count * 64)?;
+        let encoder = ctx.with_validation(|| {
+            let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("pack"),
+                layout: &self.cone.layout,
+                entries: &entries(&[
+                    (0, uniform.as_entire_binding()),
+                    (1, levels.as_entire_binding()),
+                    (2, placeholder.as_entire_binding()),
+                    (3, placeholder.as_entire_binding()),
+                    (4, placeholder.as_entire_binding()),
+                    (5, placeholder.as_entire_binding()),
+                    (6, records.as_entire_binding()),
+                    (7, bins.as_entire_binding()),
+                ]),
+            });
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("pack"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.cone.pack);
+                pass.set_bind_group(0, &group, &[]);
+                let (x, y) = grid2d(count);
+                pass.dispatch_workgroups(x, y, 1);
+            }
+            enc
+        })?;
+        ctx.submit_and_wait(encoder)?;
+        read_buffer(ctx, &records, ..)
+    }
+}
+
+/// [`GuideBuilder::new`] + [`GuideBuilder::build`]: compiles the pipelines and builds once.
+pub fn build_guide(
+    ctx: &GpuContext,
+    scene: &Scene,
+    buffers: SceneBuffers<'_>,
+    grid: &VoxelGrid,
+    tags: GpuTags,
+    settings: &GuideSettings,
+) -> Result<Guide, GpuError> {
+    GuideBuilder::new(ctx, *settings)?.build(ctx, scene, buffers, grid, tags)
+}
+
+/// Voxelizes the scene on the GPU ([`GpuVoxelizer`], default settings) and builds the guide
+/// from its tags; the voxelization's time leads [`Guide::timings`] as `"voxelize"` (its
+/// render pass's timestamps, or with wall-clock timing the whole call, triangle upload
+/// included).
+pub fn build_guide_voxelized(
+    ctx: &GpuContext,
+    builder: &GuideBuilder,
+    voxelizer: &GpuVoxelizer,
+    scene: &Scene,
+    buffers: SceneBuffers<'_>,
+    grid: &VoxelGrid,
+) -> Result<Guide, GpuError> {
+    let t = std::time::Instant::now();
+    let (tags, stats) = voxelizer.run_scene(ctx, grid, scene)?;
+    let wall = t.elapsed().as_secs_f64() * 1e3;
+    let mut guide = builder.build(ctx, scene, buffers, grid, tags)?;
+    let ms = match (guide.timing_source, stats.pass_ms()) {
+        (TimingSource::Timestamps, Some(ms)) => ms,
+        _ => wall,
+    };
+    guide.timings.insert(0, ("voxelize", ms));
+    Ok(guide)
+}
+
+/// A voxelizer with the default settings (for [`build_guide_voxelized`]).
+pub fn default_voxelizer(ctx: &GpuContext) -> Result<GpuVoxelizer, GpuError> {
+    GpuVoxelizer::new(ctx, VoxelizeSettings::default())
+}

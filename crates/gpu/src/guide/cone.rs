@@ -1,0 +1,221 @@
+//! Cone tracing into the packed irradiance records (DESIGN.md, method steps 6-7):
+//! `shaders/cone.wgsl`.
+//!
+//! # Which voxels
+//!
+//! Every voxel with any tag (O, L, P or C: the path tracer looks up the record of the voxel
+//! holding each hit point, and every such voxel holds geometry). Voxels without tags get the
+//! all-zero record, which the tracer reads as "no guide" (alpha = 0).
+//!
+//! # Cones
+//!
+//! A bin of the record (16 azimuth x 8 polar, uniform in cos(theta), `4 pi / 128` sr each;
+//! [`record::bins`]) should hold the mean incoming radiance over its solid angle. One cone
+//! along each bin's centre direction does not see all of the bin: the polar rows are wedges
+//! from the pole to 41 degrees whose centres sit at 29 degrees, so a cone of the bin's solid
+//! angle (half-angle 10.1 degrees) from every centre leaves the 19 degrees around each pole
+//! unseen, and a light straight above a floor voxel would be missed by all 128 cones. So the
+//! cones come from a spherical Fibonacci set of `128 x K` directions ([`cone_table`]; `K` =
+//! [`GuideSettings::cones_per_bin`], default 4): quasi-uniform over the sphere, poles
+//! included, exactly `16 K` per polar row (the set is stratified in `y = cos(theta)`, and the
+//! rows are too). Each direction belongs to the bin [`record::dir_to_bin`] puts it in (the
+//! same function as the tracer's WGSL `record_dir_to_bin`), each of a bin's `k` cones gets the
+//! aperture of the solid angle `(pi / 32) / k` (so a bin's cones tile its solid angle), and a
+//! bin's value is the mean of its cones. A bin that no direction fell into (only possible for
+//! small `K`) gets one cone along [`record::bin_center`] with the bin's full solid angle.
+//!
+//! # March
+//!
+//! From the voxel's centre; the first sample is just outside the voxel (half a voxel along the
+//! direction's dominant axis, in voxel units: voxels may be non-cubic), so the voxel never
+//! occludes itself at level 0. Step: half the cone's diameter, at least half a voxel along
+//! the dominant axis, so at level 0 no voxel layer the cone crosses is stepped over (a solid
+//! wall one voxel thick stops it). Mip level `lod = log2(diameter / s_ref)` with `s_ref` the
+//! geometric mean of the voxel's sides; below level 1 the sample blends the nearest level-0
+//! voxel (crisp occlusion by single voxels, where trilinear filtering would let 15-25% of the
+//! light through a one-voxel wall) towards trilinear level 1; above, trilinear between two
+//! levels. Details in `cone.wgsl`. At most [`MAX_STEPS`] steps (never reached: the step grows
+//! geometrically).
+//!
+//! # Quantisation
+//!
+//! The record crate's: [`record::quantize`] against the voxel's brightest bin with
+//! [`GuideSettings::curve`] (default [`record::Curve::Log`], one level per octave), through its
+//! WGSL twin `record_quantize`, bit for bit the same as [`record::quantize_bins`]: negative,
+//! NaN and infinite bins count as 0 and do not set the maximum. The radiance is the channel
+//! mean (as the scene's emitter power).
+//!
+//! [`GuideSettings::cones_per_bin`]: super::build::GuideSettings::cones_per_bin
+//! [`GuideSettings::curve`]: super::build::GuideSettings::curve
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use record::{BIN_COUNT, BIN_SOLID_ANGLE, bin_center, dir_to_bin};
+use voxel::VoxelGrid;
+
+use super::volume::{LevelInfo, MAX_LEVELS};
+use crate::context::GpuContext;
+use crate::error::GpuError;
+use crate::shader;
+
+pub const SHADER: &str = "cone";
+pub const TRACE_ENTRY: &str = "cone_trace";
+pub const PACK_ENTRY: &str = "pack_bins";
+
+/// Default cones per bin (`K`).
+pub const DEFAULT_CONES_PER_BIN: u32 = 4;
+/// Largest accepted `K`.
+pub const MAX_CONES_PER_BIN: u32 = 64;
+/// Step limit of one cone.
+pub const MAX_STEPS: u32 = 512;
+
+/// The cone pass's uniform; WGSL `ConeParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct ConeParams {
+    pub grid_min: [f32; 3],
+    pub voxel_count: u32,
+    pub voxel_size: [f32; 3],
+    pub s_ref: f32,
+    pub inv_voxel_size: [f32; 3],
+    pub max_lod: f32,
+    pub dims: [u32; 3],
+    pub curve: u32,
+    pub level_count: u32,
+    pub keep_radiance: u32,
+    pub max_steps: u32,
+    pub _pad: u32,
+}
+
+/// The cone pass's level table (a uniform array of [`MAX_LEVELS`] entries).
+pub type LevelTable = [LevelInfo; MAX_LEVELS];
+
+/// [`ConeParams`] for a grid and its mip chain.
+pub fn params(
+    grid: &VoxelGrid,
+    levels: &[LevelInfo],
+    curve: record::Curve,
+    keep_radiance: bool,
+) -> ConeParams {
+    let s = grid.voxel_size();
+    ConeParams {
+        grid_min: grid.bounds.min.to_array(),
+        voxel_count: grid.count() as u32,
+        voxel_size: s.to_array(),
+        s_ref: (s.x * s.y * s.z).cbrt(),
+        inv_voxel_size: s.recip().to_array(),
+        max_lod: (levels.len().max(1) - 1) as f32,
+        dims: grid.dims,
+        curve: curve.id(),
+        level_count: levels.len() as u32,
+        keep_radiance: keep_radiance as u32,
+        max_steps: MAX_STEPS,
+        _pad: 0,
+    }
+}
+
+/// The level table padded to [`MAX_LEVELS`].
+pub fn level_table(levels: &[LevelInfo]) -> LevelTable {
+    let mut t = [LevelInfo::default(); MAX_LEVELS];
+    for (dst, src) in t.iter_mut().zip(levels) {
+        *dst = *src;
+    }
+    t
+}
+
+/// Tangent of the half-angle of a cone of solid angle `omega` (`2 pi (1 - cos) = omega`).
+pub fn tan_half_angle(omega: f64) -> f64 {
+    let c = (1.0 - omega / (2.0 * std::f64::consts::PI)).clamp(-1.0, 1.0);
+    (1.0 - c * c).max(0.0).sqrt() / c
+}
+
+/// The cones of every bin: `(directions, ranges)` where `directions[i] = [x, y, z, tan(half
+/// angle)]` sorted by bin and `ranges[b] = [first, count]` (see the module docs).
+pub fn cone_table(cones_per_bin: u32) -> (Vec<[f32; 4]>, Vec<[u32; 2]>) {
+    let m = (BIN_COUNT * cones_per_bin.max(1)) as usize;
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let mut per_bin: Vec<Vec<Vec3>> = vec![Vec::new(); BIN_COUNT as usize];
+    for j in 0..m {
+        let y = 1.0 - (2 * j + 1) as f64 / m as f64;
+        let r = (1.0 - y * y).max(0.0).sqrt();
+        let phi = golden * j as f64;
+        let d = Vec3::new((r * phi.cos()) as f32, y as f32, (r * phi.sin()) as f32).normalize();
+        per_bin[dir_to_bin(d) as usize].push(d);
+    }
+    let mut dirs = Vec::with_capacity(m);
+    let mut ranges = Vec::with_capacity(BIN_COUNT as usize);
+    for (b, list) in per_bin.iter_mut().enumerate() {
+        if list.is_empty() {
+            list.push(bin_center(b as u32));
+        }
+        let tan = tan_half_angle(BIN_SOLID_ANGLE as f64 / list.len() as f64) as f32;
+        ranges.push([dirs.len() as u32, list.len() as u32]);
+        dirs.extend(list.iter().map(|d| [d.x, d.y, d.z, tan]));
+    }
+    (dirs, ranges)
+}
+
+/// The cone pipelines and their layout.
+pub struct ConePipelines {
+    pub trace: wgpu::ComputePipeline,
+    pub pack: wgpu::ComputePipeline,
+    pub layout: wgpu::BindGroupLayout,
+}
+
+impl ConePipelines {
+    pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
+        let module = shader::module(ctx, SHADER)?;
+        let buf = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let ro = wgpu::BufferBindingType::Storage { read_only: true };
+        let rw = wgpu::BufferBindingType::Storage { read_only: false };
+        ctx.with_validation(|| {
+            let layout = ctx
+                .device
+                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("cone"),
+                    entries: &[
+                        buf(0, wgpu::BufferBindingType::Uniform),
+                        buf(1, wgpu::BufferBindingType::Uniform),
+                        buf(2, ro),
+                        buf(3, ro),
+                        buf(4, ro),
+                        buf(5, ro),
+                        buf(6, rw),
+                        buf(7, rw),
+                    ],
+                });
+            let pl = ctx
+                .device
+                .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some("cone"),
+                    bind_group_layouts: &[Some(&layout)],
+                    immediate_size: 0,
+                });
+            let make = |entry: &str| {
+                ctx.device
+                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some(entry),
+                        layout: Some(&pl),
+                        module: &module,
+                        entry_point: Some(entry),
+                        compilation_options: Default::default(),
+                        cache: None,
+                    })
+            };
+            ConePipelines {
+                trace: make(TRACE_ENTRY),
+                pack: make(PACK_ENTRY),
+                layout,
+            }
+        })
+    }
+}

@@ -1,0 +1,263 @@
+//! Flux injection and caustics (DESIGN.md, method step 4): `shaders/inject.wgsl` and
+//! `shaders/caustics.wgsl`.
+//!
+//! - `inject_emitters`: every emissive triangle (all of them, not only those with an RSM) is
+//!   sampled on a stratified `S x S` grid of equal-area pieces (`sample_triangle`), each
+//!   carrying `pi L_e A / S^2` per emitting side into the voxel it lands in; `S` grows with the
+//!   triangle's area ([`samples_side`]: about 16 samples per voxel face, 2..=64 per side). This
+//!   is what makes emitter (L) voxels bright in the radiance volume.
+//! - `inject_rsm`: every RSM texel that saw a surface tags its voxel LIT; a diffuse texel adds
+//!   its reflected flux.
+//! - `caustics`: a texel on a dielectric refracts (Fresnel transmittance; total internal
+//!   reflection reflects) through at most [`GuideSettings::max_caustic_bounces`] interfaces
+//!   to the next diffuse surface, traced with the tracer's BVH, which is tagged CAUSTIC and gets
+//!   the transmitted flux times its albedo. CAUSTIC voxels are not tagged LIT (unless an RSM
+//!   texel also landed there directly).
+//!
+//! # Fixed point
+//!
+//! The flux volume is `6 x u32` per voxel (see `inject.wgsl` for the directional channels),
+//! added with atomics, in units of `1 / flux_scale` W of channel-mean flux, rounded to nearest
+//! per deposit. With `Phi` the scene's total emitted power (channel mean, every side), the
+//! emitters inject at most `Phi` and the RSM texels at most `Phi` (each view carries at most
+//! its side's power, times an albedo or a transmittance <= 1), so any one counter holds at
+//! most `2 Phi`; [`flux_scale`] = `2^30 / Phi` keeps that at `2^31`, half of `u32::MAX`. The
+//! resolution is then `Phi / 2^30` (1e-9 of the total): a texel of a 256-RSM carries about
+//! `5000 x` its form factor relative to the mean units, so rounding costs at most a few
+//! percent on the dimmest grazing texels and nothing measurable in total.
+//!
+//! [`GuideSettings::max_caustic_bounces`]: super::build::GuideSettings::max_caustic_bounces
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use scene::Scene;
+use voxel::VoxelGrid;
+
+use crate::context::GpuContext;
+use crate::error::GpuError;
+use crate::shader;
+
+pub const SHADER: &str = "inject";
+pub const CAUSTICS_SHADER: &str = "caustics";
+pub const EMITTERS_ENTRY: &str = "inject_emitters";
+pub const RSM_ENTRY: &str = "inject_rsm";
+pub const CAUSTICS_ENTRY: &str = "caustics";
+
+/// Default limit on dielectric interfaces along a caustic path.
+pub const DEFAULT_MAX_CAUSTIC_BOUNCES: u32 = 4;
+
+/// Fixed-point headroom: the total power maps to `2^FLUX_SCALE_LOG2` units.
+pub const FLUX_SCALE_LOG2: i32 = 30;
+
+/// The injection passes' uniform; WGSL `InjectParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct InjectParams {
+    pub grid_min: [f32; 3],
+    pub flux_scale: f32,
+    pub inv_voxel_size: [f32; 3],
+    pub emitter_tri_count: u32,
+    pub dims: [u32; 3],
+    pub max_bounces: u32,
+    pub atlas_size: [u32; 2],
+    pub tile: u32,
+    pub view_count: u32,
+}
+
+/// One emissive triangle; WGSL `EmitterTri`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct EmitterTri {
+    pub p0: [f32; 3],
+    pub samples_side: u32,
+    pub p1: [f32; 3],
+    pub two_sided: u32,
+    pub p2: [f32; 3],
+    /// Flux per sample and side, channel mean (W).
+    pub sample_flux: f32,
+}
+
+/// Counters written by the injection passes (indices into [`super::build::Guide::counters`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Counter {
+    /// RSM texels that saw a surface.
+    LitTexels = 0,
+    /// Of those, texels on a dielectric.
+    DielectricTexels = 1,
+    /// Caustic paths that reached a diffuse surface.
+    CausticDeposits = 2,
+    /// Caustic paths that left the scene, went the wrong way or ran out of bounces.
+    CausticLost = 3,
+}
+
+pub const COUNTERS: usize = 4;
+
+/// Fixed-point units per watt for a scene emitting `total_power` (channel mean, every side):
+/// `2^30 / total_power`, or 0 when nothing (finite) is emitted.
+pub fn flux_scale(total_power: f32) -> f32 {
+    if total_power > 0.0 && total_power.is_finite() {
+        let s = (FLUX_SCALE_LOG2 as f32).exp2() / total_power;
+        if s.is_finite() { s } else { 0.0 }
+    } else {
+        0.0
+    }
+}
+
+/// Samples per side of the stratified grid on an emitter triangle of area `area`, for voxels
+/// whose smallest face has area `face_area`: about 16 samples per face area, 2..=64.
+pub fn samples_side(area: f32, face_area: f32) -> u32 {
+    let r = (area / face_area.max(f32::MIN_POSITIVE)).max(0.0).sqrt();
+    ((4.0 * r).ceil() as u32).clamp(2, 64)
+}
+
+/// The scene's emissive triangles for `inject_emitters`, and their total power (channel
+/// mean, every side; the sum of what they inject).
+pub fn emitter_tris(scene: &Scene, grid: &VoxelGrid) -> (Vec<EmitterTri>, f32) {
+    let s = grid.voxel_size();
+    let face_area = (s.y * s.z).min(s.x * s.z).min(s.x * s.y);
+    let mut out = Vec::new();
+    let mut total = 0.0f32;
+    for e in &scene.emitters {
+        let Some(t) = scene.triangles.get(e.triangle as usize) else {
+            continue;
+        };
+        let m = &scene.materials[t.material as usize];
+        let area = t.area();
+        if !(area > 0.0) || !t.p.iter().all(|p| p.is_finite()) {
+            continue;
+        }
+        let side = samples_side(area, face_area);
+        let per_side = std::f32::consts::PI * area * m.emission.element_sum() / 3.0;
+        total += per_side * if m.two_sided_emission { 2.0 } else { 1.0 };
+        out.push(EmitterTri {
+            p0: t.p[0].to_array(),
+            samples_side: side,
+            p1: t.p[1].to_array(),
+            two_sided: m.two_sided_emission as u32,
+            p2: t.p[2].to_array(),
+            sample_flux: per_side / (side * side) as f32,
+        });
+    }
+    (out, total)
+}
+
+/// [`InjectParams`] for a grid.
+pub fn params(
+    grid: &VoxelGrid,
+    flux_scale: f32,
+    emitter_tri_count: u32,
+    max_bounces: u32,
+    atlas_size: [u32; 2],
+    tile: u32,
+    view_count: u32,
+) -> InjectParams {
+    let inv = grid.voxel_size().recip();
+    InjectParams {
+        grid_min: grid.bounds.min.to_array(),
+        flux_scale,
+        inv_voxel_size: inv.to_array(),
+        emitter_tri_count,
+        dims: grid.dims,
+        max_bounces,
+        atlas_size,
+        tile,
+        view_count,
+    }
+}
+
+/// The three injection pipelines and their group-1 layout (group 0 is the scene).
+pub struct InjectPipelines {
+    pub emitters: wgpu::ComputePipeline,
+    pub rsm: wgpu::ComputePipeline,
+    pub caustics: wgpu::ComputePipeline,
+    pub layout: wgpu::BindGroupLayout,
+}
+
+fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn texture(binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Texture {
+            sample_type,
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+impl InjectPipelines {
+    pub fn new(ctx: &GpuContext, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
+        let inject = shader::module(ctx, SHADER)?;
+        let caustics = shader::module(ctx, CAUSTICS_SHADER)?;
+        ctx.with_validation(|| {
+            let layout = ctx
+                .device
+                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("inject"),
+                    entries: &[
+                        wgpu::BindGroupLayoutEntry {
+                            binding: 0,
+                            visibility: wgpu::ShaderStages::COMPUTE,
+                            ty: wgpu::BindingType::Buffer {
+                                ty: wgpu::BufferBindingType::Uniform,
+                                has_dynamic_offset: false,
+                                min_binding_size: None,
+                            },
+                            count: None,
+                        },
+                        texture(1, wgpu::TextureSampleType::Float { filterable: false }),
+                        texture(2, wgpu::TextureSampleType::Uint),
+                        storage(3, false),
+                        storage(4, false),
+                        storage(5, true),
+                        storage(6, true),
+                        storage(7, false),
+                    ],
+                });
+            let pl = ctx
+                .device
+                .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some("inject"),
+                    bind_group_layouts: &[Some(scene_layout), Some(&layout)],
+                    immediate_size: 0,
+                });
+            let make = |module: &wgpu::ShaderModule, entry: &str| {
+                ctx.device
+                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some(entry),
+                        layout: Some(&pl),
+                        module,
+                        entry_point: Some(entry),
+                        compilation_options: Default::default(),
+                        cache: None,
+                    })
+            };
+            InjectPipelines {
+                emitters: make(&inject, EMITTERS_ENTRY),
+                rsm: make(&inject, RSM_ENTRY),
+                caustics: make(&caustics, CAUSTICS_ENTRY),
+                layout,
+            }
+        })
+    }
+}
+
+/// Channel-mean of an RGB value (the scalar every guide pass works with, as the scene's
+/// emitter power does).
+pub fn channel_mean(v: Vec3) -> f32 {
+    v.element_sum() / 3.0
+}
