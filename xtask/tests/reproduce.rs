@@ -1,0 +1,48 @@
+//! End to end: a tiny reproduce run writes every output, and each parses.
+use std::path::Path;
+use std::process::Command;
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let d = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))));
+    let r = d.read_info().unwrap();
+    (r.info().width, r.info().height)
+}
+
+#[test]
+fn tiny_reproduce_writes_every_output() {
+    let out = std::env::temp_dir().join(format!("voxguide-repro-{}", std::process::id()));
+    let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["reproduce", "--size", "64", "--frames", "3", "--seeds", "1", "--make-reference", "--reference-spp", "16"])
+        .arg("--out")
+        .arg(&out)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .status()
+        .unwrap();
+    assert!(status.success());
+
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["meta"]["frames"], 3);
+    assert_eq!(summary["meta"]["width"], 64);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for scene in ["cornell-wall", "underwater"] {
+        assert!(report.contains(scene), "report lacks {scene}");
+        let s = summary["scenes"].as_array().unwrap().iter().find(|s| s["scene"] == scene).expect("scene in summary");
+        assert!(s["unguided"]["final_mse"]["mean"].as_f64().unwrap() > 0.0, "{s}");
+        let dir = out.join(scene);
+        for mode in ["unguided", "guided"] {
+            let rows = eval::csv::read_rows(&dir.join(format!("{mode}.csv"))).unwrap();
+            assert_eq!(rows.len(), 3, "{scene} {mode}: one row per frame");
+            assert!(rows.iter().all(|r| r.mse.is_finite() && r.mse > 0.0 && r.nonfinite == 0));
+            assert_eq!(png_size(&dir.join(format!("{mode}.png"))), (64, 64));
+            let (img, _) = eval::read_exr(&dir.join(format!("{mode}.exr"))).unwrap();
+            assert_eq!((img.width, img.height), (64, 64));
+            assert!(png_size(&dir.join(format!("{mode}-error.png"))).0 >= 64);
+        }
+        for plot in ["mse-frame", "fps-frame", "mse-time"] {
+            let (w, h) = png_size(&dir.join(format!("{scene}-{plot}.png")));
+            assert!(w >= 320 && h >= 200, "{plot}: {w}x{h}");
+        }
+        assert!(report.contains(&format!("{scene}/{scene}-mse-frame.png")), "report does not embed the plot");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
