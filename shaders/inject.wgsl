@@ -73,9 +73,14 @@ fn inject_voxel_of(p: vec3f) -> u32 {
 }
 
 // Adds `flux` (W, channel mean) leaving a surface with unit normal n at p, split over the
-// directional channels by n_axis^2, and ORs `tag` into the voxel's tags.
+// directional channels by n_axis^2, and ORs `tag` into the voxel's tags. The voxel is the one
+// holding p moved a thousandth of a voxel along n: a surface lying in a voxel face (both
+// voxels hold it) lights the voxel on the side its light leaves towards, the one a viewer on
+// that side meets first.
 fn deposit(p: vec3f, n: vec3f, flux: f32, tag: u32) {
-    let v = inject_voxel_of(p);
+    let inv = inj.inv_voxel_size;
+    let nudge = 1e-3 / max(inv.x, max(inv.y, inv.z));
+    let v = inject_voxel_of(p + nudge * n);
     if (v == 0xffffffffu) {
         return;
     }

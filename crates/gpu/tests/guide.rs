@@ -17,10 +17,10 @@ use std::sync::{Arc, Mutex, OnceLock};
 use common::ctx;
 use glam::Vec3;
 use gpu::guide::build::{Guide, GuideBuilder, GuideSettings, SceneBuffers};
+use gpu::guide::cone::{self, ConeParams};
 use gpu::guide::inject::{self, Counter, EmitterTri, InjectParams};
 use gpu::guide::rsm::{self, RsmFace};
 use gpu::guide::volume::{self, LevelInfo, VolumeCell, VolumeParams};
-use gpu::guide::cone::{self, ConeParams};
 use gpu::guide::{GpuVoxelizer, VoxelizeSettings};
 use gpu::layout::shader_struct_layout;
 use record::{Curve, IrradianceRecord, bin_bounds, dir_to_bin, quantize_bins};
@@ -114,8 +114,10 @@ fn voxelizer() -> &'static GpuVoxelizer {
 }
 
 /// One builder per distinct settings, shared by the tests of this binary.
+type BuilderCache = Mutex<Vec<(GuideSettings, Arc<GuideBuilder>)>>;
+
 fn builder(settings: GuideSettings) -> Arc<GuideBuilder> {
-    static CACHE: OnceLock<Mutex<Vec<(GuideSettings, Arc<GuideBuilder>)>>> = OnceLock::new();
+    static CACHE: OnceLock<BuilderCache> = OnceLock::new();
     let cache = CACHE.get_or_init(Default::default);
     if let Some((_, b)) = cache.lock().unwrap().iter().find(|(s, _)| *s == settings) {
         return b.clone();
@@ -207,13 +209,14 @@ fn check_records(what: &str, r: &Readback) {
 }
 
 fn argmax(bins: &[f32; 128]) -> usize {
-    (0..128).max_by(|&a, &b| bins[a].total_cmp(&bins[b])).unwrap()
+    (0..128)
+        .max_by(|&a, &b| bins[a].total_cmp(&bins[b]))
+        .unwrap()
 }
 
 fn voxel_center(grid: &VoxelGrid, c: [u32; 3]) -> Vec3 {
     // As the GPU computes it.
-    grid.bounds.min
-        + (Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32) + 0.5) * grid.voxel_size()
+    grid.bounds.min + (Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32) + 0.5) * grid.voxel_size()
 }
 
 // ---- RSM: LIT voxels, shadows, flux --------------------------------------------------------
@@ -222,10 +225,28 @@ fn voxel_center(grid: &VoxelGrid, c: [u32; 3]) -> Vec3 {
 /// [-0.3, 0.3]^2 at y = 1.1 (two triangles facing up).
 fn plane_scene(occluder: bool, radiance: f32) -> Scene {
     let mut t = Vec::new();
-    quad(Vec3::new(-1.0, 0.0, -1.0), Vec3::Z * 2.0, Vec3::X * 2.0, 0, &mut t);
-    quad(Vec3::new(-0.1, 2.0, -0.1), Vec3::X * 0.2, Vec3::Z * 0.2, 1, &mut t);
+    quad(
+        Vec3::new(-1.0, 0.0, -1.0),
+        Vec3::Z * 2.0,
+        Vec3::X * 2.0,
+        0,
+        &mut t,
+    );
+    quad(
+        Vec3::new(-0.1, 2.0, -0.1),
+        Vec3::X * 0.2,
+        Vec3::Z * 0.2,
+        1,
+        &mut t,
+    );
     if occluder {
-        quad(Vec3::new(-0.3, 1.1, -0.3), Vec3::Z * 0.6, Vec3::X * 0.6, 0, &mut t);
+        quad(
+            Vec3::new(-0.3, 1.1, -0.3),
+            Vec3::Z * 0.6,
+            Vec3::X * 0.6,
+            0,
+            &mut t,
+        );
     }
     make_scene(
         t,
@@ -280,8 +301,22 @@ fn expected_lit(grid: &VoxelGrid, eye: Vec3, occluder: bool) -> VoxelTags {
     }
     if occluder {
         let occ = [
-            ([Vec3::new(-0.3, 1.1, -0.3), Vec3::new(0.3, 1.1, -0.3), Vec3::new(0.3, 1.1, 0.3)], false),
-            ([Vec3::new(-0.3, 1.1, -0.3), Vec3::new(0.3, 1.1, 0.3), Vec3::new(-0.3, 1.1, 0.3)], false),
+            (
+                [
+                    Vec3::new(-0.3, 1.1, -0.3),
+                    Vec3::new(0.3, 1.1, -0.3),
+                    Vec3::new(0.3, 1.1, 0.3),
+                ],
+                false,
+            ),
+            (
+                [
+                    Vec3::new(-0.3, 1.1, -0.3),
+                    Vec3::new(0.3, 1.1, 0.3),
+                    Vec3::new(-0.3, 1.1, 0.3),
+                ],
+                false,
+            ),
         ];
         let tags = voxel::voxelize(grid, occ);
         for (c, bits) in tags.iter() {
@@ -320,7 +355,10 @@ fn rsm_lights_exactly_the_visible_part_of_a_plane() {
             // The shadow: the 4 x 4 floor voxels under the occluder are not lit.
             for x in 2..6 {
                 for z in 2..6 {
-                    assert!(!r.tags.has([x, 0, z], LIT), "[{x}, 0, {z}] is in the shadow");
+                    assert!(
+                        !r.tags.has([x, 0, z], LIT),
+                        "[{x}, 0, {z}] is in the shadow"
+                    );
                 }
             }
         } else {
@@ -379,7 +417,10 @@ fn injected_flux_is_emitted_power_times_form_factor_times_albedo() {
         (floor_up - want).abs() < 2e-3 * want,
         "reflected flux {floor_up} vs {want}"
     );
-    assert!((emit_down - power).abs() < 1e-4 * power, "emitted {emit_down} vs {power}");
+    assert!(
+        (emit_down - power).abs() < 1e-4 * power,
+        "emitted {emit_down} vs {power}"
+    );
     assert!(other < 1e-6 * power, "flux in unexpected channels: {other}");
     let counters = g.read_counters(ctx()).unwrap();
     assert!(counters[Counter::LitTexels as usize] > 10_000);
@@ -391,9 +432,27 @@ fn injected_flux_is_emitted_power_times_form_factor_times_albedo() {
 #[test]
 fn a_glass_slab_casts_caustic_voxels_on_the_plane_below() {
     let mut t = Vec::new();
-    quad(Vec3::new(-1.0, 0.0, -1.0), Vec3::Z * 2.0, Vec3::X * 2.0, 0, &mut t);
-    quad(Vec3::new(-0.1, 2.0, -0.1), Vec3::X * 0.2, Vec3::Z * 0.2, 1, &mut t);
-    cuboid(Vec3::new(-0.4, 0.8, -0.4), Vec3::new(0.4, 1.05, 0.4), false, 2, &mut t);
+    quad(
+        Vec3::new(-1.0, 0.0, -1.0),
+        Vec3::Z * 2.0,
+        Vec3::X * 2.0,
+        0,
+        &mut t,
+    );
+    quad(
+        Vec3::new(-0.1, 2.0, -0.1),
+        Vec3::X * 0.2,
+        Vec3::Z * 0.2,
+        1,
+        &mut t,
+    );
+    cuboid(
+        Vec3::new(-0.4, 0.8, -0.4),
+        Vec3::new(0.4, 1.05, 0.4),
+        false,
+        2,
+        &mut t,
+    );
     let scene = make_scene(
         t,
         vec![diffuse("floor", 0.8), emitter("light", 10.0), glass(1.5)],
@@ -454,8 +513,20 @@ fn grid_index(tags: &VoxelTags, c: [u32; 3]) -> usize {
 /// Floor [-2, 2]^2 at y = 0, a 0.3 x 0.3 emitter at y = 1.5 facing down, optionally a plate.
 fn cone_scene(plate: Option<(Vec3, Vec3)>) -> Scene {
     let mut t = Vec::new();
-    quad(Vec3::new(-2.0, 0.0, -2.0), Vec3::Z * 4.0, Vec3::X * 4.0, 0, &mut t);
-    quad(Vec3::new(-0.15, 1.5, -0.15), Vec3::X * 0.3, Vec3::Z * 0.3, 1, &mut t);
+    quad(
+        Vec3::new(-2.0, 0.0, -2.0),
+        Vec3::Z * 4.0,
+        Vec3::X * 4.0,
+        0,
+        &mut t,
+    );
+    quad(
+        Vec3::new(-0.15, 1.5, -0.15),
+        Vec3::X * 0.3,
+        Vec3::Z * 0.3,
+        1,
+        &mut t,
+    );
     if let Some((lo, hi)) = plate {
         let d = hi - lo;
         quad(lo, Vec3::Z * d.z, Vec3::X * d.x, 0, &mut t);
@@ -609,7 +680,10 @@ fn mip_levels_match_their_cpu_twin() {
         .filter(|(i, _)| tags.bits[*i] & voxel::EMITTER != 0)
         .map(|(_, c)| c.ln[1])
         .fold(0.0, f32::max);
-    assert!(top > 1.0 && top <= 20.0 * 1.01, "emitter voxel radiance {top}");
+    assert!(
+        top > 1.0 && top <= 20.0 * 1.01,
+        "emitter voxel radiance {top}"
+    );
     for (i, c) in l0.iter().enumerate() {
         let a = if tags.bits[i] != 0 { 1.0 } else { 0.0 };
         assert_eq!(c.ap[0], a);
@@ -641,7 +715,11 @@ fn gpu_packing_is_record_quantize_bins_bit_for_bit() {
         let scale = (rng.next_f32() * 60.0 - 30.0).exp2();
         cases.push(std::array::from_fn(|_| {
             let u = rng.next_f32();
-            if u < 0.2 { 0.0 } else { scale * (u * 40.0 - 20.0).exp2() }
+            if u < 0.2 {
+                0.0
+            } else {
+                scale * (u * 40.0 - 20.0).exp2()
+            }
         }));
     }
     for curve in Curve::ALL {
@@ -663,9 +741,27 @@ fn records_are_valid_with_an_emitter_on_a_voxel_face_and_extreme_emission() {
     // between voxel layers 3 and 4, the floor in the grid's bottom face.
     for radiance in [10.0, 1e30] {
         let mut t = Vec::new();
-        quad(Vec3::new(-1.0, 0.0, -1.0), Vec3::Z * 2.0, Vec3::X * 2.0, 0, &mut t);
-        quad(Vec3::new(-0.25, 1.0, -0.25), Vec3::X * 0.5, Vec3::Z * 0.5, 1, &mut t);
-        quad(Vec3::new(-1.0, 2.0, -1.0), Vec3::X * 2.0, Vec3::Z * 2.0, 0, &mut t);
+        quad(
+            Vec3::new(-1.0, 0.0, -1.0),
+            Vec3::Z * 2.0,
+            Vec3::X * 2.0,
+            0,
+            &mut t,
+        );
+        quad(
+            Vec3::new(-0.25, 1.0, -0.25),
+            Vec3::X * 0.5,
+            Vec3::Z * 0.5,
+            1,
+            &mut t,
+        );
+        quad(
+            Vec3::new(-1.0, 2.0, -1.0),
+            Vec3::X * 2.0,
+            Vec3::Z * 2.0,
+            0,
+            &mut t,
+        );
         let scene = make_scene(
             t,
             vec![diffuse("white", 0.7), emitter("light", radiance)],
@@ -758,6 +854,15 @@ fn shipped_scene(name: &str, dims: [u32; 3]) {
         tags.count_with(CAUSTIC),
     );
     assert_eq!(records.len(), tags.bits.len());
+    let empty_occupied = records
+        .iter()
+        .zip(&tags.bits)
+        .filter(|(r, b)| **b != 0 && r.is_empty())
+        .count();
+    eprintln!(
+        "{name}: {empty_occupied} of {} tagged voxels have an empty record",
+        tags.bits.iter().filter(|&&b| b != 0).count()
+    );
     let mut non_empty = 0;
     for (i, (r, &bits)) in records.iter().zip(&tags.bits).enumerate() {
         if bits == 0 {
@@ -773,9 +878,16 @@ fn shipped_scene(name: &str, dims: [u32; 3]) {
         "{name}: only {non_empty} of {} LIT voxels have a record",
         tags.count_with(LIT)
     );
-    if ctx().has_timestamps() {
-        assert_eq!(g.timings.len(), 6);
+    let names: Vec<&str> = g.timings.iter().map(|t| t.0).collect();
+    let mut want = vec!["rsm", "inject", "caustics", "volume", "mip", "cone"];
+    if scene
+        .materials
+        .iter()
+        .any(|m| m.kind == MaterialKind::Dielectric)
+    {
+        want.insert(0, "opacity");
     }
+    assert_eq!(names, want);
 }
 
 #[test]
@@ -786,6 +898,111 @@ fn cornell_wall_builds_a_guide() {
 #[test]
 fn underwater_builds_a_guide_with_caustics() {
     shipped_scene("underwater", [11, 11, 11]);
+}
+
+#[test]
+fn a_scene_without_emitters_gives_empty_records() {
+    let mut t = Vec::new();
+    quad(
+        Vec3::new(-1.0, 0.0, -1.0),
+        Vec3::Z * 2.0,
+        Vec3::X * 2.0,
+        0,
+        &mut t,
+    );
+    cuboid(
+        Vec3::new(-0.2, 0.0, -0.2),
+        Vec3::new(0.2, 0.5, 0.2),
+        false,
+        0,
+        &mut t,
+    );
+    let scene = make_scene(t, vec![diffuse("white", 0.5)], [6, 4, 6]);
+    let g = build(&scene, test_settings());
+    assert!(g.views.is_empty() && g.groups.is_empty());
+    assert_eq!(g.total_power, 0.0);
+    let r = read(&g);
+    check_records("no emitter", &r);
+    assert!(r.records.iter().all(|r| r.is_empty()));
+    assert_eq!(r.tags.count_with(LIT), 0);
+}
+
+#[test]
+fn the_rsm_cap_keeps_the_most_powerful_emitter() {
+    // Two lights; with max_rsm = 1 only the brighter one casts LIT voxels, the other still
+    // shines in the records.
+    let mut t = Vec::new();
+    quad(
+        Vec3::new(-2.0, 0.0, -1.0),
+        Vec3::Z * 2.0,
+        Vec3::X * 4.0,
+        0,
+        &mut t,
+    );
+    quad(
+        Vec3::new(-1.6, 1.0, -0.1),
+        Vec3::X * 0.2,
+        Vec3::Z * 0.2,
+        1,
+        &mut t,
+    );
+    quad(
+        Vec3::new(1.4, 1.0, -0.1),
+        Vec3::X * 0.2,
+        Vec3::Z * 0.2,
+        2,
+        &mut t,
+    );
+    // A wall between them, so each light reaches only its own half of the floor.
+    cuboid(
+        Vec3::new(-0.05, 0.0, -1.0),
+        Vec3::new(0.05, 1.0, 1.0),
+        false,
+        0,
+        &mut t,
+    );
+    let scene = make_scene(
+        t,
+        vec![
+            diffuse("white", 0.5),
+            emitter("dim", 5.0),
+            emitter("bright", 50.0),
+        ],
+        [16, 4, 8],
+    );
+    let g = build(
+        &scene,
+        GuideSettings {
+            max_rsm: 1,
+            ..test_settings()
+        },
+    );
+    assert_eq!(g.groups.len(), 2);
+    assert_eq!(g.views.len(), 1);
+    assert!(
+        g.views[0].eye.x > 0.0,
+        "the bright light at x = 1.5 gets the RSM"
+    );
+    let r = read(&g);
+    check_records("rsm cap", &r);
+    let lit_x: Vec<u32> = r
+        .tags
+        .iter()
+        .filter(|(_, b)| b & LIT != 0)
+        .map(|(c, _)| c[0])
+        .collect();
+    assert!(
+        !lit_x.is_empty() && lit_x.iter().all(|&x| x >= 8),
+        "{lit_x:?}"
+    );
+    // The dim light's floor voxel still sees it.
+    let grid = VoxelGrid::for_scene(&scene).unwrap();
+    let c = grid.voxel_of(Vec3::new(-1.5, 0.0, 0.0)).unwrap();
+    let bins = r.radiance[grid_index(&r.tags, c)];
+    assert!(
+        bins[argmax(&bins)] > 0.0,
+        "the dim light is missing from {c:?}"
+    );
 }
 
 // ---- CPU pieces --------------------------------------------------------------------------------
@@ -888,7 +1105,14 @@ fn mip_chain_dims() {
     let l = volume::mip_levels([13, 18, 13], 16);
     assert_eq!(
         l.iter().map(|l| l.dims).collect::<Vec<_>>(),
-        vec![[13, 18, 13], [7, 9, 7], [4, 5, 4], [2, 3, 2], [1, 2, 1], [1, 1, 1]]
+        vec![
+            [13, 18, 13],
+            [7, 9, 7],
+            [4, 5, 4],
+            [2, 3, 2],
+            [1, 2, 1],
+            [1, 1, 1]
+        ]
     );
     assert_eq!(l[1].offset, 13 * 18 * 13);
     assert_eq!(volume::mip_levels([11, 11, 11], 16).len(), 5);
@@ -934,19 +1158,56 @@ fn settings_are_validated() {
 fn guide_structs_match_wgsl() {
     gpu::assert_wgsl_layout!(
         shader_struct_layout("rsm", "RsmFace"),
-        RsmFace { eye, near, right, y_scale, up, y_offset, forward, texel, normal, flux_norm, power, view }
+        RsmFace {
+            eye,
+            near,
+            right,
+            y_scale,
+            up,
+            y_offset,
+            forward,
+            texel,
+            normal,
+            flux_norm,
+            power,
+            view
+        }
     );
     gpu::assert_wgsl_layout!(
         shader_struct_layout("inject", "InjectParams"),
-        InjectParams { grid_min, flux_scale, inv_voxel_size, emitter_tri_count, dims, max_bounces, atlas_size, tile, view_count }
+        InjectParams {
+            grid_min,
+            flux_scale,
+            inv_voxel_size,
+            emitter_tri_count,
+            dims,
+            max_bounces,
+            atlas_size,
+            tile,
+            view_count
+        }
     );
     gpu::assert_wgsl_layout!(
         shader_struct_layout("inject", "EmitterTri"),
-        EmitterTri { p0, samples_side, p1, two_sided, p2, sample_flux }
+        EmitterTri {
+            p0,
+            samples_side,
+            p1,
+            two_sided,
+            p2,
+            sample_flux
+        }
     );
     gpu::assert_wgsl_layout!(
         shader_struct_layout("mip", "VolumeParams"),
-        VolumeParams { src_dims, src_offset, dst_dims, dst_offset, face_area, inv_flux_scale }
+        VolumeParams {
+            src_dims,
+            src_offset,
+            dst_dims,
+            dst_offset,
+            face_area,
+            inv_flux_scale
+        }
     );
     gpu::assert_wgsl_layout!(
         shader_struct_layout("mip", "Cell"),
@@ -962,7 +1223,25 @@ fn guide_structs_match_wgsl() {
     );
     gpu::assert_wgsl_layout!(
         shader_struct_layout("cone", "ConeParams"),
-        ConeParams { grid_min, voxel_count, voxel_size, s_ref, inv_voxel_size, max_lod, dims, curve, level_count, keep_radiance, max_steps, _pad }
+        ConeParams {
+            grid_min,
+            voxel_count,
+            voxel_size,
+            s_ref,
+            inv_voxel_size,
+            max_lod,
+            dims,
+            curve,
+            level_count,
+            keep_radiance,
+            max_steps,
+            _pad
+        }
+    );
+    assert_eq!(
+        std::mem::size_of::<tracer::GpuTriangle>() as u64,
+        gpu::guide::build::GPU_TRIANGLE_BYTES,
+        "SceneBuffers::triangle_count divides by the tracer's triangle size"
     );
     gpu::assert_wgsl_layout!(
         shader_struct_layout("cone", "IrradianceRecord"),
@@ -971,71 +1250,57 @@ fn guide_structs_match_wgsl() {
 }
 
 #[test]
-#[ignore]
-fn timing_probe() {
-    for name in ["cornell-wall", "underwater"] {
-        let scene = shipped(name);
-        for _ in 0..3 {
-            let t = std::time::Instant::now();
-            let g = build(&scene, GuideSettings::default());
-            eprintln!("{name}: {:?} total {:.1} wall {:.1}", g.timings, g.total_ms, t.elapsed().as_secs_f64()*1e3);
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn cornell_probe() {
-    let scene = shipped("cornell-wall");
-    let grid = VoxelGrid::for_scene(&scene).unwrap();
-    let g = build_on(&scene, &grid, test_settings());
-    let r = read(&g);
-    for p in [Vec3::new(0.5, 0.05, -0.5), Vec3::new(-0.5, 0.05, -0.5), Vec3::new(-0.9, 1.0, -0.5), Vec3::new(0.5, 1.95, 0.5), Vec3::new(-0.5, 1.95, -0.5)] {
-        let c = grid.voxel_of(p).unwrap();
-        let i = grid_index(&r.tags, c);
-        let bins = r.radiance[i];
-        let mut order: Vec<usize> = (0..128).collect();
-        order.sort_by(|&a, &b| bins[b].total_cmp(&bins[a]));
-        let top: Vec<String> = order[..4].iter().map(|&b| format!("{b}:{:.3}@{:.2?}", bins[b], record::bin_center(b as u32).to_array())).collect();
-        eprintln!("{p:?} voxel {c:?} {} levels {:?}\n   top {}", voxel::describe(r.tags.bits[i]), r.records[i].levels(), top.join(" "));
-    }
-}
-
-#[test]
-#[ignore]
-fn cornell_flux_probe() {
-    let scene = shipped("cornell-wall");
-    let grid = VoxelGrid::for_scene(&scene).unwrap();
-    let g = build_on(&scene, &grid, test_settings());
-    let flux = g.read_flux(ctx()).unwrap();
-    let tags = g.read_tags(ctx()).unwrap();
-    for y in [2u32, 9, 15] {
-        for z in [1u32, 3, 6, 9, 11] {
-            let row: Vec<String> = (4..9).map(|x| { let f = flux[grid_index(&tags, [x, y, z])]; format!("x{x}[{}] +x {:.4} -x {:.4} +y {:.4}", voxel::describe(tags.get([x,y,z])), f[0], f[1], f[2]) }).collect();
-            eprintln!("y{y} z{z}: {}", row.join(" | "));
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn wall_leak_probe() {
-    // A closed box [-1,1]^3 split by a wall at x = 0; the light in the right half.
+fn no_light_leaks_through_a_closed_wall() {
+    // A closed box [-1, 1]^3 split by a 2 cm wall at x = 0 (13 voxels across: the wall is in
+    // the middle of voxel column 6), the light in the right half.
     let mut t = Vec::new();
     cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true, 0, &mut t);
-    cuboid(Vec3::new(-0.01, -1.0, -1.0), Vec3::new(0.01, 1.0, 1.0), false, 0, &mut t);
-    quad(Vec3::new(0.3, 0.999, -0.2), Vec3::X * 0.4, Vec3::Z * 0.4, 1, &mut t);
-    let scene = make_scene(t, vec![diffuse("white", 0.75), emitter("light", 18.0)], [13, 13, 13]);
+    cuboid(
+        Vec3::new(-0.01, -1.0, -1.0),
+        Vec3::new(0.01, 1.0, 1.0),
+        false,
+        0,
+        &mut t,
+    );
+    quad(
+        Vec3::new(0.3, 0.999, -0.2),
+        Vec3::X * 0.4,
+        Vec3::Z * 0.4,
+        1,
+        &mut t,
+    );
+    let scene = make_scene(
+        t,
+        vec![diffuse("white", 0.75), emitter("light", 18.0)],
+        [13, 13, 13],
+    );
     let g = build(&scene, test_settings());
     let r = read(&g);
-    let mut worst = (0.0f32, [0u32; 3], 0usize);
+    check_records("split box", &r);
+    let (mut left, mut right) = ((0.0f32, [0u32; 3], 0usize), 0.0f32);
     for (i, bins) in r.radiance.iter().enumerate() {
         let c = voxel::coords(r.tags.dims, i);
+        let b = argmax(bins);
+        if c[0] < 6 && bins[b] > left.0 {
+            left = (bins[b], c, b);
+        }
+        if c[0] > 6 {
+            right = right.max(bins[b]);
+        }
         if c[0] < 6 {
-            let b = argmax(bins);
-            if bins[b] > worst.0 { worst = (bins[b], c, b); }
+            assert_eq!(r.tags.get(c) & LIT, 0, "{c:?} is lit through the wall");
         }
     }
-    let right = r.radiance.iter().enumerate().filter(|(i, _)| voxel::coords(r.tags.dims, *i)[0] > 6).map(|(_, b)| b[argmax(b)]).fold(0.0, f32::max);
-    eprintln!("left max {:?} bin dir {:?}; right max {right}", worst, record::bin_center(worst.2 as u32));
+    eprintln!(
+        "brightest bin in the dark half: {} (voxel {:?}, bin {}); in the lit half: {right}",
+        left.0, left.1, left.2
+    );
+    assert!(right > 1.0);
+    assert!(
+        left.0 < 5e-3 * right,
+        "light leaks through the wall: {} at voxel {:?} bin {} (lit half: {right})",
+        left.0,
+        left.1,
+        left.2
+    );
 }

@@ -1,8 +1,11 @@
 //! The guide after voxelization, end to end (DESIGN.md, method steps 4-7): reflective shadow
 //! maps ([`super::rsm`]), flux injection and caustics ([`super::inject`]), the radiance volume
 //! and its mip chain ([`super::volume`]), cone tracing into the packed 4-bit records
-//! ([`super::cone`]). Everything is recorded into one command encoder and submitted once; each
-//! pass is timed with [`GpuTimer`].
+//! ([`super::cone`]). On a GPU the passes are recorded into one command encoder, submitted
+//! once and timed with [`GpuTimer`] timestamps; on a CPU adapter (lavapipe), whose timestamps
+//! do not bracket its compute work, each pass is submitted and waited for on its own and timed
+//! by the wall clock ([`PassTiming`]). In a scene with dielectrics a second voxelization (of
+//! the other triangles) gives the volume's opacity first ([`super::volume`]).
 //!
 //! ```ignore
 //! let buffers = SceneBuffers::new(&gpu_scene.nodes, &gpu_scene.triangles,
@@ -26,8 +29,8 @@ use voxel::{VoxelGrid, VoxelTags};
 use super::cone::{self, ConePipelines, DEFAULT_CONES_PER_BIN, MAX_CONES_PER_BIN};
 use super::inject::{self, COUNTERS, DEFAULT_MAX_CAUSTIC_BOUNCES, EmitterTri, InjectPipelines};
 use super::rsm::{
-    self, DEFAULT_MAX_RSM, DEFAULT_RESOLUTION, EmitterGroup, RsmAtlas, RsmFace,
-    RsmPipeline, RsmView,
+    self, DEFAULT_MAX_RSM, DEFAULT_RESOLUTION, EmitterGroup, RsmAtlas, RsmFace, RsmPipeline,
+    RsmView,
 };
 use super::volume::{self, LevelInfo, MAX_LEVELS, VolumeCell, VolumePipelines};
 use super::voxelize::{GpuTags, GpuVoxelizer, VoxelizeSettings};
@@ -128,7 +131,7 @@ impl Default for GuideSettings {
 impl GuideSettings {
     pub fn validate(&self) -> Result<(), GpuError> {
         let bad = |m: String| Err(GpuError::InvalidSetting(m));
-        if !(8..=4096).contains(&self.rsm_resolution) || self.rsm_resolution % 2 != 0 {
+        if !(8..=4096).contains(&self.rsm_resolution) || !self.rsm_resolution.is_multiple_of(2) {
             return bad(format!(
                 "rsm_resolution {} must be even and in 8..=4096",
                 self.rsm_resolution
@@ -183,12 +186,13 @@ pub struct Guide {
     pub flux_scale: f32,
     /// Directions in the cone set.
     pub cone_count: usize,
-    /// Time per pass in ms, in order: rsm, inject, caustics, volume, mip (all levels), cone;
-    /// measured as [`GuideSettings::pass_timing`] says ([`Guide::timing_source`]).
+    /// Time per pass in ms, in order: opacity (only in scenes with dielectrics: the
+    /// voxelization of the other triangles), rsm, inject, caustics, volume, mip (all levels),
+    /// cone; measured as [`GuideSettings::pass_timing`] says ([`Guide::timing_source`]).
     pub timings: Vec<(&'static str, f64)>,
     pub timing_source: TimingSource,
     /// Timestamps: first pass start to last pass end; wall clock: all the passes'
-    /// submissions.
+    /// submissions; plus the opacity voxelization where there is one.
     pub total_ms: f64,
     pub settings: GuideSettings,
 }
@@ -315,6 +319,8 @@ pub struct GuideBuilder {
     inject: InjectPipelines,
     volume: VolumePipelines,
     cone: ConePipelines,
+    /// Voxelizes the non-dielectric triangles of scenes with dielectrics (opacity).
+    voxelizer: GpuVoxelizer,
     settings: GuideSettings,
     cones: (Vec<[f32; 4]>, Vec<[u32; 2]>),
 }
@@ -328,6 +334,7 @@ impl GuideBuilder {
             inject: InjectPipelines::new(ctx, &scene_layout)?,
             volume: VolumePipelines::new(ctx)?,
             cone: ConePipelines::new(ctx)?,
+            voxelizer: GpuVoxelizer::new(ctx, VoxelizeSettings::default())?,
             scene_layout,
             settings,
             cones: cone::cone_table(settings.cones_per_bin),
@@ -377,9 +384,7 @@ impl GuideBuilder {
         let (emitter_tris, total_power) = inject::emitter_tris(scene, grid);
         let flux_scale = inject::flux_scale(total_power);
         if flux_scale == 0.0 && total_power != 0.0 {
-            log::warn!(
-                "guide: emitted power {total_power} is not finite; nothing is injected"
-            );
+            log::warn!("guide: emitted power {total_power} is not finite; nothing is injected");
         }
         let n = s.rsm_resolution;
         let flux_norm = (1.0 / rsm::form_factor_sum(n)) as f32;
@@ -464,12 +469,41 @@ impl GuideBuilder {
         let cone_uniform = uniform_buffer(ctx, "cone params", &cone_params);
         let level_uniform = uniform_buffer(ctx, "mip levels", &cone::level_table(&levels));
 
+        // Opacity: dielectric surfaces let the guide see through them (glass and water pass
+        // ~96% of the light; refraction's bending is ignored), so in a scene with dielectrics
+        // the volume's opacity comes from a voxelization of the other triangles only.
+        let has_dielectric = scene
+            .materials
+            .iter()
+            .any(|m| m.kind == MaterialKind::Dielectric);
+        let opacity_start = std::time::Instant::now();
+        let opaque = if has_dielectric {
+            let solid = scene
+                .triangles
+                .iter()
+                .filter(|t| scene.materials[t.material as usize].kind != MaterialKind::Dielectric);
+            Some(
+                self.voxelizer
+                    .run(ctx, grid, solid.map(|t| (t.p, scene.is_emissive(t))))?,
+            )
+        } else {
+            None
+        };
+        let opacity_wall_ms = opacity_start.elapsed().as_secs_f64() * 1e3;
         let tags_binding = || {
             wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                 buffer: &tags.buffer,
                 offset: 0,
                 size: wgpu::BufferSize::new(tags.bytes().max(4)),
             })
+        };
+        let opaque_binding = || match &opaque {
+            Some((t, _)) => wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: &t.buffer,
+                offset: 0,
+                size: wgpu::BufferSize::new(t.bytes().max(4)),
+            }),
+            None => tags_binding(),
         };
         let pos_view = atlas.pos.create_view(&Default::default());
         let data_view = atlas.data.create_view(&Default::default());
@@ -521,7 +555,7 @@ impl GuideBuilder {
                         entries: &entries(&[
                             (0, u.as_entire_binding()),
                             (1, flux.as_entire_binding()),
-                            (2, tags_binding()),
+                            (2, opaque_binding()),
                             (3, volume_buf.as_entire_binding()),
                         ]),
                     })
@@ -556,10 +590,6 @@ impl GuideBuilder {
             }
         })?;
         let bg = &groups_gpu;
-        let has_dielectric = scene
-            .materials
-            .iter()
-            .any(|m| m.kind == MaterialKind::Dielectric);
 
         // The passes in order: rsm, inject, caustics, volume, one per mip level, cone.
         let pass_count = 4 + levels.len();
@@ -654,10 +684,7 @@ impl GuideBuilder {
                 ctx.submit_and_wait(enc)?;
                 *slot = t.elapsed().as_secs_f64() * 1e3;
             }
-            (
-                TimingSource::WallClock,
-                start.elapsed().as_secs_f64() * 1e3,
-            )
+            (TimingSource::WallClock, start.elapsed().as_secs_f64() * 1e3)
         } else {
             let timer = GpuTimer::new(ctx, pass_count as u32);
             let mut enc = ctx
@@ -679,6 +706,14 @@ impl GuideBuilder {
             (t.source, t.total_ms)
         };
         let mut timings: Vec<(&'static str, f64)> = Vec::new();
+        if let Some((_, stats)) = &opaque {
+            let ms = match (timing_source, stats.pass_ms()) {
+                (TimingSource::Timestamps, Some(ms)) => ms,
+                _ => opacity_wall_ms,
+            };
+            timings.push(("opacity", ms));
+        }
+        let total_ms = total_ms + timings.first().map_or(0.0, |t| t.1);
         for (i, ms) in per_pass.iter().enumerate() {
             let name = name_of(i);
             match timings.last_mut() {

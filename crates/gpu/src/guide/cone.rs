@@ -27,19 +27,37 @@
 //! # March
 //!
 //! From the voxel's centre; the first sample is just outside the voxel (half a voxel along the
-//! direction's dominant axis, in voxel units: voxels may be non-cubic), so the voxel never
-//! occludes itself at level 0. Step: half the cone's diameter, at least half a voxel along
-//! the dominant axis, so at level 0 no voxel layer the cone crosses is stepped over (a solid
-//! wall one voxel thick stops it). Mip level `lod = log2(diameter / s_ref)` with `s_ref` the
-//! geometric mean of the voxel's sides; below level 1 the sample blends the nearest level-0
-//! voxel (crisp occlusion by single voxels, where trilinear filtering would let 15-25% of the
-//! light through a one-voxel wall) towards trilinear level 1; above, trilinear between two
-//! levels. Details in `cone.wgsl`. At most [`MAX_STEPS`] steps (never reached: the step grows
-//! geometrically).
+//! direction's dominant axis, in voxel units: voxels may be non-cubic). Step: half the cone's
+//! diameter, at least half a voxel along the dominant axis, so at level 0 no voxel layer the
+//! cone crosses is stepped over (a solid wall one voxel thick stops it).
+//!
+//! - **Own surface.** A voxel's centre lies inside the layer of voxels its own surface
+//!   occupies (a floor voxel's neighbours are floor voxels), and with occupancy as opacity
+//!   every cone not steep enough to leave the layer in one step would be blocked at once. So
+//!   until the cone first meets an empty voxel it skips the voxels of its own surface:
+//!   occupied voxels in the origin's layer across an axis whose neighbour on the side the cone
+//!   is heading to is empty (`cone_own_surface` in `cone.wgsl`). A voxel where another surface
+//!   meets this one (its neighbour on that side is occupied) still blocks, so cones do not slip
+//!   through wall junctions; measured on a box split by a wall one fifth of a voxel thick, the
+//!   dark half's brightest bin is 0.14% of the lit half's.
+//! - **Level.** `lod = log2(diameter / s_ref) - 1`, `s_ref` the geometric mean of the voxel's
+//!   sides: one level finer than the diameter, because trilinear filtering at level `l`
+//!   already spreads a sample over two cells of `2^l` voxels (with `log2(diameter)` the tent
+//!   is twice the cone's footprint, and light from across a wall blurs into the dark side).
+//!   Below level 1 the sample blends the nearest level-0 voxel (crisp occlusion by single
+//!   voxels, where trilinear filtering lets 15-25% of the light through a one-voxel wall)
+//!   towards level 1; above, two levels. Every level >= 1 is sampled trilinearly, with the
+//!   opacity raised to that of the cell holding the sample (the cell a wall makes opaque stops
+//!   the cone instead of letting half its light through).
+//! - **Compositing.** A sample is what a viewer looking along the cone sees (per axis the
+//!   radiance leaving towards the viewer and the opacity from its side, weighted
+//!   `d_axis^2`), composited front to back with the opacity corrected for the step length;
+//!   the march ends at opacity 0.999 or at the grid's boundary (black beyond), after at most
+//!   [`MAX_STEPS`] steps (never reached: the step grows geometrically).
 //!
 //! # Quantisation
 //!
-//! The record crate's: [`record::quantize`] against the voxel's brightest bin with
+//! The record crate's: [`record::quantize()`] against the voxel's brightest bin with
 //! [`GuideSettings::curve`] (default [`record::Curve::Log`], one level per octave), through its
 //! WGSL twin `record_quantize`, bit for bit the same as [`record::quantize_bins`]: negative,
 //! NaN and infinite bins count as 0 and do not set the maximum. The radiance is the channel

@@ -29,7 +29,6 @@
 //! [`GuideSettings::max_caustic_bounces`]: super::build::GuideSettings::max_caustic_bounces
 
 use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
 use scene::Scene;
 use voxel::VoxelGrid;
 
@@ -123,7 +122,7 @@ pub fn emitter_tris(scene: &Scene, grid: &VoxelGrid) -> (Vec<EmitterTri>, f32) {
         };
         let m = &scene.materials[t.material as usize];
         let area = t.area();
-        if !(area > 0.0) || !t.p.iter().all(|p| p.is_finite()) {
+        if area.is_nan() || area <= 0.0 || !t.p.iter().all(|p| p.is_finite()) {
             continue;
         }
         let side = samples_side(area, face_area);
@@ -254,10 +253,4 @@ impl InjectPipelines {
             }
         })
     }
-}
-
-/// Channel-mean of an RGB value (the scalar every guide pass works with, as the scene's
-/// emitter power does).
-pub fn channel_mean(v: Vec3) -> f32 {
-    v.element_sum() / 3.0
 }

@@ -218,12 +218,12 @@ pub fn emitter_groups(scene: &Scene) -> Vec<EmitterGroup> {
 
     let mut groups: Vec<EmitterGroup> = Vec::new();
     let mut group_of_root: HashMap<usize, usize> = HashMap::new();
-    for i in 0..tris.len() {
+    for (i, t) in tris.iter().enumerate() {
         let root = find(&mut parent, i);
         let g = *group_of_root.entry(root).or_insert_with(|| {
-            let m = &scene.materials[tris[i].material as usize];
+            let m = &scene.materials[t.material as usize];
             groups.push(EmitterGroup {
-                material: tris[i].material,
+                material: t.material,
                 triangles: Vec::new(),
                 area: 0.0,
                 centroid: Vec3::ZERO,
@@ -233,7 +233,6 @@ pub fn emitter_groups(scene: &Scene) -> Vec<EmitterGroup> {
             });
             groups.len() - 1
         });
-        let t = &tris[i];
         let grp = &mut groups[g];
         grp.triangles.push(t.index);
         grp.area += t.area;
@@ -395,10 +394,7 @@ pub struct RsmPipeline {
 
 impl RsmPipeline {
     pub fn new(ctx: &GpuContext, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
-        if !ctx
-            .downlevel
-            .contains(wgpu::DownlevelFlags::VERTEX_STORAGE)
-        {
+        if !ctx.downlevel.contains(wgpu::DownlevelFlags::VERTEX_STORAGE) {
             return Err(GpuError::Unsupported {
                 what: "reflective shadow maps".into(),
                 why: "they need storage buffers in vertex shaders".into(),
@@ -407,23 +403,23 @@ impl RsmPipeline {
         }
         let module = shader::module(ctx, SHADER)?;
         ctx.with_validation(|| {
-            let face_layout = ctx
-                .device
-                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("rsm face"),
-                    entries: &[wgpu::BindGroupLayoutEntry {
-                        binding: 0,
-                        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                        ty: wgpu::BindingType::Buffer {
-                            ty: wgpu::BufferBindingType::Uniform,
-                            has_dynamic_offset: true,
-                            min_binding_size: wgpu::BufferSize::new(
-                                std::mem::size_of::<RsmFace>() as u64,
-                            ),
-                        },
-                        count: None,
-                    }],
-                });
+            let face_layout =
+                ctx.device
+                    .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                        label: Some("rsm face"),
+                        entries: &[wgpu::BindGroupLayoutEntry {
+                            binding: 0,
+                            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                            ty: wgpu::BindingType::Buffer {
+                                ty: wgpu::BufferBindingType::Uniform,
+                                has_dynamic_offset: true,
+                                min_binding_size: wgpu::BufferSize::new(
+                                    std::mem::size_of::<RsmFace>() as u64,
+                                ),
+                            },
+                            count: None,
+                        }],
+                    });
             let layout = ctx
                 .device
                 .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -504,9 +500,7 @@ impl RsmAtlas {
                     "an RSM atlas of {} x {} texels ({views} views at resolution {resolution})",
                     size[0], size[1]
                 ),
-                why: format!(
-                    "max_texture_dimension_2d is {max}; lower rsm_resolution or max_rsm"
-                ),
+                why: format!("max_texture_dimension_2d is {max}; lower rsm_resolution or max_rsm"),
                 adapter: ctx.info.name.clone(),
             });
         }
@@ -526,11 +520,18 @@ impl RsmAtlas {
                 view_formats: &[],
             })
         };
-        let color =
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+        let color = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
         ctx.with_validation(|| RsmAtlas {
-            pos: tex("rsm position", POS_FORMAT, color | wgpu::TextureUsages::COPY_SRC),
-            data: tex("rsm data", DATA_FORMAT, color | wgpu::TextureUsages::COPY_SRC),
+            pos: tex(
+                "rsm position",
+                POS_FORMAT,
+                color | wgpu::TextureUsages::COPY_SRC,
+            ),
+            data: tex(
+                "rsm data",
+                DATA_FORMAT,
+                color | wgpu::TextureUsages::COPY_SRC,
+            ),
             depth: tex(
                 "rsm depth",
                 DEPTH_FORMAT,

@@ -10,7 +10,10 @@
 //!   side is its directional flux (fixed point, see [`super::inject`]) over `pi x` the voxel's
 //!   face area across the axis: the radiance of a Lambertian surface filling the voxel's
 //!   cross-section that reflects (or emits) that flux. Opacity is 1 wherever the voxel holds
-//!   geometry (any tag: O, L, P, C; or any flux), else 0, from every side.
+//!   opaque geometry, else 0, from every side: the voxelizer's tags, or in a scene with
+//!   dielectrics a voxelization of its other triangles only (glass and water let the guide see
+//!   through them: they pass ~96% of the light, and the bending of refraction is ignored), and
+//!   any voxel that received flux.
 //! - Level `l + 1` (`mip_down`): `ceil(dims_l / 2)` cells; for each axis and side, the two
 //!   children along the axis are composited front to back as a viewer on that side sees them
 //!   (`L = L_near + (1 - a_near) L_far`, `a = a_near + (1 - a_near) a_far`, premultiplied
@@ -93,7 +96,9 @@ pub fn mip_levels(dims: [u32; 3], max_levels: usize) -> Vec<LevelInfo> {
 
 /// Total cells of a chain.
 pub fn total_cells(levels: &[LevelInfo]) -> u64 {
-    levels.last().map_or(0, |l| l.offset as u64 + l.count() as u64)
+    levels
+        .last()
+        .map_or(0, |l| l.offset as u64 + l.count() as u64)
 }
 
 /// Uniforms: level 0 from the flux volume, then one per mip level.
