@@ -78,6 +78,9 @@ pub struct RenderArgs {
     /// Probability of sampling the guide at a vertex with a non-empty record.
     #[arg(long, default_value_t = 0.5)]
     pub alpha: f32,
+    /// Emitters' own radiance in the guide: auto (on when the scene has a dielectric), on, off.
+    #[arg(long, value_enum, default_value_t = crate::guide::EmitterPolicy::Auto)]
+    pub guide_emitters: crate::guide::EmitterPolicy,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq)]
@@ -128,6 +131,9 @@ pub struct ReproduceArgs {
     /// Probability of sampling the guide at a vertex with a non-empty record.
     #[arg(long, default_value_t = 0.5)]
     pub alpha: f32,
+    /// Emitters' own radiance in the guide: auto (on when the scene has a dielectric), on, off.
+    #[arg(long, value_enum, default_value_t = crate::guide::EmitterPolicy::Auto)]
+    pub guide_emitters: crate::guide::EmitterPolicy,
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
 }
@@ -139,6 +145,9 @@ pub struct GuideArgs {
     /// Voxel dims X,Y,Z (the scene's setting by default).
     #[arg(long, value_parser = parse_dims)]
     pub dims: Option<[u32; 3]>,
+    /// Emitters' own radiance in the guide: auto (on when the scene has a dielectric), on, off.
+    #[arg(long, value_enum, default_value_t = crate::guide::EmitterPolicy::Auto)]
+    pub guide_emitters: crate::guide::EmitterPolicy,
     /// Also draw this voxel's record as a heat map, as I,J,K.
     #[arg(long, value_parser = parse_dims_zero)]
     pub voxel: Option<[u32; 3]>,

@@ -12,17 +12,42 @@ pub struct Built {
     pub ms: f64,
 }
 
-/// Pipelines compiled once, reused for every build of a run.
+/// Whether the emitters' own radiance goes into the records (see
+/// `GuideSettings::emitter_radiance`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq)]
+pub enum EmitterPolicy {
+    /// On exactly when the scene has a dielectric: without one, next-event estimation reaches
+    /// every emitter a vertex can see, and guiding towards emitters only competes with it.
+    Auto,
+    On,
+    Off,
+}
+
+impl EmitterPolicy {
+    pub fn resolve(self, scene: &scene::Scene) -> bool {
+        match self {
+            EmitterPolicy::On => true,
+            EmitterPolicy::Off => false,
+            EmitterPolicy::Auto => scene.materials.iter().any(|m| m.kind == scene::MaterialKind::Dielectric),
+        }
+    }
+}
+
+/// Pipelines compiled once (per emitter setting), reused for every build of a run.
 pub struct Builder {
-    builder: GuideBuilder,
+    with_emitters: std::cell::OnceCell<GuideBuilder>,
+    without_emitters: std::cell::OnceCell<GuideBuilder>,
     voxelizer: GpuVoxelizer,
+    pub policy: EmitterPolicy,
 }
 
 impl Builder {
-    pub fn new(ctx: &GpuContext) -> Result<Builder> {
+    pub fn new(ctx: &GpuContext, policy: EmitterPolicy) -> Result<Builder> {
         Ok(Builder {
-            builder: GuideBuilder::new(ctx, GuideSettings::default())?,
+            with_emitters: Default::default(),
+            without_emitters: Default::default(),
             voxelizer: GpuVoxelizer::new(ctx, VoxelizeSettings::default())?,
+            policy,
         })
     }
 
@@ -31,7 +56,14 @@ impl Builder {
         let grid = voxel::VoxelGrid::padded(scene.bounds, dims)?;
         let s = renderer.scene_buffers();
         let buffers = SceneBuffers::new(&s.nodes, &s.triangles, &s.normals, &s.materials);
-        let guide = gpu::guide::build::build_guide_voxelized(ctx, &self.builder, &self.voxelizer, scene, buffers, &grid)?;
+        let emitters = self.policy.resolve(scene);
+        let cell = if emitters { &self.with_emitters } else { &self.without_emitters };
+        if cell.get().is_none() {
+            let settings = GuideSettings { emitter_radiance: emitters, ..GuideSettings::default() };
+            let _ = cell.set(GuideBuilder::new(ctx, settings)?);
+        }
+        let builder = cell.get().expect("just set");
+        let guide = gpu::guide::build::build_guide_voxelized(ctx, builder, &self.voxelizer, scene, buffers, &grid)?;
         let ms = if guide.timings.is_empty() { guide.total_ms } else { guide.timings.iter().map(|(_, ms)| ms).sum() };
         Ok(Built { guide, ms })
     }
@@ -51,7 +83,7 @@ pub fn run(args: &crate::cli::GuideArgs) -> Result<std::process::ExitCode> {
     eprintln!("adapter: {}", ctx.info);
     let dims = args.dims.unwrap_or(scene.settings.voxel_dims);
     let renderer = tracer::Renderer::new(&ctx, &scene, tracer::RenderSettings::new(8, 8, scene.settings.max_depth))?;
-    let built = Builder::new(&ctx)?.build(&ctx, &scene, &renderer, dims)?;
+    let built = Builder::new(&ctx, args.guide_emitters)?.build(&ctx, &scene, &renderer, dims)?;
     let g = &built.guide;
     let tags = g.read_tags(&ctx)?;
     let records = g.read_records(&ctx)?;

@@ -17,7 +17,7 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     let built = match args.guide {
         crate::cli::GuideMode::Off => None,
         crate::cli::GuideMode::Vct => {
-            let b = crate::guide::Builder::new(&ctx)?.build(&ctx, &scene, &r, scene.settings.voxel_dims)?;
+            let b = crate::guide::Builder::new(&ctx, args.guide_emitters)?.build(&ctx, &scene, &r, scene.settings.voxel_dims)?;
             eprintln!("guide: {:.1} ms ({})", b.ms, b.guide.timings.iter().map(|(n, ms)| format!("{n} {ms:.1}")).collect::<Vec<_>>().join(", "));
             if std::env::var_os("VOXGUIDE_DEBUG_NOSET").is_none() { r.set_guiding(Some(&crate::guide::guiding(&b, args.alpha)))?; }
             Some(b)

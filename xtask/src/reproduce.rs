@@ -44,7 +44,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
 
     let total = (scenes.len() * Mode::ALL.len() * seeds.len()) as u64 * args.frames as u64;
     let bar = crate::progress(total, "frames");
-    let builder = crate::guide::Builder::new(&ctx)?;
+    let builder = crate::guide::Builder::new(&ctx, args.guide_emitters)?;
     let mut all_rows = Vec::new();
     let mut figures = Vec::new();
     let mut ref_noise = Vec::new();
@@ -119,6 +119,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
         extra.insert(format!("reference_spp.{name}"), spp.to_string());
     }
     extra.insert("alpha".into(), args.alpha.to_string());
+    extra.insert("guide_emitters".into(), format!("{:?}", args.guide_emitters).to_lowercase());
     let meta = eval::RunMeta {
         adapter: ctx.info.to_string(),
         date: eval::summary::utc_date(std::time::SystemTime::now()),

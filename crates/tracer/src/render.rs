@@ -298,15 +298,16 @@ impl<'a> Renderer<'a> {
         for (i, (_, bg, [tx, ty])) in self.tiles.iter().enumerate() {
             let w = tile.min(self.settings.width - tx);
             let h = tile.min(self.settings.height - ty);
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("path trace"),
-                timestamp_writes: self.timer.compute_pass_timestamp_writes(i as u32),
-            });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &self.scene_bg, &[]);
-            pass.set_bind_group(1, bg, &[]);
-            pass.set_bind_group(2, &self.guide_bg, &[]);
-            pass.dispatch_workgroups(w.div_ceil(8), h.div_ceil(8), 1);
+            // `GpuTimer::compute_pass`, not the bare timestamp writes: on lavapipe those read
+            // ~0.1 ms once any render pass (the guide's) has run on the device.
+            self.timer
+                .compute_pass(&mut enc, Some("path trace"), i as u32, |pass| {
+                    pass.set_pipeline(&self.pipeline);
+                    pass.set_bind_group(0, &self.scene_bg, &[]);
+                    pass.set_bind_group(1, bg, &[]);
+                    pass.set_bind_group(2, &self.guide_bg, &[]);
+                    pass.dispatch_workgroups(w.div_ceil(8), h.div_ceil(8), 1);
+                });
         }
         self.timer.resolve(&mut enc);
         ctx.queue.submit([enc.finish()]);

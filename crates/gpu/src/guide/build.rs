@@ -94,6 +94,12 @@ pub struct GuideSettings {
     pub keep_radiance: bool,
     /// How the passes are timed.
     pub pass_timing: PassTiming,
+    /// Put the emitters' own radiance into the volume (L voxels glow). Off, records hold only
+    /// light reflected by lit surfaces (and caustics): the part next-event estimation cannot
+    /// deliver where emitters are directly visible, so guided samples are not spent on
+    /// directions that NEE already covers. Scenes whose emitters are seen only through
+    /// dielectrics (the underwater sun) need it on.
+    pub emitter_radiance: bool,
 }
 
 /// How [`Guide::timings`] are measured.
@@ -124,6 +130,7 @@ impl Default for GuideSettings {
             max_mip_levels: MAX_LEVELS as u32,
             keep_radiance: false,
             pass_timing: PassTiming::Auto,
+            emitter_radiance: true,
         }
     }
 }
@@ -625,7 +632,7 @@ impl GuideBuilder {
                 1 => {
                     pass.set_bind_group(0, &bg.scene, &[]);
                     pass.set_bind_group(1, &bg.inject, &[]);
-                    if !emitter_tris.is_empty() && flux_scale > 0.0 {
+                    if self.settings.emitter_radiance && !emitter_tris.is_empty() && flux_scale > 0.0 {
                         pass.set_pipeline(&self.inject.emitters);
                         let (x, y) = grid2d(emitter_tris.len() as u64);
                         pass.dispatch_workgroups(x, y, 1);
