@@ -37,10 +37,7 @@ fn main() {
          pub static SHADERS: &[(&str, &str)] = &[\n",
     );
     for (stem, path) in &entries {
-        out.push_str(&format!(
-            "    ({stem:?}, include_str!({:?})),\n",
-            path.display().to_string()
-        ));
+        out.push_str(&format!("    ({stem:?}, include_str!({:?})),\n", path.display().to_string()));
     }
     out.push_str("];\n");
 

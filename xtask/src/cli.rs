@@ -7,10 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(
-    name = "cargo xtask",
-    about = "voxguide: path guiding from GPU-built voxel irradiance records"
-)]
+#[command(name = "cargo xtask", about = "voxguide: path guiding from GPU-built voxel irradiance records")]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -188,10 +185,7 @@ pub struct SceneArgs {
 
 impl SceneArgs {
     pub fn load(&self) -> Result<scene::Scene> {
-        let opts = scene::LoadOptions {
-            camera: self.camera,
-            lenient: self.lenient,
-        };
+        let opts = scene::LoadOptions { camera: self.camera, lenient: self.lenient };
         let s = scene::load(&self.scene, &opts)?;
         for w in &s.warnings {
             eprintln!("warning: {}: {w}", self.scene.display());
@@ -209,9 +203,7 @@ fn numbers(s: &str, n: usize) -> Result<Vec<f32>, String> {
     let v: Result<Vec<f32>, _> = s.split(',').map(|x| x.trim().parse::<f32>()).collect();
     match v {
         Ok(v) if v.len() == n && v.iter().all(|x| x.is_finite()) => Ok(v),
-        _ => Err(format!(
-            "expected {n} comma-separated finite numbers, got '{s}'"
-        )),
+        _ => Err(format!("expected {n} comma-separated finite numbers, got '{s}'")),
     }
 }
 
@@ -231,11 +223,7 @@ pub fn parse_camera(s: &str) -> Result<scene::Camera, String> {
         return Err("the camera needs eye != target and 0 < fov < 180".into());
     }
     // Looking straight up or down: pick another up vector.
-    let up = if dir.normalize().y.abs() > 0.999 {
-        Vec3::Z
-    } else {
-        Vec3::Y
-    };
+    let up = if dir.normalize().y.abs() > 0.999 { Vec3::Z } else { Vec3::Y };
     Ok(scene::Camera::look_at(eye, target, up, v[6].to_radians()))
 }
 

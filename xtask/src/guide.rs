@@ -52,7 +52,13 @@ impl Builder {
     }
 
     /// Voxelizes `scene` on `dims` and builds the records from the renderer's own buffers.
-    pub fn build(&self, ctx: &GpuContext, scene: &scene::Scene, renderer: &tracer::Renderer, dims: [u32; 3]) -> Result<Built> {
+    pub fn build(
+        &self,
+        ctx: &GpuContext,
+        scene: &scene::Scene,
+        renderer: &tracer::Renderer,
+        dims: [u32; 3],
+    ) -> Result<Built> {
         let grid = voxel::VoxelGrid::padded(scene.bounds, dims)?;
         let s = renderer.scene_buffers();
         let buffers = SceneBuffers::new(&s.nodes, &s.triangles, &s.normals, &s.materials);
@@ -63,8 +69,13 @@ impl Builder {
             let _ = cell.set(GuideBuilder::new(ctx, settings)?);
         }
         let builder = cell.get().expect("just set");
-        let guide = gpu::guide::build::build_guide_voxelized(ctx, builder, &self.voxelizer, scene, buffers, &grid)?;
-        let ms = if guide.timings.is_empty() { guide.total_ms } else { guide.timings.iter().map(|(_, ms)| ms).sum() };
+        let guide =
+            gpu::guide::build::build_guide_voxelized(ctx, builder, &self.voxelizer, scene, buffers, &grid)?;
+        let ms = if guide.timings.is_empty() {
+            guide.total_ms
+        } else {
+            guide.timings.iter().map(|(_, ms)| ms).sum()
+        };
         Ok(Built { guide, ms })
     }
 }
@@ -82,7 +93,8 @@ pub fn run(args: &crate::cli::GuideArgs) -> Result<std::process::ExitCode> {
     let ctx = GpuContext::new()?;
     eprintln!("adapter: {}", ctx.info);
     let dims = args.dims.unwrap_or(scene.settings.voxel_dims);
-    let renderer = tracer::Renderer::new(&ctx, &scene, tracer::RenderSettings::new(8, 8, scene.settings.max_depth))?;
+    let renderer =
+        tracer::Renderer::new(&ctx, &scene, tracer::RenderSettings::new(8, 8, scene.settings.max_depth))?;
     let built = Builder::new(&ctx, args.guide_emitters)?.build(&ctx, &scene, &renderer, dims)?;
     let g = &built.guide;
     let tags = g.read_tags(&ctx)?;
@@ -115,7 +127,10 @@ pub fn run(args: &crate::cli::GuideArgs) -> Result<std::process::ExitCode> {
         anyhow::bail!("--voxel {voxel:?} is outside the grid {dims:?}");
     }
     let rec = |c: [u32; 3]| records[g.grid.linear_index(c)];
-    pictures::record_heat_map(&out.join(format!("record-{}-{}-{}.png", voxel[0], voxel[1], voxel[2])), &rec(voxel))?;
+    pictures::record_heat_map(
+        &out.join(format!("record-{}-{}-{}.png", voxel[0], voxel[1], voxel[2])),
+        &rec(voxel),
+    )?;
     pictures::slice_atlas(&out.join(format!("atlas-y{}.png", voxel[1])), dims, voxel[1], rec)?;
     println!(
         "{}: O {} L {} P {} caustic {}; guide built in {:.1} ms ({})",
@@ -216,7 +231,12 @@ mod pictures {
     }
 
     /// Every voxel of the Y layer `y` as a small heat map, laid out X across and Z down.
-    pub fn slice_atlas(path: &Path, dims: [u32; 3], y: u32, rec: impl Fn([u32; 3]) -> [u32; 16]) -> Result<()> {
+    pub fn slice_atlas(
+        path: &Path,
+        dims: [u32; 3],
+        y: u32,
+        rec: impl Fn([u32; 3]) -> [u32; 16],
+    ) -> Result<()> {
         let cell = 3;
         let (tw, th) = (16 * cell + 4, 8 * cell + 4);
         let mut c = Canvas::new(dims[0] * tw, dims[2] * th, [60, 60, 60]);

@@ -16,19 +16,8 @@ pub fn run(args: &SceneArgs, dims: Option<[u32; 3]>) -> Result<ExitCode> {
     let size = grid.voxel_size();
     println!("scene       {}", args.scene.display());
     println!("triangles   {}", s.triangles.len());
-    println!(
-        "materials   {}",
-        s.materials
-            .iter()
-            .map(|m| m.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-    println!(
-        "emitters    {} triangles, power {:.3} W",
-        s.emitters.len(),
-        s.total_power()
-    );
+    println!("materials   {}", s.materials.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join(", "));
+    println!("emitters    {} triangles, power {:.3} W", s.emitters.len(), s.total_power());
     println!(
         "bounds      [{:.3}, {:.3}, {:.3}] .. [{:.3}, {:.3}, {:.3}]",
         lo.x, lo.y, lo.z, hi.x, hi.y, hi.z

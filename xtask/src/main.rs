@@ -5,8 +5,8 @@ mod cli;
 mod guide;
 mod info;
 mod reference;
-mod reproduce;
 mod render;
+mod reproduce;
 mod scenes;
 mod test;
 
@@ -38,7 +38,8 @@ fn main() -> ExitCode {
 /// for the adapter, bad settings): exit code 2 like bad input.
 fn is_setup_error(e: &(dyn std::error::Error + 'static)) -> bool {
     use gpu::GpuError::*;
-    let gpu = |g: &gpu::GpuError| matches!(g, NoAdapter { .. } | NoMatchingAdapter { .. } | BufferTooLarge { .. });
+    let gpu =
+        |g: &gpu::GpuError| matches!(g, NoAdapter { .. } | NoMatchingAdapter { .. } | BufferTooLarge { .. });
     match (e.downcast_ref::<gpu::GpuError>(), e.downcast_ref::<tracer::TracerError>()) {
         (Some(g), _) => gpu(g),
         (_, Some(tracer::TracerError::Gpu(g))) => gpu(g),
@@ -50,11 +51,17 @@ fn is_setup_error(e: &(dyn std::error::Error + 'static)) -> bool {
 /// The renderer's revision: the git commit, with `-dirty` when the work tree has changes.
 pub fn revision() -> String {
     let git = |args: &[&str]| {
-        std::process::Command::new("git").args(args).output().ok().filter(|o| o.status.success()).map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        std::process::Command::new("git")
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
     };
     match git(&["rev-parse", "--short=12", "HEAD"]) {
         Some(rev) => {
-            let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+            let dirty =
+                git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
             if dirty { format!("{rev}-dirty") } else { rev }
         }
         None => "unknown".into(),
@@ -64,7 +71,9 @@ pub fn revision() -> String {
 /// A progress bar on stderr that stays quiet when stderr is not a terminal.
 pub fn progress(len: u64, unit: &str) -> indicatif::ProgressBar {
     indicatif::ProgressBar::new(len).with_style(
-        indicatif::ProgressStyle::with_template(&format!("{{bar:40}} {{pos}}/{{len}} {unit}  {{elapsed}} < {{eta}}  {{msg}}"))
-            .expect("progress template"),
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {unit}  {{elapsed}} < {{eta}}  {{msg}}"
+        ))
+        .expect("progress template"),
     )
 }

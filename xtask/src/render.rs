@@ -17,9 +17,18 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     let built = match args.guide {
         crate::cli::GuideMode::Off => None,
         crate::cli::GuideMode::Vct => {
-            let b = crate::guide::Builder::new(&ctx, args.guide_emitters)?.build(&ctx, &scene, &r, scene.settings.voxel_dims)?;
-            eprintln!("guide: {:.1} ms ({})", b.ms, b.guide.timings.iter().map(|(n, ms)| format!("{n} {ms:.1}")).collect::<Vec<_>>().join(", "));
-            if std::env::var_os("VOXGUIDE_DEBUG_NOSET").is_none() { r.set_guiding(Some(&crate::guide::guiding(&b, args.alpha)))?; }
+            let b = crate::guide::Builder::new(&ctx, args.guide_emitters)?.build(
+                &ctx,
+                &scene,
+                &r,
+                scene.settings.voxel_dims,
+            )?;
+            eprintln!(
+                "guide: {:.1} ms ({})",
+                b.ms,
+                b.guide.timings.iter().map(|(n, ms)| format!("{n} {ms:.1}")).collect::<Vec<_>>().join(", ")
+            );
+            r.set_guiding(Some(&crate::guide::guiding(&b, args.alpha)))?;
             Some(b)
         }
     };
@@ -33,7 +42,6 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
         rays += f.rays;
         bad += f.nonfinite as u64;
         bar.set_message(format!("{:.1} ms/spp", f.gpu_ms));
-        if std::env::var_os("VOXGUIDE_DEBUG_FRAMES").is_some() { eprintln!("frame gpu {:.2} wall {:.2} stamps {}", f.gpu_ms, f.wall_ms, f.gpu_timestamps); }
         bar.inc(1);
     }
     bar.finish_and_clear();

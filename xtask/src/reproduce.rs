@@ -172,7 +172,12 @@ fn scene_path(s: &str) -> PathBuf {
 }
 
 /// The final image of a mode (EXR + PNG) and its error map against the reference.
-fn final_images(dir: &Path, mode: Mode, img: &RgbImage, reference: &RgbImage) -> Result<Vec<(String, PathBuf)>> {
+fn final_images(
+    dir: &Path,
+    mode: Mode,
+    img: &RgbImage,
+    reference: &RgbImage,
+) -> Result<Vec<(String, PathBuf)>> {
     let exr = dir.join(format!("{mode}.exr"));
     eval::write_exr(&exr, img, &Default::default())?;
     let png = exr.with_extension("png");
@@ -184,5 +189,8 @@ fn final_images(dir: &Path, mode: Mode, img: &RgbImage, reference: &RgbImage) ->
         eval::errormap::ErrorRange::Log10 { min: -4.0, max: 1.0 },
     )
     .context("error map")?;
-    Ok(vec![(format!("{mode}, final frame"), png), (format!("{mode}, relative squared error (log10 -4..1)"), map.path)])
+    Ok(vec![
+        (format!("{mode}, final frame"), png),
+        (format!("{mode}, relative squared error (log10 -4..1)"), map.path),
+    ])
 }

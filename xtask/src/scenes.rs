@@ -11,33 +11,18 @@ pub fn run(dir: &Path, check: bool) -> Result<ExitCode> {
         let bytes = make().to_glb();
         let path = dir.join(format!("{name}.glb"));
         if check {
-            let same = std::fs::read(&path)
-                .map(|old| old == bytes)
-                .unwrap_or(false);
+            let same = std::fs::read(&path).map(|old| old == bytes).unwrap_or(false);
             println!(
                 "{}: {}",
                 path.display(),
-                if same {
-                    "up to date"
-                } else {
-                    "STALE (run `cargo xtask scenes`)"
-                }
+                if same { "up to date" } else { "STALE (run `cargo xtask scenes`)" }
             );
             stale += usize::from(!same);
         } else {
             std::fs::write(&path, &bytes).with_context(|| format!("writing {}", path.display()))?;
             let s = scene::load_bytes(&bytes, &path, &Default::default())?;
-            println!(
-                "{}: {} triangles, {} bytes",
-                path.display(),
-                s.triangles.len(),
-                bytes.len()
-            );
+            println!("{}: {} triangles, {} bytes", path.display(), s.triangles.len(), bytes.len());
         }
     }
-    Ok(if stale > 0 {
-        ExitCode::FAILURE
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(if stale > 0 { ExitCode::FAILURE } else { ExitCode::SUCCESS })
 }

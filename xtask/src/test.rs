@@ -11,21 +11,8 @@ pub fn run(rest: &[String]) -> Result<ExitCode> {
         .status()
         .context("running cargo test")?;
     let check = Command::new(&cargo)
-        .args([
-            "run",
-            "--quiet",
-            "--locked",
-            "--package",
-            "xtask",
-            "--",
-            "scenes",
-            "--check",
-        ])
+        .args(["run", "--quiet", "--locked", "--package", "xtask", "--", "scenes", "--check"])
         .status()
         .context("checking the generated scenes")?;
-    Ok(if status.success() && check.success() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    })
+    Ok(if status.success() && check.success() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }

@@ -29,32 +29,17 @@ fn bad_input_exits_2_with_one_line() {
     let junk = dir.join("junk.glb");
     std::fs::write(&junk, b"definitely not a glTF file").unwrap();
     let truncated = dir.join("cut.glb");
-    let full = std::fs::read(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../scenes/cornell-wall.glb"
-    ))
-    .unwrap();
+    let full = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/cornell-wall.glb")).unwrap();
     std::fs::write(&truncated, &full[..full.len() / 3]).unwrap();
-    for (file, needle) in [
-        (dir.join("missing.glb"), "cannot read"),
-        (junk, "not a glTF"),
-        (truncated, "truncated"),
-    ] {
+    for (file, needle) in
+        [(dir.join("missing.glb"), "cannot read"), (junk, "not a glTF"), (truncated, "truncated")]
+    {
         let (code, _, err) = xtask(&["info", "--scene", file.to_str().unwrap()]);
         assert_eq!(code, 2, "{err}");
         assert_eq!(err.trim().lines().count(), 1, "{err}");
-        assert!(
-            err.contains(file.file_name().unwrap().to_str().unwrap()) && err.contains(needle),
-            "{err}"
-        );
+        assert!(err.contains(file.file_name().unwrap().to_str().unwrap()) && err.contains(needle), "{err}");
         assert!(!err.contains("panicked"), "{err}");
     }
-    let (code, _, err) = xtask(&[
-        "info",
-        "--scene",
-        "scenes/cornell-wall.glb",
-        "--dims",
-        "0,1,1",
-    ]);
+    let (code, _, err) = xtask(&["info", "--scene", "scenes/cornell-wall.glb", "--dims", "0,1,1"]);
     assert_eq!(code, 2, "{err}");
 }

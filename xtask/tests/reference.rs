@@ -6,12 +6,22 @@ use std::time::{Duration, Instant};
 
 fn reference(dir: &Path) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_xtask"));
-    c.args(["reference", "--scene", "scenes/cornell-wall.glb", "--spp", "48", "--size", "96x96", "--chunk", "4"])
-        .arg("--dir")
-        .arg(dir)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .stdout(Stdio::null())
-        .stderr(Stdio::null());
+    c.args([
+        "reference",
+        "--scene",
+        "scenes/cornell-wall.glb",
+        "--spp",
+        "48",
+        "--size",
+        "96x96",
+        "--chunk",
+        "4",
+    ])
+    .arg("--dir")
+    .arg(dir)
+    .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+    .stdout(Stdio::null())
+    .stderr(Stdio::null());
     c
 }
 

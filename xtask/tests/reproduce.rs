@@ -3,7 +3,9 @@ use std::path::Path;
 use std::process::Command;
 
 fn png_size(path: &Path) -> (u32, u32) {
-    let d = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))));
+    let d = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())),
+    ));
     let r = d.read_info().unwrap();
     (r.info().width, r.info().height)
 }
@@ -12,7 +14,18 @@ fn png_size(path: &Path) -> (u32, u32) {
 fn tiny_reproduce_writes_every_output() {
     let out = std::env::temp_dir().join(format!("voxguide-repro-{}", std::process::id()));
     let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["reproduce", "--size", "64", "--frames", "3", "--seeds", "1", "--make-reference", "--reference-spp", "16"])
+        .args([
+            "reproduce",
+            "--size",
+            "64",
+            "--frames",
+            "3",
+            "--seeds",
+            "1",
+            "--make-reference",
+            "--reference-spp",
+            "16",
+        ])
         .arg("--out")
         .arg(&out)
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
@@ -20,13 +33,19 @@ fn tiny_reproduce_writes_every_output() {
         .unwrap();
     assert!(status.success());
 
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["meta"]["frames"], 3);
     assert_eq!(summary["meta"]["width"], 64);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     for scene in ["cornell-wall", "underwater"] {
         assert!(report.contains(scene), "report lacks {scene}");
-        let s = summary["scenes"].as_array().unwrap().iter().find(|s| s["scene"] == scene).expect("scene in summary");
+        let s = summary["scenes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["scene"] == scene)
+            .expect("scene in summary");
         assert!(s["unguided"]["final_mse"]["mean"].as_f64().unwrap() > 0.0, "{s}");
         let dir = out.join(scene);
         for mode in ["unguided", "guided"] {

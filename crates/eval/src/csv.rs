@@ -94,11 +94,7 @@ pub enum CsvError {
     #[error("{}: {source}", path.display())]
     Csv { path: PathBuf, source: ::csv::Error },
     #[error("{}: header is {found:?}, expected {expected:?}", path.display())]
-    Header {
-        path: PathBuf,
-        found: Vec<String>,
-        expected: Vec<String>,
-    },
+    Header { path: PathBuf, found: Vec<String>, expected: Vec<String> },
     #[error(transparent)]
     Io(#[from] ImageError),
 }
@@ -119,31 +115,18 @@ pub fn write_rows_to<W: std::io::Write>(w: W, rows: &[FrameRow]) -> Result<(), :
 /// Writes `rows` to `path` atomically (temporary file + rename).
 pub fn write_rows(path: &Path, rows: &[FrameRow]) -> Result<(), CsvError> {
     write_atomically(path, |tmp| {
-        let file = std::fs::File::create(tmp).map_err(|e| ImageError::Io {
-            path: tmp.into(),
-            source: e,
-        })?;
-        write_rows_to(std::io::BufWriter::new(file), rows).map_err(|e| ImageError::Format {
-            path: tmp.into(),
-            message: e.to_string(),
-        })
+        let file = std::fs::File::create(tmp).map_err(|e| ImageError::Io { path: tmp.into(), source: e })?;
+        write_rows_to(std::io::BufWriter::new(file), rows)
+            .map_err(|e| ImageError::Format { path: tmp.into(), message: e.to_string() })
     })?;
     Ok(())
 }
 
 /// Reads rows written by [`write_rows`]; the header must be exactly [`FRAME_COLUMNS`].
 pub fn read_rows(path: &Path) -> Result<Vec<FrameRow>, CsvError> {
-    let csv_err = |source| CsvError::Csv {
-        path: path.into(),
-        source,
-    };
+    let csv_err = |source| CsvError::Csv { path: path.into(), source };
     let mut rd = ::csv::Reader::from_path(path).map_err(csv_err)?;
-    let header: Vec<String> = rd
-        .headers()
-        .map_err(csv_err)?
-        .iter()
-        .map(str::to_string)
-        .collect();
+    let header: Vec<String> = rd.headers().map_err(csv_err)?.iter().map(str::to_string).collect();
     if header != FRAME_COLUMNS {
         return Err(CsvError::Header {
             path: path.into(),
@@ -151,9 +134,7 @@ pub fn read_rows(path: &Path) -> Result<Vec<FrameRow>, CsvError> {
             expected: FRAME_COLUMNS.iter().map(|s| s.to_string()).collect(),
         });
     }
-    rd.deserialize()
-        .collect::<Result<Vec<FrameRow>, _>>()
-        .map_err(csv_err)
+    rd.deserialize().collect::<Result<Vec<FrameRow>, _>>().map_err(csv_err)
 }
 
 /// Reads and concatenates several CSV files (e.g. one per scene and mode).

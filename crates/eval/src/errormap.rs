@@ -98,11 +98,7 @@ pub enum ErrorMapError {
 
 /// The range [`ErrorRange::Auto`] picks for these errors.
 pub fn auto_range(errors: &[f32]) -> (f32, f32) {
-    let mut v: Vec<f32> = errors
-        .iter()
-        .copied()
-        .filter(|e| e.is_finite() && *e > 0.0)
-        .collect();
+    let mut v: Vec<f32> = errors.iter().copied().filter(|e| e.is_finite() && *e > 0.0).collect();
     if v.is_empty() {
         return (-4.0, 0.0);
     }
@@ -115,11 +111,7 @@ pub fn auto_range(errors: &[f32]) -> (f32, f32) {
 /// `"{stem}-relse-1e{min}-to-1e{max}.png"`, e.g. `cornell-wall-guided-relse-1e-4-to-1e0.png`.
 pub fn error_map_file_name(stem: &str, log10_min: f32, log10_max: f32) -> String {
     let e = |v: f32| {
-        if v == v.round() {
-            format!("{v:.0}")
-        } else {
-            format!("{v:.1}")
-        }
+        if v == v.round() { format!("{v:.0}") } else { format!("{v:.1}") }
     };
     format!("{stem}-relse-1e{}-to-1e{}.png", e(log10_min), e(log10_max))
 }
@@ -159,20 +151,12 @@ pub fn write_error_map(
         px.copy_from_slice(&c);
     }
     if bar > 0 {
-        draw_colour_bar(&mut rgb, w, h, bar, lo, hi).map_err(|message| ErrorMapError::Draw {
-            path: path.into(),
-            message,
-        })?;
+        draw_colour_bar(&mut rgb, w, h, bar, lo, hi)
+            .map_err(|message| ErrorMapError::Draw { path: path.into(), message })?;
     }
     let text = [
-        (
-            "voxguide.quantity",
-            "relative squared error (x-r)^2/(r^2+0.01), mean over RGB".to_string(),
-        ),
-        (
-            "voxguide.scale",
-            "log10, viridis; magenta = non-finite".to_string(),
-        ),
+        ("voxguide.quantity", "relative squared error (x-r)^2/(r^2+0.01), mean over RGB".to_string()),
+        ("voxguide.scale", "log10, viridis; magenta = non-finite".to_string()),
         ("voxguide.log10_min", lo.to_string()),
         ("voxguide.log10_max", hi.to_string()),
         ("voxguide.non_finite", non_finite.to_string()),
@@ -189,14 +173,7 @@ pub fn write_error_map(
 }
 
 /// The gradient strip and its end and middle labels, in rows `h..h + bar` of `rgb`.
-fn draw_colour_bar(
-    rgb: &mut [u8],
-    w: u32,
-    h: u32,
-    bar: u32,
-    lo: f32,
-    hi: f32,
-) -> Result<(), String> {
+fn draw_colour_bar(rgb: &mut [u8], w: u32, h: u32, bar: u32, lo: f32, hi: f32) -> Result<(), String> {
     let (margin, strip) = (8u32, 14u32);
     for y in h + 4..h + 4 + strip {
         for x in margin..w - margin {
@@ -210,26 +187,17 @@ fn draw_colour_bar(
     let font = ("sans-serif", 15).into_font().color(&BLACK);
     let y = (h + 4 + strip + 3) as i32;
     let label = |v: f32| {
-        if v == v.round() {
-            format!("1e{v:.0}")
-        } else {
-            format!("1e{v:.1}")
-        }
+        if v == v.round() { format!("1e{v:.0}") } else { format!("1e{v:.1}") }
     };
     let err = |e: &dyn std::fmt::Display| e.to_string();
-    root.draw_text(&label(lo), &font, (margin as i32, y))
-        .map_err(|e| err(&e))?;
+    root.draw_text(&label(lo), &font, (margin as i32, y)).map_err(|e| err(&e))?;
     let right = label(hi);
-    let (tw, _) = root
-        .estimate_text_size(&right, &font)
-        .map_err(|e| err(&e))?;
-    root.draw_text(&right, &font, ((w - margin) as i32 - tw as i32, y))
-        .map_err(|e| err(&e))?;
+    let (tw, _) = root.estimate_text_size(&right, &font).map_err(|e| err(&e))?;
+    root.draw_text(&right, &font, ((w - margin) as i32 - tw as i32, y)).map_err(|e| err(&e))?;
     let mid = "relative squared error (log scale)";
     let (mw, _) = root.estimate_text_size(mid, &font).map_err(|e| err(&e))?;
     if mw + 2 * tw + 40 < w {
-        root.draw_text(mid, &font, ((w as i32 - mw as i32) / 2, y))
-            .map_err(|e| err(&e))?;
+        root.draw_text(mid, &font, ((w as i32 - mw as i32) / 2, y)).map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
@@ -262,9 +230,6 @@ mod tests {
         let e: Vec<f32> = (1..=1000).map(|i| i as f32 * 1e-4).collect(); // 1e-4 .. 0.1
         assert_eq!(auto_range(&e), (-3.0, -1.0));
         assert_eq!(auto_range(&[0.0, f32::NAN]), (-4.0, 0.0));
-        assert_eq!(
-            error_map_file_name("s-guided", -4.0, 0.0),
-            "s-guided-relse-1e-4-to-1e0.png"
-        );
+        assert_eq!(error_map_file_name("s-guided", -4.0, 0.0), "s-guided-relse-1e-4-to-1e0.png");
     }
 }

@@ -32,7 +32,10 @@ impl RgbImage {
 }
 
 /// Writes `tmp` then renames it over `path`.
-pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<(), ImageError>) -> Result<(), ImageError> {
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), ImageError>,
+) -> Result<(), ImageError> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| ImageError::Io { path: dir.into(), source: e })?;
     }
@@ -40,7 +43,9 @@ pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<(), Ima
     tmp.push(format!(".{}.tmp", std::process::id()));
     let tmp = PathBuf::from(tmp);
     // A failed write leaves the old file as it was and removes its half-written temporary.
-    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| ImageError::Io { path: path.into(), source: e }));
+    let result = write(&tmp).and_then(|()| {
+        std::fs::rename(&tmp, path).map_err(|e| ImageError::Io { path: path.into(), source: e })
+    });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -60,7 +65,10 @@ pub fn write_exr(path: &Path, img: &RgbImage, metadata: &BTreeMap<String, String
         let mut attrs = LayerAttributes::named("radiance");
         attrs.software_name = Some(Text::from("voxguide"));
         for (k, v) in metadata {
-            attrs.other.insert(Text::from(format!("voxguide.{k}").as_str()), AttributeValue::Text(Text::from(v.as_str())));
+            attrs.other.insert(
+                Text::from(format!("voxguide.{k}").as_str()),
+                AttributeValue::Text(Text::from(v.as_str())),
+            );
         }
         let layer = Layer::new((w, img.height as usize), attrs, Encoding::SMALL_LOSSLESS, pixels);
         Image::from_layer(layer)
@@ -91,7 +99,9 @@ pub fn read_exr(path: &Path) -> Result<(RgbImage, BTreeMap<String, String>), Ima
     let size = layer.size;
     let mut meta = BTreeMap::new();
     for (k, v) in &layer.attributes.other {
-        if let (Some(key), exr::meta::attribute::AttributeValue::Text(t)) = (k.to_string().strip_prefix("voxguide."), v) {
+        if let (Some(key), exr::meta::attribute::AttributeValue::Text(t)) =
+            (k.to_string().strip_prefix("voxguide."), v)
+        {
             meta.insert(key.to_string(), t.to_string());
         }
     }
@@ -117,7 +127,13 @@ pub fn write_png_rgb8(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Resul
 }
 
 /// [`write_png_rgb8`] with `(keyword, text)` tEXt chunks (Latin-1), e.g. an error map's range.
-pub fn write_png_rgb8_with_text(path: &Path, width: u32, height: u32, rgb: &[u8], text: &[(&str, String)]) -> Result<(), ImageError> {
+pub fn write_png_rgb8_with_text(
+    path: &Path,
+    width: u32,
+    height: u32,
+    rgb: &[u8],
+    text: &[(&str, String)],
+) -> Result<(), ImageError> {
     write_atomically(path, |tmp| {
         let io = |e: std::io::Error| ImageError::Io { path: tmp.into(), source: e };
         let file = std::fs::File::create(tmp).map_err(io)?;
@@ -150,9 +166,13 @@ mod tests {
     fn exr_round_trip_with_metadata() {
         let dir = std::env::temp_dir().join(format!("voxguide-eval-{}", std::process::id()));
         let path = dir.join("x.exr");
-        let data: Vec<[f32; 3]> = (0..12).map(|i| [i as f32 * 0.5, -1.0 / (i as f32 + 1.0), 1e6 * i as f32]).collect();
+        let data: Vec<[f32; 3]> =
+            (0..12).map(|i| [i as f32 * 0.5, -1.0 / (i as f32 + 1.0), 1e6 * i as f32]).collect();
         let img = RgbImage::new(4, 3, data);
-        let meta = BTreeMap::from([("spp".to_string(), "64".to_string()), ("adapter".to_string(), "llvmpipe".to_string())]);
+        let meta = BTreeMap::from([
+            ("spp".to_string(), "64".to_string()),
+            ("adapter".to_string(), "llvmpipe".to_string()),
+        ]);
         write_exr(&path, &img, &meta).unwrap();
         let (back, m) = read_exr(&path).unwrap();
         assert_eq!(back, img);

@@ -39,12 +39,7 @@ impl Metrics {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MetricsError {
     #[error("image is {image_w}x{image_h} but the reference is {ref_w}x{ref_h}")]
-    SizeMismatch {
-        image_w: u32,
-        image_h: u32,
-        ref_w: u32,
-        ref_h: u32,
-    },
+    SizeMismatch { image_w: u32, image_h: u32, ref_w: u32, ref_h: u32 },
     #[error("image has {image} pixels but the reference has {reference}")]
     LengthMismatch { image: usize, reference: usize },
     #[error("no pixels to compare")]
@@ -60,10 +55,7 @@ fn finite(c: &[f32; 3]) -> bool {
 /// If every pixel is non-finite the means are NaN (0 / 0), and the counts say why.
 pub fn compare(x: &[[f32; 3]], r: &[[f32; 3]]) -> Result<Metrics, MetricsError> {
     if x.len() != r.len() {
-        return Err(MetricsError::LengthMismatch {
-            image: x.len(),
-            reference: r.len(),
-        });
+        return Err(MetricsError::LengthMismatch { image: x.len(), reference: r.len() });
     }
     if x.is_empty() {
         return Err(MetricsError::Empty);
@@ -182,12 +174,7 @@ mod tests {
     #[test]
     fn non_finite_pixels_are_counted_not_hidden() {
         let r = [[0.5f32; 3]; 4];
-        let x = [
-            [0.5, 0.5, 0.5],
-            [f32::NAN, 0.5, 0.5],
-            [0.5, f32::INFINITY, 0.5],
-            [1.5, 0.5, 0.5],
-        ];
+        let x = [[0.5, 0.5, 0.5], [f32::NAN, 0.5, 0.5], [0.5, f32::INFINITY, 0.5], [1.5, 0.5, 0.5]];
         let m = compare(&x, &r).unwrap();
         assert_eq!(m.non_finite, 2);
         assert_eq!(m.non_finite_reference, 0);
@@ -206,18 +193,12 @@ mod tests {
 
     #[test]
     fn size_mismatch_is_an_error() {
-        assert!(matches!(
-            compare(&[[0.0; 3]; 3], &[[0.0; 3]; 4]),
-            Err(MetricsError::LengthMismatch { .. })
-        ));
+        assert!(matches!(compare(&[[0.0; 3]; 3], &[[0.0; 3]; 4]), Err(MetricsError::LengthMismatch { .. })));
         assert_eq!(compare(&[], &[]), Err(MetricsError::Empty));
         let a = RgbImage::new(2, 3, vec![[0.0; 3]; 6]);
         let b = RgbImage::new(3, 2, vec![[0.0; 3]; 6]);
         let e = compare_images(&a, &b).unwrap_err();
-        assert!(
-            e.to_string().contains("2x3") && e.to_string().contains("3x2"),
-            "{e}"
-        );
+        assert!(e.to_string().contains("2x3") && e.to_string().contains("3x2"), "{e}");
     }
 
     #[test]
@@ -225,9 +206,6 @@ mod tests {
         assert!(close(efficiency(0.01, 2.0), 50.0));
         // Guided: half the error at 10% more time -> ratio 1/(0.5 * 1.1).
         assert!(close(efficiency_ratio(0.04, 1.0, 0.02, 1.1), 1.0 / 0.55));
-        assert!(close(
-            efficiency_ratio(0.04, 1.0, 0.02, 1.1),
-            efficiency(0.02, 1.1) / efficiency(0.04, 1.0)
-        ));
+        assert!(close(efficiency_ratio(0.04, 1.0, 0.02, 1.1), efficiency(0.02, 1.1) / efficiency(0.04, 1.0)));
     }
 }

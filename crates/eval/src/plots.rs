@@ -37,10 +37,7 @@ pub struct PlotSize {
 
 impl Default for PlotSize {
     fn default() -> PlotSize {
-        PlotSize {
-            width: 960,
-            height: 640,
-        }
+        PlotSize { width: 960, height: 640 }
     }
 }
 
@@ -91,20 +88,12 @@ type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
 /// Draws into a white RGB buffer and writes it as PNG.
-fn render(
-    path: &Path,
-    size: PlotSize,
-    draw: impl FnOnce(&Area) -> DrawResult,
-) -> Result<(), PlotError> {
+fn render(path: &Path, size: PlotSize, draw: impl FnOnce(&Area) -> DrawResult) -> Result<(), PlotError> {
     register_fonts();
     let mut buf = vec![255u8; size.width as usize * size.height as usize * 3];
     {
-        let root =
-            BitMapBackend::with_buffer(&mut buf, (size.width, size.height)).into_drawing_area();
-        let fail = |e: &dyn std::fmt::Display| PlotError::Draw {
-            path: path.into(),
-            message: e.to_string(),
-        };
+        let root = BitMapBackend::with_buffer(&mut buf, (size.width, size.height)).into_drawing_area();
+        let fail = |e: &dyn std::fmt::Display| PlotError::Draw { path: path.into(), message: e.to_string() };
         draw(&root).map_err(|e| fail(&e))?;
         root.present().map_err(|e| fail(&e))?;
     }
@@ -133,17 +122,9 @@ fn series(
                 return None;
             }
             let xs = per_frame(rows, scene, mode, x);
-            let points = xs
-                .iter()
-                .zip(&ys)
-                .map(|((_, xs), (_, ys))| (xs.mean, *ys))
-                .collect();
+            let points = xs.iter().zip(&ys).map(|((_, xs), (_, ys))| (xs.mean, *ys)).collect();
             let seeds = ys.iter().map(|(_, s)| s.n).max().unwrap_or(0);
-            Some(Series {
-                mode,
-                points,
-                seeds,
-            })
+            Some(Series { mode, points, seeds })
         })
         .collect()
 }
@@ -152,9 +133,7 @@ fn series(
 fn extent(values: impl Iterator<Item = f64>, log: bool) -> Option<(f64, f64)> {
     let (lo, hi) = values
         .filter(|v| v.is_finite() && (!log || *v > 0.0))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
     (lo <= hi).then_some((lo, hi))
 }
 
@@ -231,11 +210,7 @@ fn short(v: &f64) -> String {
 
 /// A linear range with a margin, never empty.
 fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
-    let m = if hi > lo {
-        (hi - lo) * frac
-    } else {
-        lo.abs().max(1.0) * 0.1
-    };
+    let m = if hi > lo { (hi - lo) * frac } else { lo.abs().max(1.0) * 0.1 };
     (lo - m, hi + m)
 }
 
@@ -274,9 +249,7 @@ enum Swatch {
 fn draw_plot(root: &Area, ax: &Axes, banded: &[Series], dashed: &[(Series, String)]) -> DrawResult {
     let (w, _) = root.dim_in_pixel();
     let title_size = fit_font(root, &ax.title, 24.0, w.saturating_sub(16));
-    let area = root
-        .margin(10, 0, 0, 0)
-        .titled(&ax.title, ("sans-serif", title_size))?;
+    let area = root.margin(10, 0, 0, 0).titled(&ax.title, ("sans-serif", title_size))?;
     let legend_w = (w / 3).min(250);
     let (main, side) = area.split_horizontally(w - legend_w);
     let mut legend: Vec<(Swatch, RGBColor, String)> = Vec::new();
@@ -313,15 +286,11 @@ fn draw_plot(root: &Area, ax: &Axes, banded: &[Series], dashed: &[(Series, Strin
                 .bold_line_style(RGBColor(200, 200, 200))
                 .draw()?;
             let ok = |p: &(f64, f64)| {
-                p.0.is_finite()
-                    && p.1.is_finite()
-                    && (!ax.y_log || p.1 > 0.0)
-                    && (!ax.x_log || p.0 > 0.0)
+                p.0.is_finite() && p.1.is_finite() && (!ax.y_log || p.1 > 0.0) && (!ax.x_log || p.0 > 0.0)
             };
             for s in banded {
                 let c = mode_color(s.mode);
-                let mut band: Vec<(f64, f64)> =
-                    s.points.iter().map(|(x, st)| (*x, st.min)).collect();
+                let mut band: Vec<(f64, f64)> = s.points.iter().map(|(x, st)| (*x, st.min)).collect();
                 band.extend(s.points.iter().rev().map(|(x, st)| (*x, st.max)));
                 band.retain(ok);
                 if s.seeds > 1 && band.len() >= 3 {
@@ -331,12 +300,7 @@ fn draw_plot(root: &Area, ax: &Axes, banded: &[Series], dashed: &[(Series, Strin
             }
             for s in banded {
                 let c = mode_color(s.mode);
-                let mean: Vec<(f64, f64)> = s
-                    .points
-                    .iter()
-                    .map(|(x, st)| (*x, st.mean))
-                    .filter(ok)
-                    .collect();
+                let mean: Vec<(f64, f64)> = s.points.iter().map(|(x, st)| (*x, st.mean)).filter(ok).collect();
                 chart.draw_series(LineSeries::new(mean.clone(), c.stroke_width(3)))?;
                 if mean.len() <= 60 {
                     chart.draw_series(mean.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
@@ -345,12 +309,7 @@ fn draw_plot(root: &Area, ax: &Axes, banded: &[Series], dashed: &[(Series, Strin
             }
             for (s, label) in dashed {
                 let c = mode_color(s.mode);
-                let mean: Vec<(f64, f64)> = s
-                    .points
-                    .iter()
-                    .map(|(x, st)| (*x, st.mean))
-                    .filter(ok)
-                    .collect();
+                let mean: Vec<(f64, f64)> = s.points.iter().map(|(x, st)| (*x, st.mean)).filter(ok).collect();
                 chart.draw_series(DashedLineSeries::new(mean, 7, 5, c.stroke_width(2)))?;
                 legend.push((Swatch::Dashed, c, label.clone()));
             }
@@ -362,70 +321,31 @@ fn draw_plot(root: &Area, ax: &Axes, banded: &[Series], dashed: &[(Series, Strin
     let (yb, yl) = log_ticks(y0, y1);
     match (ax.x_log, ax.y_log) {
         (false, false) => with_chart!(x0..x1, y0..y1),
-        (false, true) => with_chart!(
-            x0..x1,
-            (y0..y1)
-                .log_scale()
-                .with_key_points(yb)
-                .with_light_points(yl)
-        ),
-        (true, false) => with_chart!(
-            (x0..x1)
-                .log_scale()
-                .with_key_points(xb)
-                .with_light_points(xl),
-            y0..y1
-        ),
+        (false, true) => with_chart!(x0..x1, (y0..y1).log_scale().with_key_points(yb).with_light_points(yl)),
+        (true, false) => with_chart!((x0..x1).log_scale().with_key_points(xb).with_light_points(xl), y0..y1),
         (true, true) => with_chart!(
-            (x0..x1)
-                .log_scale()
-                .with_key_points(xb)
-                .with_light_points(xl),
-            (y0..y1)
-                .log_scale()
-                .with_key_points(yb)
-                .with_light_points(yl)
+            (x0..x1).log_scale().with_key_points(xb).with_light_points(xl),
+            (y0..y1).log_scale().with_key_points(yb).with_light_points(yl)
         ),
     }
     let seeds = banded.iter().map(|s| s.seeds).max().unwrap_or(0);
-    let longest = legend
-        .iter()
-        .map(|l| l.2.as_str())
-        .max_by_key(|l| l.len())
-        .unwrap_or("");
-    let font = (
-        "sans-serif",
-        fit_font(&side, longest, 15.0, legend_w.saturating_sub(50)),
-    )
-        .into_font()
-        .color(&BLACK);
+    let longest = legend.iter().map(|l| l.2.as_str()).max_by_key(|l| l.len()).unwrap_or("");
+    let font =
+        ("sans-serif", fit_font(&side, longest, 15.0, legend_w.saturating_sub(50))).into_font().color(&BLACK);
     let head = ("sans-serif", 15).into_font().color(&RGBColor(90, 90, 90));
-    side.draw_text(
-        &format!("{seeds} seed{}", if seeds == 1 { "" } else { "s" }),
-        &head,
-        (8, 14),
-    )?;
+    side.draw_text(&format!("{seeds} seed{}", if seeds == 1 { "" } else { "s" }), &head, (8, 14))?;
     for (i, (swatch, c, label)) in legend.iter().enumerate() {
         let y = 46 + 26 * i as i32;
         let (x0, x1) = (8, 38);
         match swatch {
-            Swatch::Band => side.draw(&Rectangle::new(
-                [(x0, y - 7), (x1, y + 7)],
-                c.mix(0.22).filled(),
-            ))?,
+            Swatch::Band => side.draw(&Rectangle::new([(x0, y - 7), (x1, y + 7)], c.mix(0.22).filled()))?,
             Swatch::Line => {
                 side.draw(&PathElement::new(vec![(x0, y), (x1, y)], c.stroke_width(3)))?;
                 side.draw(&Circle::new(((x0 + x1) / 2, y), 3, c.filled()))?;
             }
             Swatch::Dashed => {
-                side.draw(&PathElement::new(
-                    vec![(x0, y), (x0 + 9, y)],
-                    c.stroke_width(2),
-                ))?;
-                side.draw(&PathElement::new(
-                    vec![(x0 + 15, y), (x1, y)],
-                    c.stroke_width(2),
-                ))?;
+                side.draw(&PathElement::new(vec![(x0, y), (x0 + 9, y)], c.stroke_width(2)))?;
+                side.draw(&PathElement::new(vec![(x0 + 15, y), (x1, y)], c.stroke_width(2)))?;
             }
         }
         side.draw_text(label, &font, (x1 + 8, y - 8))?;
@@ -434,17 +354,11 @@ fn draw_plot(root: &Area, ax: &Axes, banded: &[Series], dashed: &[(Series, Strin
 }
 
 fn no_data(scene: &str, what: &str) -> PlotError {
-    PlotError::NoData {
-        scene: scene.into(),
-        what: what.into(),
-    }
+    PlotError::NoData { scene: scene.into(), what: what.into() }
 }
 
 fn frame_range(series: &[Series]) -> (f64, f64) {
-    let hi = series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.0))
-        .fold(1.0, f64::max);
+    let hi = series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).fold(1.0, f64::max);
     (0.5, hi + 0.5)
 }
 
@@ -457,15 +371,9 @@ pub fn plot_error_vs_frame(
     size: PlotSize,
 ) -> Result<(), PlotError> {
     let s = series(rows, scene, |r| f64::from(r.frame), |r| column.get(r));
-    let (lo, hi) = extent(
-        s.iter().flat_map(|s| {
-            s.points
-                .iter()
-                .flat_map(|(_, st)| [st.min, st.max, st.mean])
-        }),
-        true,
-    )
-    .ok_or_else(|| no_data(scene, column.label()))?;
+    let (lo, hi) =
+        extent(s.iter().flat_map(|s| s.points.iter().flat_map(|(_, st)| [st.min, st.max, st.mean])), true)
+            .ok_or_else(|| no_data(scene, column.label()))?;
     let ax = Axes {
         title: format!("{scene}: {} vs frame", column.label()),
         x_desc: "frame (1 spp each)",
@@ -487,11 +395,8 @@ pub fn plot_fps_vs_frame(
 ) -> Result<(), PlotError> {
     let s = series(rows, scene, |r| f64::from(r.frame), |r| 1000.0 / r.gpu_ms);
     let wall = series(rows, scene, |r| f64::from(r.frame), |r| 1000.0 / r.wall_ms);
-    let all = s.iter().chain(&wall).flat_map(|s| {
-        s.points
-            .iter()
-            .flat_map(|(_, st)| [st.min, st.max, st.mean])
-    });
+    let all =
+        s.iter().chain(&wall).flat_map(|s| s.points.iter().flat_map(|(_, st)| [st.min, st.max, st.mean]));
     let (lo, hi) = extent(all, false).ok_or_else(|| no_data(scene, "frame times"))?;
     let (lo, hi) = padded(lo, hi, 0.08);
     let ax = Axes {
@@ -522,15 +427,9 @@ pub fn plot_error_vs_time(
     size: PlotSize,
 ) -> Result<(), PlotError> {
     let s = series(rows, scene, |r| r.cum_gpu_ms / 1000.0, |r| column.get(r));
-    let (ylo, yhi) = extent(
-        s.iter().flat_map(|s| {
-            s.points
-                .iter()
-                .flat_map(|(_, st)| [st.min, st.max, st.mean])
-        }),
-        true,
-    )
-    .ok_or_else(|| no_data(scene, column.label()))?;
+    let (ylo, yhi) =
+        extent(s.iter().flat_map(|s| s.points.iter().flat_map(|(_, st)| [st.min, st.max, st.mean])), true)
+            .ok_or_else(|| no_data(scene, column.label()))?;
     let (xlo, xhi) = extent(s.iter().flat_map(|s| s.points.iter().map(|p| p.0)), true)
         .ok_or_else(|| no_data(scene, "GPU times"))?;
     let ax = Axes {

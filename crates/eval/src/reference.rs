@@ -53,12 +53,7 @@ impl ReferenceMeta {
         v.as_object()
             .expect("a struct is an object")
             .iter()
-            .map(|(k, v)| {
-                (
-                    k.clone(),
-                    v.as_str().map_or_else(|| v.to_string(), str::to_string),
-                )
-            })
+            .map(|(k, v)| (k.clone(), v.as_str().map_or_else(|| v.to_string(), str::to_string)))
             .collect()
     }
 
@@ -84,9 +79,7 @@ fn hex(bytes: &[u8]) -> String {
 
 /// `dir/{scene stem}-{w}x{h}.exr`: where the reference of a scene at a size lives.
 pub fn reference_path(dir: &Path, scene_file: &Path, width: u32, height: u32) -> PathBuf {
-    let stem = scene_file
-        .file_stem()
-        .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
+    let stem = scene_file.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
     dir.join(format!("{stem}-{width}x{height}.exr"))
 }
 
@@ -127,10 +120,7 @@ pub fn check(
         ));
     }
     if (meta.width, meta.height) != (width, height) {
-        reasons.push(format!(
-            "it is {}x{}, the run is {width}x{height}",
-            meta.width, meta.height
-        ));
+        reasons.push(format!("it is {}x{}, the run is {width}x{height}", meta.width, meta.height));
     }
     if reasons.is_empty() {
         Ok(())
@@ -160,18 +150,11 @@ pub enum ReferenceError {
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ImageError + '_ {
-    move |e| ImageError::Io {
-        path: path.into(),
-        source: e,
-    }
+    move |e| ImageError::Io { path: path.into(), source: e }
 }
 
 /// Writes the reference EXR (with the metadata as attributes) and its JSON file.
-pub fn write_reference(
-    exr: &Path,
-    img: &RgbImage,
-    meta: &ReferenceMeta,
-) -> Result<(), ReferenceError> {
+pub fn write_reference(exr: &Path, img: &RgbImage, meta: &ReferenceMeta) -> Result<(), ReferenceError> {
     if (img.width, img.height) != (meta.width, meta.height) {
         return Err(ReferenceError::Invalid {
             path: exr.into(),
@@ -184,9 +167,7 @@ pub fn write_reference(
     write_exr(exr, img, &meta.to_exr_metadata())?;
     let json = serde_json::to_string_pretty(meta).expect("metadata serialises");
     let mp = meta_path(exr);
-    write_atomically(&mp, |tmp| {
-        std::fs::write(tmp, json.as_bytes()).map_err(io_err(tmp))
-    })?;
+    write_atomically(&mp, |tmp| std::fs::write(tmp, json.as_bytes()).map_err(io_err(tmp)))?;
     Ok(())
 }
 
@@ -194,10 +175,7 @@ pub fn write_reference(
 pub fn read_meta(exr: &Path) -> Result<ReferenceMeta, ReferenceError> {
     let mp = meta_path(exr);
     let text = std::fs::read_to_string(&mp).map_err(io_err(&mp))?;
-    serde_json::from_str(&text).map_err(|e| ReferenceError::Invalid {
-        path: mp,
-        message: e.to_string(),
-    })
+    serde_json::from_str(&text).map_err(|e| ReferenceError::Invalid { path: mp, message: e.to_string() })
 }
 
 /// Loads the reference at `exr` for the scene file `scene_file` at `width`x`height`, refusing a
@@ -210,10 +188,7 @@ pub fn load_reference(
 ) -> Result<(RgbImage, ReferenceMeta), ReferenceError> {
     let command = rebuild_command(&scene_file.display().to_string(), width, height);
     if !exr.exists() || !meta_path(exr).exists() {
-        return Err(ReferenceError::Missing {
-            path: exr.into(),
-            command,
-        });
+        return Err(ReferenceError::Missing { path: exr.into(), command });
     }
     let meta = read_meta(exr)?;
     let scene = std::fs::read(scene_file).map_err(io_err(scene_file))?;
@@ -250,13 +225,7 @@ pub struct Accumulation {
 impl Accumulation {
     pub fn new(width: u32, height: u32) -> Accumulation {
         let n = width as usize * height as usize;
-        Accumulation {
-            width,
-            height,
-            spp: 0,
-            sum: vec![[0.0; 3]; n],
-            sum_sq: vec![[0.0; 3]; n],
-        }
+        Accumulation { width, height, spp: 0, sum: vec![[0.0; 3]; n], sum_sq: vec![[0.0; 3]; n] }
     }
 
     /// Adds one sample per pixel (a 1-spp frame).
@@ -274,10 +243,7 @@ impl Accumulation {
 
     /// Adds a batch of `spp` samples per pixel already summed (e.g. on the GPU).
     pub fn add_sums(&mut self, sum: &[[f32; 3]], sum_sq: &[[f32; 3]], spp: u64) {
-        assert!(
-            sum.len() == self.sum.len() && sum_sq.len() == self.sum.len(),
-            "batch size"
-        );
+        assert!(sum.len() == self.sum.len() && sum_sq.len() == self.sum.len(), "batch size");
         for (i, (s, q)) in sum.iter().zip(sum_sq).enumerate() {
             for c in 0..3 {
                 self.sum[i][c] += f64::from(s[c]);
@@ -289,16 +255,8 @@ impl Accumulation {
 
     /// The mean image (black before the first sample).
     pub fn mean(&self) -> RgbImage {
-        let k = if self.spp > 0 {
-            1.0 / self.spp as f64
-        } else {
-            0.0
-        };
-        RgbImage::new(
-            self.width,
-            self.height,
-            self.sum.iter().map(|s| s.map(|v| (v * k) as f32)).collect(),
-        )
+        let k = if self.spp > 0 { 1.0 / self.spp as f64 } else { 0.0 };
+        RgbImage::new(self.width, self.height, self.sum.iter().map(|s| s.map(|v| (v * k) as f32)).collect())
     }
 
     /// Mean over pixels and channels of the estimated variance of the per-pixel mean: the
@@ -312,9 +270,7 @@ impl Accumulation {
             .sum
             .iter()
             .zip(&self.sum_sq)
-            .flat_map(|(s, q)| {
-                (0..3).map(move |c| ((q[c] - s[c] * s[c] / n) / (n - 1.0)).max(0.0) / n)
-            })
+            .flat_map(|(s, q)| (0..3).map(move |c| ((q[c] - s[c] * s[c] / n) / (n - 1.0)).max(0.0) / n))
             .sum();
         total / (3 * self.sum.len()) as f64
     }
@@ -344,11 +300,7 @@ impl<W: Write> Write for HashingWriter<W> {
 /// Layout (little-endian): magic `VXGACC01`, u32 JSON length, the [`ReferenceMeta`] JSON, u32
 /// width, u32 height, u64 spp, `3 * w * h` f64 sums, `3 * w * h` f64 sums of squares, then the
 /// 32-byte SHA-256 of all the bytes before it.
-pub fn write_checkpoint(
-    path: &Path,
-    meta: &ReferenceMeta,
-    acc: &Accumulation,
-) -> Result<(), ReferenceError> {
+pub fn write_checkpoint(path: &Path, meta: &ReferenceMeta, acc: &Accumulation) -> Result<(), ReferenceError> {
     if (meta.width, meta.height, meta.spp_done) != (acc.width, acc.height, acc.spp) {
         return Err(ReferenceError::Invalid {
             path: path.into(),
@@ -361,10 +313,8 @@ pub fn write_checkpoint(
     let json = serde_json::to_vec(meta).expect("metadata serialises");
     write_atomically(path, |tmp| {
         let file = std::fs::File::create(tmp).map_err(io_err(tmp))?;
-        let mut w = HashingWriter {
-            inner: std::io::BufWriter::with_capacity(1 << 20, file),
-            hash: Sha256::new(),
-        };
+        let mut w =
+            HashingWriter { inner: std::io::BufWriter::with_capacity(1 << 20, file), hash: Sha256::new() };
         let body = |w: &mut HashingWriter<_>| -> std::io::Result<()> {
             w.write_all(CHECKPOINT_MAGIC)?;
             w.write_all(&(json.len() as u32).to_le_bytes())?;
@@ -383,10 +333,8 @@ pub fn write_checkpoint(
         let digest = w.hash.finalize();
         let mut inner = w.inner;
         inner.write_all(&digest).map_err(io_err(tmp))?;
-        let file = inner.into_inner().map_err(|e| ImageError::Io {
-            path: tmp.into(),
-            source: e.into_error(),
-        })?;
+        let file =
+            inner.into_inner().map_err(|e| ImageError::Io { path: tmp.into(), source: e.into_error() })?;
         // On disk before the rename, so a crash cannot leave a renamed but empty file.
         file.sync_all().map_err(io_err(tmp))
     })?;
@@ -396,26 +344,17 @@ pub fn write_checkpoint(
 /// Reads a checkpoint written by [`write_checkpoint`], refusing a truncated or damaged file.
 pub fn read_checkpoint(path: &Path) -> Result<(ReferenceMeta, Accumulation), ReferenceError> {
     let bytes = std::fs::read(path).map_err(io_err(path))?;
-    let bad = |message: String| ReferenceError::Invalid {
-        path: path.into(),
-        message,
-    };
+    let bad = |message: String| ReferenceError::Invalid { path: path.into(), message };
     if bytes.len() < CHECKPOINT_MAGIC.len() + 4 + 16 + 32 || &bytes[..8] != CHECKPOINT_MAGIC {
-        return Err(bad(
-            "not a voxguide checkpoint (bad magic or too short)".into()
-        ));
+        return Err(bad("not a voxguide checkpoint (bad magic or too short)".into()));
     }
     let (body, digest) = bytes.split_at(bytes.len() - 32);
     if Sha256::digest(body).as_slice() != digest {
-        return Err(bad(
-            "checksum mismatch: the checkpoint is truncated or damaged".into(),
-        ));
+        return Err(bad("checksum mismatch: the checkpoint is truncated or damaged".into()));
     }
     let mut at = 8usize;
     let mut take = |n: usize| -> Result<&[u8], ReferenceError> {
-        let s = body
-            .get(at..at + n)
-            .ok_or_else(|| bad("checkpoint ends early".into()))?;
+        let s = body.get(at..at + n).ok_or_else(|| bad("checkpoint ends early".into()))?;
         at += n;
         Ok(s)
     };
@@ -431,25 +370,14 @@ pub fn read_checkpoint(path: &Path) -> Result<(ReferenceMeta, Accumulation), Ref
     if at != body.len() {
         return Err(bad(format!("{} bytes after the data", body.len() - at)));
     }
-    let mut it = floats
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")));
+    let mut it = floats.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")));
     let mut px = || [it.next().unwrap(), it.next().unwrap(), it.next().unwrap()];
     let sum: Vec<[f64; 3]> = (0..n).map(|_| px()).collect();
     let sum_sq: Vec<[f64; 3]> = (0..n).map(|_| px()).collect();
     if (meta.width, meta.height, meta.spp_done) != (width, height, spp) {
         return Err(bad("metadata does not describe the data".into()));
     }
-    Ok((
-        meta,
-        Accumulation {
-            width,
-            height,
-            spp,
-            sum,
-            sum_sq,
-        },
-    ))
+    Ok((meta, Accumulation { width, height, spp, sum, sum_sq }))
 }
 
 /// The checkpoint at `path` to resume from, if there is one: `None` when there is no file,

@@ -24,34 +24,10 @@ pub struct PosterResult {
 
 /// The poster's numbers, from the captions of its Figures 3 and 4.
 pub const POSTER: [PosterResult; 4] = [
-    PosterResult {
-        scene: "Cornell box",
-        key: "cornell",
-        mode: Mode::Unguided,
-        fps: 26.3,
-        mse: 0.044,
-    },
-    PosterResult {
-        scene: "Cornell box",
-        key: "cornell",
-        mode: Mode::Guided,
-        fps: 25.8,
-        mse: 0.039,
-    },
-    PosterResult {
-        scene: "under water",
-        key: "underwater",
-        mode: Mode::Unguided,
-        fps: 15.4,
-        mse: 0.045,
-    },
-    PosterResult {
-        scene: "under water",
-        key: "underwater",
-        mode: Mode::Guided,
-        fps: 15.0,
-        mse: 0.036,
-    },
+    PosterResult { scene: "Cornell box", key: "cornell", mode: Mode::Unguided, fps: 26.3, mse: 0.044 },
+    PosterResult { scene: "Cornell box", key: "cornell", mode: Mode::Guided, fps: 25.8, mse: 0.039 },
+    PosterResult { scene: "under water", key: "underwater", mode: Mode::Unguided, fps: 15.4, mse: 0.045 },
+    PosterResult { scene: "under water", key: "underwater", mode: Mode::Guided, fps: 15.0, mse: 0.036 },
 ];
 
 /// How the poster's numbers were made.
@@ -60,14 +36,8 @@ pub const POSTER_SETUP: &str =
 
 /// The poster's result for a scene (matched by name, ignoring case and `-`/`_`) and mode.
 pub fn poster_result(scene: &str, mode: Mode) -> Option<&'static PosterResult> {
-    let name: String = scene
-        .to_lowercase()
-        .chars()
-        .filter(|c| !matches!(c, '-' | '_' | ' '))
-        .collect();
-    POSTER
-        .iter()
-        .find(|p| p.mode == mode && name.contains(p.key))
+    let name: String = scene.to_lowercase().chars().filter(|c| !matches!(c, '-' | '_' | ' ')).collect();
+    POSTER.iter().find(|p| p.mode == mode && name.contains(p.key))
 }
 
 /// A figure to embed: caption and path (relative to the report's folder, or made so).
@@ -80,10 +50,7 @@ pub struct Figure {
 impl Figure {
     /// A figure at `path`, linked relative to `report_dir`.
     pub fn new(caption: impl Into<String>, report_dir: &Path, path: &Path) -> Figure {
-        Figure {
-            caption: caption.into(),
-            path: relative_link(report_dir, path),
-        }
+        Figure { caption: caption.into(), path: relative_link(report_dir, path) }
     }
 }
 
@@ -120,30 +87,18 @@ pub fn relative_link(base: &Path, path: &Path) -> String {
 /// A number to three significant figures, in exponent form when very small or large.
 pub fn sig3(v: f64) -> String {
     if !v.is_finite() {
-        return if v.is_nan() {
-            "n/a".into()
-        } else {
-            format!("{v}")
-        };
+        return if v.is_nan() { "n/a".into() } else { format!("{v}") };
     }
     if v == 0.0 {
         return "0".into();
     }
     let e = v.abs().log10().floor() as i32;
-    if (-4..5).contains(&e) {
-        format!("{:.*}", (2 - e).max(0) as usize, v)
-    } else {
-        format!("{v:.2e}")
-    }
+    if (-4..5).contains(&e) { format!("{:.*}", (2 - e).max(0) as usize, v) } else { format!("{v:.2e}") }
 }
 
 /// `mean ± std` (std only with more than one seed, to two significant figures).
 fn pm(s: &Stat, f: impl Fn(f64) -> String) -> String {
-    if s.n > 1 {
-        format!("{} ± {}", f(s.mean), sig2(s.std))
-    } else {
-        f(s.mean)
-    }
+    if s.n > 1 { format!("{} ± {}", f(s.mean), sig2(s.std)) } else { f(s.mean) }
 }
 
 /// Two significant figures (a spread needs no more).
@@ -155,19 +110,11 @@ pub fn sig2(v: f64) -> String {
         return "0".into();
     }
     let e = v.abs().log10().floor() as i32;
-    if (-4..5).contains(&e) {
-        format!("{:.*}", (1 - e).max(0) as usize, v)
-    } else {
-        format!("{v:.1e}")
-    }
+    if (-4..5).contains(&e) { format!("{:.*}", (1 - e).max(0) as usize, v) } else { format!("{v:.1e}") }
 }
 
 fn fps1(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.1}")
-    } else {
-        "n/a".into()
-    }
+    if v.is_finite() { format!("{v:.1}") } else { "n/a".into() }
 }
 
 fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
@@ -175,25 +122,15 @@ fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
 }
 
 fn ratio(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.3}")
-    } else {
-        "n/a".into()
-    }
+    if v.is_finite() { format!("{v:.3}") } else { "n/a".into() }
 }
 
 fn mode_row(out: &mut String, summary: &Summary, scene: &SceneSummary, m: &ModeSummary) {
     let poster = poster_result(&scene.scene, m.mode);
-    let eff = if m.mode == Mode::Guided {
-        opt(scene.efficiency_ratio_gpu, ratio)
-    } else {
-        "1 (baseline)".into()
-    };
-    let guide = if m.mode == Mode::Guided {
-        pm(&m.guide_ms_per_frame, |v| format!("{v:.2}"))
-    } else {
-        "–".into()
-    };
+    let eff =
+        if m.mode == Mode::Guided { opt(scene.efficiency_ratio_gpu, ratio) } else { "1 (baseline)".into() };
+    let guide =
+        if m.mode == Mode::Guided { pm(&m.guide_ms_per_frame, |v| format!("{v:.2}")) } else { "–".into() };
     let meta = &summary.meta;
     let _ = writeln!(
         out,
@@ -234,11 +171,7 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
         meta.height,
         meta.frames,
         meta.spp_per_frame,
-        if seeds.is_empty() {
-            "–".into()
-        } else {
-            seeds.join(", ")
-        },
+        if seeds.is_empty() { "–".into() } else { seeds.join(", ") },
     );
     let _ = writeln!(out, "Poster: {POSTER_SETUP}.\n");
 
@@ -275,17 +208,11 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
         let pg = poster_result(&s.scene, Mode::Guided);
         let poster_mse = pu.zip(pg).map(|(u, g)| g.mse / u.mse);
         let poster_fps = pu.zip(pg).map(|(u, g)| g.fps / u.fps);
-        let fps = s
-            .unguided
-            .as_ref()
-            .zip(s.guided.as_ref())
-            .map(|(u, g)| g.fps_gpu.mean / u.fps_gpu.mean);
-        let per_seed = s.efficiency_ratio_gpu_per_seed.map_or("–".into(), |st| {
-            format!("{}, {}..{}", pm(&st, ratio), ratio(st.min), ratio(st.max))
-        });
-        let guide = s.guided.as_ref().map_or("–".into(), |g| {
-            pm(&g.guide_ms_total, |v| format!("{v:.1}"))
-        });
+        let fps = s.unguided.as_ref().zip(s.guided.as_ref()).map(|(u, g)| g.fps_gpu.mean / u.fps_gpu.mean);
+        let per_seed = s
+            .efficiency_ratio_gpu_per_seed
+            .map_or("–".into(), |st| format!("{}, {}..{}", pm(&st, ratio), ratio(st.min), ratio(st.max)));
+        let guide = s.guided.as_ref().map_or("–".into(), |g| pm(&g.guide_ms_total, |v| format!("{v:.1}")));
         let _ = writeln!(
             out,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -338,10 +265,7 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
 pub fn write_report(path: &Path, summary: &Summary, links: &ReportLinks) -> Result<(), ImageError> {
     let text = render_report(summary, links);
     write_atomically(path, |tmp| {
-        std::fs::write(tmp, text.as_bytes()).map_err(|e| ImageError::Io {
-            path: tmp.into(),
-            source: e,
-        })
+        std::fs::write(tmp, text.as_bytes()).map_err(|e| ImageError::Io { path: tmp.into(), source: e })
     })
 }
 
@@ -351,14 +275,8 @@ mod tests {
 
     #[test]
     fn poster_lookup_and_numbers() {
-        assert_eq!(
-            poster_result("cornell-wall", Mode::Guided).unwrap().mse,
-            0.039
-        );
-        assert_eq!(
-            poster_result("Under_Water", Mode::Unguided).unwrap().fps,
-            15.4
-        );
+        assert_eq!(poster_result("cornell-wall", Mode::Guided).unwrap().mse, 0.039);
+        assert_eq!(poster_result("Under_Water", Mode::Unguided).unwrap().fps, 15.4);
         assert!(poster_result("sponza", Mode::Guided).is_none());
     }
 
@@ -371,9 +289,6 @@ mod tests {
         assert_eq!(sig2(0.03924), "0.039");
         assert_eq!(sig2(0.0), "0");
         assert_eq!(sig2(1.5e-5), "1.5e-5");
-        assert_eq!(
-            relative_link(Path::new("results"), Path::new("results/plots/a.png")),
-            "plots/a.png"
-        );
+        assert_eq!(relative_link(Path::new("results"), Path::new("results/plots/a.png")), "plots/a.png");
     }
 }

@@ -15,11 +15,7 @@ use std::path::{Path, PathBuf};
 pub mod nan_as_null {
     use serde::{Deserialize, Deserializer, Serializer};
     pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-        if v.is_finite() {
-            s.serialize_f64(*v)
-        } else {
-            s.serialize_none()
-        }
+        if v.is_finite() { s.serialize_f64(*v) } else { s.serialize_none() }
     }
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
@@ -55,23 +51,9 @@ impl Stat {
             0.0
         };
         let nan = values.iter().any(|v| v.is_nan());
-        let min = if nan {
-            f64::NAN
-        } else {
-            values.iter().copied().fold(f64::INFINITY, f64::min)
-        };
-        let max = if nan {
-            f64::NAN
-        } else {
-            values.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-        };
-        Some(Stat {
-            mean,
-            std,
-            min,
-            max,
-            n,
-        })
+        let min = if nan { f64::NAN } else { values.iter().copied().fold(f64::INFINITY, f64::min) };
+        let max = if nan { f64::NAN } else { values.iter().copied().fold(f64::NEG_INFINITY, f64::max) };
+        Some(Stat { mean, std, min, max, n })
     }
 }
 
@@ -176,10 +158,7 @@ pub enum SummaryError {
     #[error("no frame rows")]
     NoRows,
     #[error("{}: {source}", path.display())]
-    Json {
-        path: PathBuf,
-        source: serde_json::Error,
-    },
+    Json { path: PathBuf, source: serde_json::Error },
     #[error(transparent)]
     Io(#[from] ImageError),
 }
@@ -219,27 +198,17 @@ pub fn per_frame(
     for r in rows.iter().filter(|r| r.scene == scene && r.mode == mode) {
         m.entry(r.frame).or_default().push(value(r));
     }
-    m.into_iter()
-        .filter_map(|(f, v)| Stat::of(&v).map(|s| (f, s)))
-        .collect()
+    m.into_iter().filter_map(|(f, v)| Stat::of(&v).map(|s| (f, s))).collect()
 }
 
 fn mode_summary(rows: &[FrameRow], scene: &str, mode: Mode) -> Option<ModeSummary> {
     let seeds = by_seed(rows, scene, mode);
-    let frames = seeds
-        .values()
-        .map(|v| v.last().map_or(0, |r| r.frame))
-        .min()?;
+    let frames = seeds.values().map(|v| v.last().map_or(0, |r| r.frame)).min()?;
     // Per seed, the rows up to the common last frame.
-    let runs: Vec<Vec<&FrameRow>> = seeds
-        .values()
-        .map(|v| v.iter().copied().filter(|r| r.frame <= frames).collect())
-        .collect();
+    let runs: Vec<Vec<&FrameRow>> =
+        seeds.values().map(|v| v.iter().copied().filter(|r| r.frame <= frames).collect()).collect();
     let last = |f: &dyn Fn(&FrameRow) -> f64| -> Stat {
-        let v: Vec<f64> = runs
-            .iter()
-            .map(|run| run.last().map_or(f64::NAN, |r| f(r)))
-            .collect();
+        let v: Vec<f64> = runs.iter().map(|run| run.last().map_or(f64::NAN, |r| f(r))).collect();
         Stat::of(&v).expect("at least one seed")
     };
     let per_run = |f: &dyn Fn(&[&FrameRow]) -> f64| -> Stat {
@@ -258,22 +227,11 @@ fn mode_summary(rows: &[FrameRow], scene: &str, mode: Mode) -> Option<ModeSummar
         final_mse: last(&|r| r.mse),
         final_relmse: last(&|r| r.relmse),
         final_mse_srgb: last(&|r| r.mse_srgb),
-        guide_ms_per_frame: per_run(&|run| {
-            run.iter().map(|r| r.guide_ms).sum::<f64>() / run.len() as f64
-        }),
+        guide_ms_per_frame: per_run(&|run| run.iter().map(|r| r.guide_ms).sum::<f64>() / run.len() as f64),
         guide_ms_total: per_run(&|run| run.iter().map(|r| r.guide_ms).sum::<f64>()),
         efficiency_gpu: last(&|r| crate::metrics::efficiency(r.mse, r.cum_gpu_ms / 1000.0)),
-        nonfinite_final: runs
-            .iter()
-            .filter_map(|run| run.last())
-            .map(|r| r.nonfinite)
-            .sum(),
-        nonfinite_max: runs
-            .iter()
-            .flatten()
-            .map(|r| r.nonfinite)
-            .max()
-            .unwrap_or(0),
+        nonfinite_final: runs.iter().filter_map(|run| run.last()).map(|r| r.nonfinite).sum(),
+        nonfinite_max: runs.iter().flatten().map(|r| r.nonfinite).max().unwrap_or(0),
     })
 }
 
@@ -300,18 +258,14 @@ fn scene_summary(rows: &[FrameRow], scene: &str) -> SceneSummary {
             by_seed(rows, scene, mode)
                 .into_iter()
                 .filter_map(|(s, v)| {
-                    v.into_iter()
-                        .rfind(|r| r.frame <= frames)
-                        .map(|r| (s, (r.mse, r.cum_gpu_ms)))
+                    v.into_iter().rfind(|r| r.frame <= frames).map(|r| (s, (r.mse, r.cum_gpu_ms)))
                 })
                 .collect()
         };
         let (us, gs) = (at(Mode::Unguided), at(Mode::Guided));
         let ratios: Vec<f64> = us
             .iter()
-            .filter_map(|(s, &(mu, tu))| {
-                gs.get(s).map(|&(mg, tg)| efficiency_ratio(mu, tu, mg, tg))
-            })
+            .filter_map(|(s, &(mu, tu))| gs.get(s).map(|&(mg, tg)| efficiency_ratio(mu, tu, mg, tg)))
             .collect();
         per_seed = Stat::of(&ratios);
     }
@@ -332,10 +286,7 @@ impl Summary {
         if rows.is_empty() {
             return Err(SummaryError::NoRows);
         }
-        let scenes = scenes_of(rows)
-            .iter()
-            .map(|s| scene_summary(rows, s))
-            .collect();
+        let scenes = scenes_of(rows).iter().map(|s| scene_summary(rows, s)).collect();
         Ok(Summary { meta, scenes })
     }
 
@@ -351,31 +302,21 @@ impl Summary {
     pub fn write_json(&self, path: &Path) -> Result<(), SummaryError> {
         let text = self.to_json();
         write_atomically(path, |tmp| {
-            std::fs::write(tmp, text.as_bytes()).map_err(|e| ImageError::Io {
-                path: tmp.into(),
-                source: e,
-            })
+            std::fs::write(tmp, text.as_bytes()).map_err(|e| ImageError::Io { path: tmp.into(), source: e })
         })?;
         Ok(())
     }
 
     pub fn read_json(path: &Path) -> Result<Summary, SummaryError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ImageError::Io {
-            path: path.into(),
-            source: e,
-        })?;
-        serde_json::from_str(&text).map_err(|source| SummaryError::Json {
-            path: path.into(),
-            source,
-        })
+        let text =
+            std::fs::read_to_string(path).map_err(|e| ImageError::Io { path: path.into(), source: e })?;
+        serde_json::from_str(&text).map_err(|source| SummaryError::Json { path: path.into(), source })
     }
 }
 
 /// `YYYY-MM-DD` (UTC) of a time, without a date-time crate.
 pub fn utc_date(t: std::time::SystemTime) -> String {
-    let secs = t
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs()) as i64;
+    let secs = t.duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
     // Howard Hinnant's days-to-civil.
     let z = secs.div_euclid(86_400) + 719_468;
     let era = z.div_euclid(146_097);

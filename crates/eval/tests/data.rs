@@ -23,10 +23,7 @@ fn csv_round_trip_and_header() {
     );
     assert_eq!(header.split(',').collect::<Vec<_>>(), FRAME_COLUMNS);
     assert!(
-        text.lines()
-            .nth(1)
-            .unwrap()
-            .starts_with("cornell-wall,unguided,1,1,1,"),
+        text.lines().nth(1).unwrap().starts_with("cornell-wall,unguided,1,1,1,"),
         "{}",
         text.lines().nth(1).unwrap()
     );
@@ -39,10 +36,7 @@ fn csv_round_trip_and_header() {
     assert_eq!(back2, rows, "every field round-trips bit-exactly");
     // An empty run still has the header; a file with other columns is refused.
     write_rows(&path, &[]).unwrap();
-    assert_eq!(
-        std::fs::read_to_string(&path).unwrap().trim(),
-        FRAME_COLUMNS.join(",")
-    );
+    assert_eq!(std::fs::read_to_string(&path).unwrap().trim(), FRAME_COLUMNS.join(","));
     assert!(read_rows(&path).unwrap().is_empty());
     std::fs::write(&path, "scene,mode\ncornell,guided\n").unwrap();
     let e = read_rows(&path).unwrap_err().to_string();
@@ -75,14 +69,7 @@ fn summary_hand_computed() {
     let mut rows = Vec::new();
     for seed in [1, 2] {
         rows.push(row(Mode::Unguided, seed, 1, 40.0, 1.0, 0.0));
-        rows.push(row(
-            Mode::Unguided,
-            seed,
-            2,
-            40.0,
-            if seed == 1 { 0.04 } else { 0.06 },
-            0.0,
-        ));
+        rows.push(row(Mode::Unguided, seed, 2, 40.0, if seed == 1 { 0.04 } else { 0.06 }, 0.0));
         rows.push(row(Mode::Guided, seed, 2, 50.0, 0.02, 5.0)); // out of order on purpose
         rows.push(row(Mode::Guided, seed, 1, 50.0, 1.0, 5.0));
     }
@@ -97,10 +84,7 @@ fn summary_hand_computed() {
     assert!((u.fps_wall.mean - 12.5).abs() < 1e-12);
     assert!((g.fps_gpu.mean - 20.0).abs() < 1e-12);
     assert!((u.final_mse.mean - 0.05).abs() < 1e-12);
-    assert!(
-        (u.final_mse.std - (0.0002f64).sqrt()).abs() < 1e-12,
-        "sample std of 0.04, 0.06"
-    );
+    assert!((u.final_mse.std - (0.0002f64).sqrt()).abs() < 1e-12, "sample std of 0.04, 0.06");
     assert_eq!((u.final_mse.min, u.final_mse.max), (0.04, 0.06));
     assert!((u.final_relmse.mean - 0.5).abs() < 1e-12);
     assert!((u.final_mse_srgb.mean - 0.025).abs() < 1e-12);
@@ -130,18 +114,9 @@ fn summary_json_round_trip_with_nan() {
         .filter(|r| r.scene == "underwater" && r.mode == Mode::Guided && r.seed == 2)
         .for_each(|r| r.mse = f64::NAN);
     let s = Summary::from_rows(meta(), &rows).unwrap();
-    assert_eq!(
-        s.scenes
-            .iter()
-            .map(|s| s.scene.as_str())
-            .collect::<Vec<_>>(),
-        ["cornell-wall", "underwater"]
-    );
+    assert_eq!(s.scenes.iter().map(|s| s.scene.as_str()).collect::<Vec<_>>(), ["cornell-wall", "underwater"]);
     let uw = s.scene("underwater").unwrap();
-    assert!(
-        uw.guided.as_ref().unwrap().final_mse.mean.is_nan(),
-        "NaN is reported, not dropped"
-    );
+    assert!(uw.guided.as_ref().unwrap().final_mse.mean.is_nan(), "NaN is reported, not dropped");
     let path = dir.join("summary.json");
     s.write_json(&path).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
@@ -149,22 +124,8 @@ fn summary_json_round_trip_with_nan() {
     let back = Summary::read_json(&path).unwrap();
     assert_eq!(back.scenes[0], s.scenes[0]);
     assert_eq!(back.meta, s.meta);
-    assert!(
-        back.scene("underwater")
-            .unwrap()
-            .guided
-            .as_ref()
-            .unwrap()
-            .final_mse
-            .mean
-            .is_nan()
-    );
-    assert!(
-        back.scene("underwater")
-            .unwrap()
-            .efficiency_ratio_gpu
-            .is_none()
-    );
+    assert!(back.scene("underwater").unwrap().guided.as_ref().unwrap().final_mse.mean.is_nan());
+    assert!(back.scene("underwater").unwrap().efficiency_ratio_gpu.is_none());
 }
 
 #[test]
@@ -186,16 +147,8 @@ fn report_has_poster_table_and_summary_numbers() {
     let links = ReportLinks {
         scenes: vec![SceneFigures {
             scene: "cornell-wall".into(),
-            plots: vec![Figure::new(
-                "MSE vs frame",
-                &dir,
-                &dir.join("plots/cornell-wall-mse-frame.png"),
-            )],
-            images: vec![Figure::new(
-                "guided, 30 frames",
-                &dir,
-                &dir.join("images/cornell-wall-guided.png"),
-            )],
+            plots: vec![Figure::new("MSE vs frame", &dir, &dir.join("plots/cornell-wall-mse-frame.png"))],
+            images: vec![Figure::new("guided, 30 frames", &dir, &dir.join("images/cornell-wall-guided.png"))],
         }],
         data: vec![Figure::new("per-frame CSV", &dir, &dir.join("frames.csv"))],
     };
@@ -206,36 +159,18 @@ fn report_has_poster_table_and_summary_numbers() {
     let cw = s.scene("cornell-wall").unwrap();
     let u = cw.unguided.as_ref().unwrap();
     let g = cw.guided.as_ref().unwrap();
-    let fps = format!(
-        "{:.1} ± {}",
-        u.fps_gpu.mean,
-        eval::report::sig2(u.fps_gpu.std)
-    );
-    assert!(
-        md.contains(&format!("| cornell-wall | unguided | {fps} |")),
-        "{fps}\n{md}"
-    );
-    assert!(
-        md.contains(&eval::report::sig3(g.final_mse_srgb.mean)),
-        "{md}"
-    );
-    assert!(
-        md.contains(&format!("{:.3}", cw.efficiency_ratio_gpu.unwrap())),
-        "{md}"
-    );
+    let fps = format!("{:.1} ± {}", u.fps_gpu.mean, eval::report::sig2(u.fps_gpu.std));
+    assert!(md.contains(&format!("| cornell-wall | unguided | {fps} |")), "{fps}\n{md}");
+    assert!(md.contains(&eval::report::sig3(g.final_mse_srgb.mean)), "{md}");
+    assert!(md.contains(&format!("{:.3}", cw.efficiency_ratio_gpu.unwrap())), "{md}");
     // The poster's numbers beside ours.
-    for n in [
-        "26.3", "0.044", "25.8", "0.039", "15.4", "0.045", "15.0", "0.036", "GTX 1070",
-    ] {
+    for n in ["26.3", "0.044", "25.8", "0.039", "15.4", "0.045", "15.0", "0.036", "GTX 1070"] {
         assert!(md.contains(n), "poster number {n} missing\n{md}");
     }
     for m in ["llvmpipe (Vulkan)", "2025-01-02", "abc1234"] {
         assert!(md.contains(m), "{m}");
     }
-    assert!(
-        md.contains("![MSE vs frame](plots/cornell-wall-mse-frame.png)"),
-        "{md}"
-    );
+    assert!(md.contains("![MSE vs frame](plots/cornell-wall-mse-frame.png)"), "{md}");
     assert!(md.contains("(images/cornell-wall-guided.png)"));
     assert!(md.contains("[per-frame CSV](frames.csv)"));
     assert!(!md.contains("## Warnings"));

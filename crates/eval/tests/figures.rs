@@ -23,17 +23,8 @@ fn decode(path: &Path) -> Png {
     assert_eq!(frame.color_type, png::ColorType::Rgb);
     buf.truncate(frame.buffer_size());
     let info = reader.info();
-    let text = info
-        .uncompressed_latin1_text
-        .iter()
-        .map(|t| (t.keyword.clone(), t.text.clone()))
-        .collect();
-    Png {
-        width: frame.width,
-        height: frame.height,
-        rgb: buf,
-        text,
-    }
+    let text = info.uncompressed_latin1_text.iter().map(|t| (t.keyword.clone(), t.text.clone())).collect();
+    Png { width: frame.width, height: frame.height, rgb: buf, text }
 }
 
 fn colours(p: &Png) -> HashSet<[u8; 3]> {
@@ -44,10 +35,7 @@ fn colours(p: &Png) -> HashSet<[u8; 3]> {
 fn scene_plots_render_at_the_requested_size() {
     let dir = test_dir("plots");
     let rows = synthetic_rows();
-    let size = PlotSize {
-        width: 800,
-        height: 500,
-    };
+    let size = PlotSize { width: 800, height: 500 };
     let plots = plot_scene(&dir, &rows, "cornell-wall", size).unwrap();
     for path in [&plots.mse_vs_frame, &plots.fps_vs_frame, &plots.mse_vs_time] {
         let png = decode(path);
@@ -56,22 +44,11 @@ fn scene_plots_render_at_the_requested_size() {
         // Anti-aliased text, two mode colours, bands, grid: far more than a handful of colours.
         assert!(c.len() > 50, "{}: only {} colours", path.display(), c.len());
         // Both modes' line colours appear.
-        assert!(
-            c.contains(&[31, 119, 180]) && c.contains(&[255, 127, 14]),
-            "{}",
-            path.display()
-        );
+        assert!(c.contains(&[31, 119, 180]) && c.contains(&[255, 127, 14]), "{}", path.display());
     }
     // The default size and another column work too, and nothing temporary is left.
     let p = dir.join("underwater-relmse.png");
-    plot_error_vs_frame(
-        &p,
-        &rows,
-        "underwater",
-        ErrorColumn::RelMse,
-        PlotSize::default(),
-    )
-    .unwrap();
+    plot_error_vs_frame(&p, &rows, "underwater", ErrorColumn::RelMse, PlotSize::default()).unwrap();
     assert_eq!((decode(&p).width, decode(&p).height), (960, 640));
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
@@ -84,20 +61,8 @@ fn scene_plots_render_at_the_requested_size() {
 #[test]
 fn plots_of_a_single_seed_and_frame_and_missing_scene() {
     let dir = test_dir("plots-edge");
-    let rows: Vec<_> = synthetic_rows()
-        .into_iter()
-        .filter(|r| r.seed == 1 && r.frame == 1)
-        .collect();
-    plot_scene(
-        &dir,
-        &rows,
-        "underwater",
-        PlotSize {
-            width: 400,
-            height: 300,
-        },
-    )
-    .unwrap();
+    let rows: Vec<_> = synthetic_rows().into_iter().filter(|r| r.seed == 1 && r.frame == 1).collect();
+    plot_scene(&dir, &rows, "underwater", PlotSize { width: 400, height: 300 }).unwrap();
     let e = plot_scene(&dir, &rows, "no-such-scene", PlotSize::default()).unwrap_err();
     assert!(e.to_string().contains("no-such-scene"), "{e}");
 }
@@ -119,20 +84,8 @@ fn error_map_colours_range_and_colour_bar() {
     data[(10 * w + 20) as usize] = [f32::NAN, 0.5, 0.5];
     let x = RgbImage::new(w, h, data);
     let path = dir.join(error_map_file_name("cornell-wall-guided", -4.0, 0.0));
-    let info = write_error_map(
-        &path,
-        &x,
-        &r,
-        ErrorRange::Log10 {
-            min: -4.0,
-            max: 0.0,
-        },
-    )
-    .unwrap();
-    assert!(
-        path.to_string_lossy()
-            .ends_with("cornell-wall-guided-relse-1e-4-to-1e0.png")
-    );
+    let info = write_error_map(&path, &x, &r, ErrorRange::Log10 { min: -4.0, max: 0.0 }).unwrap();
+    assert!(path.to_string_lossy().ends_with("cornell-wall-guided-relse-1e-4-to-1e0.png"));
     assert_eq!(info.non_finite, 1);
     let png = decode(&path);
     assert_eq!((png.width, png.height), (info.png_width, info.png_height));

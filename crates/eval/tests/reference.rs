@@ -25,10 +25,7 @@ fn meta(scene_bytes: &[u8], w: u32, h: u32, spp: u64) -> ReferenceMeta {
 
 #[test]
 fn scene_hash_is_sha256_hex() {
-    assert_eq!(
-        scene_hash(b"abc"),
-        "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
-    );
+    assert_eq!(scene_hash(b"abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
 }
 
 #[test]
@@ -40,17 +37,11 @@ fn stale_hash_or_size_is_refused_with_the_rebuild_command() {
     assert_eq!(e.reasons.len(), 1);
     let msg = e.to_string();
     assert!(msg.contains("scene hash"), "{msg}");
-    assert!(
-        msg.contains("cargo xtask reference --scene scenes/cornell-wall.glb --size 64x32"),
-        "{msg}"
-    );
+    assert!(msg.contains("cargo xtask reference --scene scenes/cornell-wall.glb --size 64x32"), "{msg}");
     let e = check(&m, scene, 1024, 1024).unwrap_err();
     let msg = e.to_string();
     assert!(msg.contains("64x32") && msg.contains("1024x1024"), "{msg}");
-    assert!(
-        msg.contains("cargo xtask reference --scene scenes/cornell-wall.glb --size 1024x1024"),
-        "{msg}"
-    );
+    assert!(msg.contains("cargo xtask reference --scene scenes/cornell-wall.glb --size 1024x1024"), "{msg}");
     assert_eq!(check(&m, b"other", 8, 8).unwrap_err().reasons.len(), 2);
 }
 
@@ -63,10 +54,7 @@ fn reference_files_load_and_stale_or_missing_ones_are_refused() {
     assert!(exr.ends_with("reference/cornell-wall-4x2.exr"));
     let e = load_reference(&exr, &scene_file, 4, 2).unwrap_err();
     assert!(matches!(e, ReferenceError::Missing { .. }));
-    assert!(
-        e.to_string().contains("cargo xtask reference --scene"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("cargo xtask reference --scene"), "{e}");
 
     let img = RgbImage::new(4, 2, (0..8).map(|i| [i as f32, 0.5, 2.0]).collect());
     let mut m = meta(b"scene v1", 4, 2, 4096);
@@ -85,10 +73,7 @@ fn reference_files_load_and_stale_or_missing_ones_are_refused() {
     let e = load_reference(&exr, &scene_file, 4, 2).unwrap_err();
     assert!(matches!(e, ReferenceError::Stale(_)), "{e}");
     assert!(
-        e.to_string().contains(&format!(
-            "cargo xtask reference --scene {} --size 4x2",
-            scene_file.display()
-        )),
+        e.to_string().contains(&format!("cargo xtask reference --scene {} --size 4x2", scene_file.display())),
         "{e}"
     );
     std::fs::write(&scene_file, b"scene v1").unwrap();
@@ -137,34 +122,18 @@ fn checkpoint_round_trip_is_bit_exact() {
     assert_eq!(bm, m);
     assert_eq!(back.spp, 5);
     let bits = |a: &Accumulation| {
-        a.sum
-            .iter()
-            .chain(&a.sum_sq)
-            .flat_map(|p| p.map(f64::to_bits))
-            .collect::<Vec<_>>()
+        a.sum.iter().chain(&a.sum_sq).flat_map(|p| p.map(f64::to_bits)).collect::<Vec<_>>()
     };
     assert_eq!(bits(&back), bits(&acc));
     // Resume: same scene, size and seed -> the checkpoint; otherwise refused or nothing.
     let (_, resumed) = resume(&path, b"scene", 16, 8, 7).unwrap().unwrap();
     assert_eq!(bits(&resumed), bits(&acc));
     assert!(
-        resume(&path, b"edited scene", 16, 8, 7)
-            .unwrap_err()
-            .to_string()
-            .contains("cargo xtask reference")
+        resume(&path, b"edited scene", 16, 8, 7).unwrap_err().to_string().contains("cargo xtask reference")
     );
     assert!(resume(&path, b"scene", 32, 8, 7).is_err());
-    assert!(
-        resume(&path, b"scene", 16, 8, 8)
-            .unwrap_err()
-            .to_string()
-            .contains("seed")
-    );
-    assert!(
-        resume(&dir.join("none.ckpt"), b"scene", 16, 8, 7)
-            .unwrap()
-            .is_none()
-    );
+    assert!(resume(&path, b"scene", 16, 8, 8).unwrap_err().to_string().contains("seed"));
+    assert!(resume(&dir.join("none.ckpt"), b"scene", 16, 8, 7).unwrap().is_none());
     // Metadata that does not describe the data is refused.
     assert!(write_checkpoint(&path, &meta(b"scene", 16, 8, 6), &acc).is_err());
 }
@@ -182,19 +151,12 @@ fn interrupted_writes_never_corrupt_the_checkpoint() {
     std::fs::write(&stray_other, b"half a checkpoint").unwrap();
     let stray_ours = dir.join(format!("ref.ckpt.{}.tmp", std::process::id()));
     std::fs::write(&stray_ours, &good[..good.len() / 2]).unwrap();
-    assert_eq!(
-        read_checkpoint(&path).unwrap().1,
-        first,
-        "strays do not touch the checkpoint"
-    );
+    assert_eq!(read_checkpoint(&path).unwrap().1, first, "strays do not touch the checkpoint");
 
     // A write that dies half-way leaves the old checkpoint whole and removes its temporary.
     let r = write_atomically(&path, |tmp| {
         std::fs::write(tmp, &good[..100]).unwrap();
-        Err(ImageError::Format {
-            path: tmp.into(),
-            message: "killed".into(),
-        })
+        Err(ImageError::Format { path: tmp.into(), message: "killed".into() })
     });
     assert!(r.is_err());
     assert_eq!(std::fs::read(&path).unwrap(), good);
@@ -211,21 +173,11 @@ fn interrupted_writes_never_corrupt_the_checkpoint() {
     let bad = dir.join("bad.ckpt");
     let bytes = std::fs::read(&path).unwrap();
     std::fs::write(&bad, &bytes[..bytes.len() - 1000]).unwrap();
-    assert!(
-        read_checkpoint(&bad)
-            .unwrap_err()
-            .to_string()
-            .contains("checksum")
-    );
+    assert!(read_checkpoint(&bad).unwrap_err().to_string().contains("checksum"));
     let mut flipped = bytes.clone();
     flipped[bytes.len() / 2] ^= 1;
     std::fs::write(&bad, &flipped).unwrap();
-    assert!(
-        read_checkpoint(&bad)
-            .unwrap_err()
-            .to_string()
-            .contains("checksum")
-    );
+    assert!(read_checkpoint(&bad).unwrap_err().to_string().contains("checksum"));
     std::fs::write(&bad, b"PNG").unwrap();
     assert!(read_checkpoint(&bad).is_err());
 }

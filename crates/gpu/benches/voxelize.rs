@@ -13,10 +13,7 @@ use gpu::guide::{GpuVoxelizer, Precision, VoxelizeSettings};
 use voxel::VoxelGrid;
 
 fn main() {
-    let repeats: usize = std::env::args()
-        .skip(1)
-        .find_map(|a| a.parse().ok())
-        .unwrap_or(10);
+    let repeats: usize = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(10);
     let ctx = match GpuContext::new() {
         Ok(c) => c,
         Err(e) => {
@@ -31,16 +28,12 @@ fn main() {
         let grid = VoxelGrid::for_scene(&scene).expect("grid");
         for dims in [scene.settings.voxel_dims, [32, 32, 32], [64, 64, 64]] {
             let g = VoxelGrid::new(grid.bounds, dims).expect("grid");
-            let mut variants: Vec<(u32, Precision)> =
-                [1, 2, 4, 8].map(|s| (s, Precision::F32)).to_vec();
+            let mut variants: Vec<(u32, Precision)> = [1, 2, 4, 8].map(|s| (s, Precision::F32)).to_vec();
             if ctx.has(gpu::wgpu::Features::SHADER_F64) {
                 variants.extend([1, 2, 4, 8].map(|s| (s, Precision::F64)));
             }
             for (supersample, precision) in variants {
-                let settings = VoxelizeSettings {
-                    supersample,
-                    precision,
-                };
+                let settings = VoxelizeSettings { supersample, precision };
                 let vox = GpuVoxelizer::new(&ctx, settings).expect("pipeline");
                 let mut ms: Vec<f64> = (0..repeats + 1)
                     .map(|_| {

@@ -119,10 +119,7 @@ impl GpuContext {
     /// the primary ones (Vulkan / Metal / DX12), which have the compute
     /// features the renderer needs.
     pub fn new() -> Result<Self, GpuError> {
-        let filter = std::env::var(ADAPTER_ENV)
-            .ok()
-            .map(|s| s.trim().to_owned())
-            .filter(|s| !s.is_empty());
+        let filter = std::env::var(ADAPTER_ENV).ok().map(|s| s.trim().to_owned()).filter(|s| !s.is_empty());
         Self::with_adapter(filter.as_deref())
     }
 
@@ -150,15 +147,10 @@ impl GpuContext {
                         format!("{:?} ({:?})", i.name, i.backend)
                     })
                     .collect();
-                match adapters
-                    .into_iter()
-                    .find(|a| a.get_info().name.to_lowercase().contains(&needle))
-                {
+                match adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&needle)) {
                     Some(a) => a,
                     None if names.is_empty() => {
-                        return Err(GpuError::NoAdapter {
-                            backends: format!("{backends:?}"),
-                        });
+                        return Err(GpuError::NoAdapter { backends: format!("{backends:?}") });
                     }
                     None => {
                         return Err(GpuError::NoMatchingAdapter {
@@ -177,9 +169,7 @@ impl GpuContext {
                     apply_limit_buckets: false,
                 })
                 .await
-                .map_err(|_| GpuError::NoAdapter {
-                    backends: format!("{backends:?}"),
-                })?,
+                .map_err(|_| GpuError::NoAdapter { backends: format!("{backends:?}") })?,
         };
 
         let info = AdapterSummary::from_info(&adapter.get_info());
@@ -223,17 +213,7 @@ impl GpuContext {
             limits.max_buffer_size
         );
 
-        Ok(Self {
-            instance,
-            adapter,
-            device,
-            queue,
-            info,
-            features,
-            limits,
-            downlevel,
-            uncaptured,
-        })
+        Ok(Self { instance, adapter, device, queue, info, features, limits, downlevel, uncaptured })
     }
 
     /// Whether every feature in `f` was granted.
@@ -259,10 +239,7 @@ impl GpuContext {
     pub fn check_buffer_size(&self, what: &str, bytes: u64) -> Result<(), GpuError> {
         let checks: [(&'static str, u64); 2] = [
             ("max_buffer_size", self.limits.max_buffer_size),
-            (
-                "max_storage_buffer_binding_size",
-                self.limits.max_storage_buffer_binding_size,
-            ),
+            ("max_storage_buffer_binding_size", self.limits.max_storage_buffer_binding_size),
         ];
         for (limit_name, limit) in checks {
             if bytes > limit {
@@ -298,9 +275,7 @@ impl GpuContext {
     /// Blocks until all submitted work has finished, then reports any
     /// uncaptured error.
     pub fn wait(&self) -> Result<(), GpuError> {
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Poll(e.to_string()))?;
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Poll(e.to_string()))?;
         self.check_errors()
     }
 

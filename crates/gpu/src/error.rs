@@ -26,20 +26,10 @@ pub enum GpuError {
         "{what} needs {bytes} bytes, more than this adapter's {limit_name} of {limit} bytes \
          ({adapter}); use a smaller scene / grid or a GPU with larger limits"
     )]
-    BufferTooLarge {
-        what: String,
-        bytes: u64,
-        limit_name: &'static str,
-        limit: u64,
-        adapter: String,
-    },
+    BufferTooLarge { what: String, bytes: u64, limit_name: &'static str, limit: u64, adapter: String },
 
     #[error("{what} is not supported by adapter {adapter:?}: {why}")]
-    Unsupported {
-        what: String,
-        why: String,
-        adapter: String,
-    },
+    Unsupported { what: String, why: String, adapter: String },
 
     #[error("invalid setting: {0}")]
     InvalidSetting(String),
@@ -69,9 +59,7 @@ impl GpuError {
     pub fn from_wgpu(error: &wgpu::Error) -> Self {
         match error {
             wgpu::Error::OutOfMemory { .. } => GpuError::OutOfMemory(one_line(&error.to_string())),
-            wgpu::Error::Validation { description, .. } => {
-                GpuError::Validation(one_line(description))
-            }
+            wgpu::Error::Validation { description, .. } => GpuError::Validation(one_line(description)),
             wgpu::Error::Internal { description, .. } => GpuError::Internal(one_line(description)),
         }
     }
@@ -79,9 +67,5 @@ impl GpuError {
 
 /// wgpu's descriptions span several lines ("Caused by: ..."); joins them.
 pub(crate) fn one_line(text: &str) -> String {
-    text.lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join(" | ")
+    text.lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join(" | ")
 }

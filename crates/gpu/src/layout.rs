@@ -37,13 +37,7 @@ pub struct MemberLayout {
 impl StructLayout {
     /// `(size, [(member name, offset)])`.
     pub fn offsets(&self) -> (u32, Vec<(String, u32)>) {
-        (
-            self.size,
-            self.members
-                .iter()
-                .map(|m| (m.name.clone(), m.offset))
-                .collect(),
-        )
+        (self.size, self.members.iter().map(|m| (m.name.clone(), m.offset)).collect())
     }
 }
 
@@ -73,12 +67,10 @@ pub fn layout_in_module(
     shader_name: &str,
 ) -> Result<StructLayout, ShaderError> {
     let mut layouter = naga::proc::Layouter::default();
-    layouter
-        .update(module.to_ctx())
-        .map_err(|e| ShaderError::Reflection {
-            shader: shader_name.to_owned(),
-            message: format!("layout failed: {e}"),
-        })?;
+    layouter.update(module.to_ctx()).map_err(|e| ShaderError::Reflection {
+        shader: shader_name.to_owned(),
+        message: format!("layout failed: {e}"),
+    })?;
     let mut structs = Vec::new();
     for (handle, ty) in module.types.iter() {
         let naga::TypeInner::Struct { members, span } = &ty.inner else {
@@ -106,10 +98,7 @@ pub fn layout_in_module(
     }
     Err(ShaderError::Reflection {
         shader: shader_name.to_owned(),
-        message: format!(
-            "no struct {struct_name:?}; structs declared: {}",
-            structs.join(", ")
-        ),
+        message: format!("no struct {struct_name:?}; structs declared: {}", structs.join(", ")),
     })
 }
 
@@ -155,17 +144,12 @@ impl std::error::Error for LayoutMismatch {}
 pub fn compare(wgsl: &StructLayout, rust: &RustLayout) -> Result<(), LayoutMismatch> {
     let mut problems = Vec::new();
     if wgsl.size as usize != rust.size {
-        problems.push(format!(
-            "size: WGSL {} bytes, Rust {} bytes",
-            wgsl.size, rust.size
-        ));
+        problems.push(format!("size: WGSL {} bytes, Rust {} bytes", wgsl.size, rust.size));
     }
     for (i, w) in wgsl.members.iter().enumerate() {
         match rust.members.get(i) {
-            None => problems.push(format!(
-                "WGSL member {} (offset {}) is not listed on the Rust side",
-                w.name, w.offset
-            )),
+            None => problems
+                .push(format!("WGSL member {} (offset {}) is not listed on the Rust side", w.name, w.offset)),
             Some(&(name, offset, size)) => {
                 if name != w.name {
                     problems.push(format!(
@@ -174,10 +158,7 @@ pub fn compare(wgsl: &StructLayout, rust: &RustLayout) -> Result<(), LayoutMisma
                     ));
                 }
                 if offset != w.offset as usize {
-                    problems.push(format!(
-                        "{}: offset WGSL {}, Rust {offset}",
-                        w.name, w.offset
-                    ));
+                    problems.push(format!("{}: offset WGSL {}, Rust {offset}", w.name, w.offset));
                 }
                 if size != w.size as usize {
                     problems.push(format!("{}: size WGSL {}, Rust {size}", w.name, w.size));
@@ -186,18 +167,12 @@ pub fn compare(wgsl: &StructLayout, rust: &RustLayout) -> Result<(), LayoutMisma
         }
     }
     for &(name, offset, _) in rust.members.iter().skip(wgsl.members.len()) {
-        problems.push(format!(
-            "Rust field {name} (offset {offset}) has no WGSL member"
-        ));
+        problems.push(format!("Rust field {name} (offset {offset}) has no WGSL member"));
     }
     if problems.is_empty() {
         Ok(())
     } else {
-        Err(LayoutMismatch {
-            wgsl: wgsl.name.clone(),
-            rust: rust.name,
-            problems,
-        })
+        Err(LayoutMismatch { wgsl: wgsl.name.clone(), rust: rust.name, problems })
     }
 }
 

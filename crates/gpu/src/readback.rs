@@ -12,40 +12,30 @@ use crate::error::GpuError;
 
 /// Usages of the buffers made here: bindable as storage, and copyable both
 /// ways so they can be cleared, refilled and read back.
-pub const STORAGE_USAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
-    .union(wgpu::BufferUsages::COPY_SRC)
-    .union(wgpu::BufferUsages::COPY_DST);
+pub const STORAGE_USAGE: wgpu::BufferUsages =
+    wgpu::BufferUsages::STORAGE.union(wgpu::BufferUsages::COPY_SRC).union(wgpu::BufferUsages::COPY_DST);
 
 /// A storage buffer holding `data`, after checking the adapter's limits.
 /// Empty data gives a 4-byte zeroed buffer, since a zero-sized binding is
 /// invalid (shaders must not rely on `arrayLength` for empty inputs).
-pub fn storage_buffer<T: Pod>(
-    ctx: &GpuContext,
-    label: &str,
-    data: &[T],
-) -> Result<wgpu::Buffer, GpuError> {
+pub fn storage_buffer<T: Pod>(ctx: &GpuContext, label: &str, data: &[T]) -> Result<wgpu::Buffer, GpuError> {
     let bytes: &[u8] = bytemuck::cast_slice(data);
     if bytes.is_empty() {
         return storage_buffer_zeroed(ctx, label, 4);
     }
     ctx.check_buffer_size(label, bytes.len() as u64)?;
     ctx.with_validation(|| {
-        ctx.device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: bytes,
-                usage: STORAGE_USAGE,
-            })
+        ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: bytes,
+            usage: STORAGE_USAGE,
+        })
     })
 }
 
 /// A zero-initialised storage buffer of `bytes` bytes (rounded up to a
 /// multiple of 4, at least 4), after checking the adapter's limits.
-pub fn storage_buffer_zeroed(
-    ctx: &GpuContext,
-    label: &str,
-    bytes: u64,
-) -> Result<wgpu::Buffer, GpuError> {
+pub fn storage_buffer_zeroed(ctx: &GpuContext, label: &str, bytes: u64) -> Result<wgpu::Buffer, GpuError> {
     let size = bytes.max(4).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT);
     ctx.check_buffer_size(label, size)?;
     ctx.with_validation(|| {
@@ -61,12 +51,11 @@ pub fn storage_buffer_zeroed(
 /// A uniform buffer holding `value` (also `COPY_DST`, to be rewritten with
 /// `queue.write_buffer`).
 pub fn uniform_buffer<T: Pod>(ctx: &GpuContext, label: &str, value: &T) -> wgpu::Buffer {
-    ctx.device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents: bytemuck::bytes_of(value),
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        })
+    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::bytes_of(value),
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+    })
 }
 
 /// Reads `range` (bytes; `..` for all) of `buffer` back to the CPU as `T`s,
@@ -125,11 +114,8 @@ pub fn read_buffer<T: Pod>(
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let mut encoder = ctx
-        .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("readback"),
-        });
+    let mut encoder =
+        ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
     encoder.copy_buffer_to_buffer(buffer, start, &staging, 0, padded);
     ctx.with_validation(|| ctx.queue.submit([encoder.finish()]))?;
     let mut bytes = map_read(ctx, &staging, 0..padded)?;
@@ -159,9 +145,7 @@ pub(crate) fn map_read(
         match rx.recv_timeout(std::time::Duration::from_millis(1)) {
             Ok(r) => break r,
             Err(mpsc::RecvTimeoutError::Disconnected) => {
-                return Err(GpuError::Readback(
-                    "the map callback was dropped without running".into(),
-                ));
+                return Err(GpuError::Readback("the map callback was dropped without running".into()));
             }
             Err(mpsc::RecvTimeoutError::Timeout) if std::time::Instant::now() < deadline => {
                 ctx.wait()?;
@@ -176,9 +160,7 @@ pub(crate) fn map_read(
     };
     result.map_err(|e| GpuError::Readback(e.to_string()))?;
     let bytes = {
-        let view = buffer
-            .get_mapped_range(range)
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let view = buffer.get_mapped_range(range).map_err(|e| GpuError::Readback(e.to_string()))?;
         view.to_vec()
     };
     buffer.unmap();

@@ -38,9 +38,7 @@ pub struct Rng {
 
 impl Rng {
     pub fn new(pixel: u32, frame: u32, seed: u32) -> Self {
-        Self {
-            state: rng_seed(pixel, frame, seed),
-        }
+        Self { state: rng_seed(pixel, frame, seed) }
     }
 
     pub fn next_u32(&mut self) -> u32 {

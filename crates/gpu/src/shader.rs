@@ -28,10 +28,7 @@ pub fn sources() -> &'static [(&'static str, &'static str)] {
 /// The embedded source of `shaders/{name}.wgsl`, if any.
 pub fn source(name: &str) -> Option<&'static str> {
     let name = normalize(name);
-    table::SHADERS
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, s)| *s)
+    table::SHADERS.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -40,37 +37,21 @@ pub enum ShaderError {
     UnknownShader { name: String, available: String },
 
     #[error("{file}.wgsl:{line}: #import {name}: there is no shaders/{name}.wgsl")]
-    UnknownImport {
-        file: String,
-        line: usize,
-        name: String,
-    },
+    UnknownImport { file: String, line: usize, name: String },
 
     #[error("import cycle: {chain}")]
     ImportCycle { chain: String },
 
     #[error("{file}.wgsl:{line}: {message}")]
-    BadDirective {
-        file: String,
-        line: usize,
-        message: String,
-    },
+    BadDirective { file: String, line: usize, message: String },
 
     /// `summary` is one line (`file.wgsl:line:col: message`); `details` is
     /// naga's excerpt of the composed source.
     #[error("WGSL parse error in shader {shader}: {summary}\n{details}")]
-    Parse {
-        shader: String,
-        summary: String,
-        details: String,
-    },
+    Parse { shader: String, summary: String, details: String },
 
     #[error("WGSL validation error in shader {shader}: {summary}\n{details}")]
-    Validation {
-        shader: String,
-        summary: String,
-        details: String,
-    },
+    Validation { shader: String, summary: String, details: String },
 
     #[error("shader {shader}: {message}")]
     Reflection { shader: String, message: String },
@@ -97,9 +78,7 @@ pub struct Composed {
 impl Composed {
     /// Maps a 1-based line of the composed source to `file.wgsl:line`.
     pub fn origin(&self, composed_line: usize) -> Option<&LineOrigin> {
-        composed_line
-            .checked_sub(1)
-            .and_then(|i| self.origins.get(i))
+        composed_line.checked_sub(1).and_then(|i| self.origins.get(i))
     }
 
     fn locate(&self, loc: Option<naga::SourceLocation>) -> String {
@@ -139,11 +118,7 @@ pub fn compose_from(table: &[(&str, &str)], name: &str) -> Result<Composed, Shad
         table,
         done: HashSet::new(),
         stack: Vec::new(),
-        out: Composed {
-            name: name.to_owned(),
-            source: String::new(),
-            origins: Vec::new(),
-        },
+        out: Composed { name: name.to_owned(), source: String::new(), origins: Vec::new() },
     };
     c.visit(name, None)?;
     Ok(c.out)
@@ -165,38 +140,26 @@ impl<'t> Composer<'t> {
     fn push_line(&mut self, text: &str, file: &str, line: usize) {
         self.out.source.push_str(text);
         self.out.source.push('\n');
-        self.out.origins.push(LineOrigin {
-            file: file.to_owned(),
-            line,
-        });
+        self.out.origins.push(LineOrigin { file: file.to_owned(), line });
     }
 
     fn visit(&mut self, name: &str, importer: Option<(&str, usize)>) -> Result<(), ShaderError> {
         if let Some(pos) = self.stack.iter().position(|n| n == name) {
             let mut chain: Vec<&str> = self.stack[pos..].iter().map(String::as_str).collect();
             chain.push(name);
-            return Err(ShaderError::ImportCycle {
-                chain: chain.join(" -> "),
-            });
+            return Err(ShaderError::ImportCycle { chain: chain.join(" -> ") });
         }
         if self.done.contains(name) {
             return Ok(());
         }
         let Some(source) = self.lookup(name) else {
             return Err(match importer {
-                Some((file, line)) => ShaderError::UnknownImport {
-                    file: file.to_owned(),
-                    line,
-                    name: name.to_owned(),
-                },
+                Some((file, line)) => {
+                    ShaderError::UnknownImport { file: file.to_owned(), line, name: name.to_owned() }
+                }
                 None => ShaderError::UnknownShader {
                     name: name.to_owned(),
-                    available: self
-                        .table
-                        .iter()
-                        .map(|(n, _)| *n)
-                        .collect::<Vec<_>>()
-                        .join(", "),
+                    available: self.table.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
                 },
             });
         };
@@ -206,12 +169,11 @@ impl<'t> Composer<'t> {
             let line = i + 1;
             let trimmed = text.trim_start();
             if scan.block_comments == 0 && trimmed.starts_with('#') {
-                let import =
-                    parse_import(trimmed).map_err(|message| ShaderError::BadDirective {
-                        file: name.to_owned(),
-                        line,
-                        message,
-                    })?;
+                let import = parse_import(trimmed).map_err(|message| ShaderError::BadDirective {
+                    file: name.to_owned(),
+                    line,
+                    message,
+                })?;
                 if scan.depth != 0 {
                     return Err(ShaderError::BadDirective {
                         file: name.to_owned(),
@@ -250,11 +212,7 @@ fn parse_import(line: &str) -> Result<&str, String> {
     }
     let mut words = rest.split_whitespace();
     match (words.next(), words.next()) {
-        (Some(name), None)
-            if name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '.') =>
-        {
+        (Some(name), None) if name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '.') => {
             Ok(name)
         }
         _ => Err(format!("expected `#import name`, found {:?}", line.trim())),
@@ -316,11 +274,7 @@ pub fn default_capabilities() -> naga::valid::Capabilities {
 /// locations refer to `source` itself; prefer [`validate_shader`] for
 /// embedded shaders, whose errors point at the original file.
 pub fn validate(source: &str) -> Result<Validated, ShaderError> {
-    let composed = Composed {
-        name: "<source>".into(),
-        source: source.to_owned(),
-        origins: Vec::new(),
-    };
+    let composed = Composed { name: "<source>".into(), source: source.to_owned(), origins: Vec::new() };
     validate_composed(&composed, default_capabilities())
 }
 
@@ -342,11 +296,7 @@ pub fn validate_composed(
     let module = naga::front::wgsl::parse_str(src).map_err(|e| ShaderError::Parse {
         shader: composed.name.clone(),
         summary: format!("{}: {}", composed.locate(e.location(src)), e.message()),
-        details: with_origin_note(
-            e.emit_to_string_with_path(src, &composed.name),
-            composed,
-            e.location(src),
-        ),
+        details: with_origin_note(e.emit_to_string_with_path(src, &composed.name), composed, e.location(src)),
     })?;
     let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), capabilities)
         .validate(&module)
@@ -371,11 +321,7 @@ pub fn validate_composed(
     Ok(Validated { module, info })
 }
 
-fn with_origin_note(
-    pretty: String,
-    composed: &Composed,
-    loc: Option<naga::SourceLocation>,
-) -> String {
+fn with_origin_note(pretty: String, composed: &Composed, loc: Option<naga::SourceLocation>) -> String {
     let mut pretty = pretty.trim_end().to_owned();
     if let Some(o) = loc.and_then(|l| composed.origin(l.line_number as usize)) {
         let line = loc.map_or(0, |l| l.line_number);
@@ -397,17 +343,13 @@ pub fn module(ctx: &GpuContext, name: &str) -> Result<wgpu::ShaderModule, GpuErr
 }
 
 /// Like [`module`] for an already composed (possibly edited) source.
-pub fn module_from_composed(
-    ctx: &GpuContext,
-    composed: &Composed,
-) -> Result<wgpu::ShaderModule, GpuError> {
+pub fn module_from_composed(ctx: &GpuContext, composed: &Composed) -> Result<wgpu::ShaderModule, GpuError> {
     validate_composed(composed, ctx.naga_capabilities())?;
     ctx.with_validation(|| {
-        ctx.device
-            .create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(&composed.name),
-                source: wgpu::ShaderSource::Wgsl(composed.source.as_str().into()),
-            })
+        ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(&composed.name),
+            source: wgpu::ShaderSource::Wgsl(composed.source.as_str().into()),
+        })
     })
 }
 
@@ -422,14 +364,13 @@ pub fn compute_pipeline(
     let module = module(ctx, name)?;
     let label = format!("{}::{entry_point}", normalize(name));
     ctx.with_validation(|| {
-        ctx.device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(&label),
-                layout: None,
-                module: &module,
-                entry_point: Some(entry_point),
-                compilation_options: Default::default(),
-                cache: None,
-            })
+        ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(&label),
+            layout: None,
+            module: &module,
+            entry_point: Some(entry_point),
+            compilation_options: Default::default(),
+            cache: None,
+        })
     })
 }

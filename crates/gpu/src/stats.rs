@@ -60,12 +60,7 @@ pub fn chi_square(observed: &[u64], expected: &[f64]) -> ChiSquare {
     let statistic: f64 = pooled.iter().map(|&(e, o)| (o - e) * (o - e) / e).sum();
     let dof = pooled.len().saturating_sub(1);
     let p_value = chi_square_sf(dof, statistic);
-    ChiSquare {
-        statistic,
-        dof,
-        p_value,
-        cells: pooled.len(),
-    }
+    ChiSquare { statistic, dof, p_value, cells: pooled.len() }
 }
 
 /// Upper tail `P(X >= statistic)` of the chi-square distribution with `dof`
@@ -92,11 +87,7 @@ pub fn sidak(alpha: f64, tests: usize) -> f64 {
 /// hemisphere: `n_theta` bins uniform in cos^2(theta) times `n_phi` bins
 /// uniform in phi. Returns counts; directions below the horizon go to
 /// `None` (counted separately by the caller).
-pub fn bin_cosine(
-    dirs: impl Iterator<Item = [f32; 3]>,
-    n_theta: usize,
-    n_phi: usize,
-) -> (Vec<u64>, u64) {
+pub fn bin_cosine(dirs: impl Iterator<Item = [f32; 3]>, n_theta: usize, n_phi: usize) -> (Vec<u64>, u64) {
     let mut counts = vec![0u64; n_theta * n_phi];
     let mut outside = 0;
     for [x, y, z] in dirs {

@@ -166,11 +166,7 @@ impl GpuTimer {
     /// [`TimingSource::WallClock`] for a use whose timestamps cannot be
     /// trusted (see the module docs); look at [`GpuTimings::source`].
     pub fn source(&self) -> TimingSource {
-        if self.queries.is_some() {
-            TimingSource::Timestamps
-        } else {
-            TimingSource::WallClock
-        }
+        if self.queries.is_some() { TimingSource::Timestamps } else { TimingSource::WallClock }
     }
 
     pub fn capacity(&self) -> u32 {
@@ -302,32 +298,24 @@ impl GpuTimer {
     /// Prefer [`GpuTimer::compute_pass`]: on llvmpipe, times taken this way
     /// are reported as [`TimingSource::WallClock`] (see the module docs).
     /// Panics if `pass >= capacity()` (a programming error).
-    pub fn compute_pass_timestamp_writes(
-        &self,
-        pass: u32,
-    ) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
-        self.mark_unguarded(pass)
-            .map(|(query_set, b, e)| wgpu::ComputePassTimestampWrites {
-                query_set,
-                beginning_of_pass_write_index: Some(b),
-                end_of_pass_write_index: Some(e),
-            })
+    pub fn compute_pass_timestamp_writes(&self, pass: u32) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        self.mark_unguarded(pass).map(|(query_set, b, e)| wgpu::ComputePassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(b),
+            end_of_pass_write_index: Some(e),
+        })
     }
 
     /// Timestamp writes for render pass number `pass`. Prefer
     /// [`GpuTimer::render_pass`]: on llvmpipe the end timestamp of a pass timed
     /// this way is taken late when untimed compute work follows it before the
     /// next timed pass or the resolve (see the module docs).
-    pub fn render_pass_timestamp_writes(
-        &self,
-        pass: u32,
-    ) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
-        self.mark(pass)
-            .map(|(query_set, b, e)| wgpu::RenderPassTimestampWrites {
-                query_set,
-                beginning_of_pass_write_index: Some(b),
-                end_of_pass_write_index: Some(e),
-            })
+    pub fn render_pass_timestamp_writes(&self, pass: u32) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        self.mark(pass).map(|(query_set, b, e)| wgpu::RenderPassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(b),
+            end_of_pass_write_index: Some(e),
+        })
     }
 
     /// Records the resolve and copy of the timestamps written so far; call
@@ -340,13 +328,7 @@ impl GpuTimer {
             if used.get() && !resolved.contains(&i) {
                 let b = QUERIES_PER_PASS * i;
                 encoder.resolve_query_set(&q.set, b..b + 2, &q.resolve, SLOT * i as u64);
-                encoder.copy_buffer_to_buffer(
-                    &q.resolve,
-                    SLOT * i as u64,
-                    &q.readback,
-                    16 * i as u64,
-                    16,
-                );
+                encoder.copy_buffer_to_buffer(&q.resolve, SLOT * i as u64, &q.readback, 16 * i as u64, 16);
                 resolved.push(i);
             }
         }
@@ -365,18 +347,12 @@ impl GpuTimer {
 
     /// Milliseconds since the first pass was marked (0 if none was).
     fn wall_ms(&self) -> f64 {
-        self.started
-            .get()
-            .map_or(0.0, |t| t.elapsed().as_secs_f64() * 1e3)
+        self.started.get().map_or(0.0, |t| t.elapsed().as_secs_f64() * 1e3)
     }
 
     fn wall_clock(&self, ctx: &GpuContext) -> Result<GpuTimings, GpuError> {
         ctx.wait()?;
-        Ok(GpuTimings {
-            source: TimingSource::WallClock,
-            passes: Vec::new(),
-            total_ms: self.wall_ms(),
-        })
+        Ok(GpuTimings { source: TimingSource::WallClock, passes: Vec::new(), total_ms: self.wall_ms() })
     }
 
     fn read_inner(&self, ctx: &GpuContext) -> Result<GpuTimings, GpuError> {
@@ -384,20 +360,15 @@ impl GpuTimer {
             return self.wall_clock(ctx);
         };
         let resolved = self.resolved.borrow();
-        let unresolved: Vec<u32> = (0..self.capacity)
-            .filter(|&i| self.used[i as usize].get() && !resolved.contains(&i))
-            .collect();
+        let unresolved: Vec<u32> =
+            (0..self.capacity).filter(|&i| self.used[i as usize].get() && !resolved.contains(&i)).collect();
         if !unresolved.is_empty() {
             return Err(GpuError::Readback(format!(
                 "GpuTimer: passes {unresolved:?} wrote timestamps but resolve() was not called before submit"
             )));
         }
         let Some(&last) = resolved.iter().max() else {
-            return Ok(GpuTimings {
-                source: TimingSource::Timestamps,
-                passes: Vec::new(),
-                total_ms: 0.0,
-            });
+            return Ok(GpuTimings { source: TimingSource::Timestamps, passes: Vec::new(), total_ms: 0.0 });
         };
         if let Some(pass) = self.unguarded.iter().position(Cell::get) {
             static ONCE: std::sync::Once = std::sync::Once::new();
@@ -429,16 +400,8 @@ impl GpuTimer {
                 "GpuTimer: timestamps span {total_ms:.3} ms but only {wall_ms:.3} ms passed \
                  (timestamp period {ns_per_tick} ns); reporting wall-clock time instead"
             );
-            return Ok(GpuTimings {
-                source: TimingSource::WallClock,
-                passes: Vec::new(),
-                total_ms: wall_ms,
-            });
+            return Ok(GpuTimings { source: TimingSource::WallClock, passes: Vec::new(), total_ms: wall_ms });
         }
-        Ok(GpuTimings {
-            source: TimingSource::Timestamps,
-            passes,
-            total_ms,
-        })
+        Ok(GpuTimings { source: TimingSource::Timestamps, passes, total_ms })
     }
 }

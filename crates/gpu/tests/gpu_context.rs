@@ -10,16 +10,10 @@ use gpu::{GpuError, GpuTimer, TimingSource};
 fn opens_an_adapter_and_reports_it() {
     let c = ctx();
     eprintln!("adapter: {}", c.info);
-    eprintln!(
-        "granted optional features: {:?}",
-        c.features & gpu::OPTIONAL_FEATURES
-    );
+    eprintln!("granted optional features: {:?}", c.features & gpu::OPTIONAL_FEATURES);
     assert!(!c.info.name.is_empty());
     // The device gets the adapter's limits, not WebGPU's defaults.
-    assert_eq!(
-        c.limits.max_storage_buffer_binding_size,
-        c.adapter.limits().max_storage_buffer_binding_size
-    );
+    assert_eq!(c.limits.max_storage_buffer_binding_size, c.adapter.limits().max_storage_buffer_binding_size);
     // Exactly the optional features the adapter has: nothing else requested.
     assert_eq!(c.features, c.adapter.features() & gpu::OPTIONAL_FEATURES);
     if c.info.name.contains("llvmpipe") {
@@ -33,31 +27,18 @@ fn no_matching_adapter_lists_the_available_ones() {
     let e = gpu::GpuContext::with_adapter(Some("no-such-gpu-xyz")).unwrap_err();
     let msg = e.to_string();
     assert!(matches!(e, GpuError::NoMatchingAdapter { .. }), "{msg}");
-    assert!(
-        msg.contains("no-such-gpu-xyz") && msg.contains(&ctx().info.name),
-        "{msg}"
-    );
+    assert!(msg.contains("no-such-gpu-xyz") && msg.contains(&ctx().info.name), "{msg}");
 }
 
 #[test]
 fn buffer_size_check_names_the_limit() {
     let c = ctx();
     c.check_buffer_size("small", 1024).unwrap();
-    let too_big = c
-        .limits
-        .max_storage_buffer_binding_size
-        .max(c.limits.max_buffer_size)
-        + 1;
+    let too_big = c.limits.max_storage_buffer_binding_size.max(c.limits.max_buffer_size) + 1;
     let e = c.check_buffer_size("BVH nodes", too_big).unwrap_err();
     let msg = e.to_string();
-    assert!(
-        msg.contains("BVH nodes") && msg.contains(&too_big.to_string()),
-        "{msg}"
-    );
-    assert!(
-        msg.contains("max_buffer_size") || msg.contains("max_storage_buffer_binding_size"),
-        "{msg}"
-    );
+    assert!(msg.contains("BVH nodes") && msg.contains(&too_big.to_string()), "{msg}");
+    assert!(msg.contains("max_buffer_size") || msg.contains("max_storage_buffer_binding_size"), "{msg}");
     assert!(!msg.contains('\n'));
     // Same for buffer creation: an error, not a validation panic.
     let e = gpu::storage_buffer_zeroed(c, "huge grid", too_big).unwrap_err();
@@ -113,14 +94,8 @@ fn timer_measures_passes() {
         label: None,
         layout: &module.get_bind_group_layout(0),
         entries: &[
-            gpu::wgpu::BindGroupEntry {
-                binding: 0,
-                resource: params.as_entire_binding(),
-            },
-            gpu::wgpu::BindGroupEntry {
-                binding: 4,
-                resource: out.as_entire_binding(),
-            },
+            gpu::wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
+            gpu::wgpu::BindGroupEntry { binding: 4, resource: out.as_entire_binding() },
         ],
     });
     let timer = GpuTimer::new(c, 3);

@@ -46,12 +46,7 @@ struct ChiOut {
 fn structs_match_wgsl() {
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_sampling", "TestParams"),
-        TestParams {
-            count,
-            frame,
-            seed,
-            _pad
-        }
+        TestParams { count, frame, seed, _pad }
     );
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_sampling", "SampleOut"),
@@ -71,51 +66,27 @@ fn structs_match_wgsl() {
     );
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_sampling", "ChiOut"),
-        ChiOut {
-            direction,
-            triangle
-        }
+        ChiOut { direction, triangle }
     );
 }
 
 /// Runs entry point `entry` over `count` invocations; returns the output
 /// buffer's contents.
-fn run<T: Pod>(
-    entry: &str,
-    params: TestParams,
-    inputs: &[[f32; 2]],
-    normals: &[[f32; 4]],
-) -> Vec<T> {
+fn run<T: Pod>(entry: &str, params: TestParams, inputs: &[[f32; 2]], normals: &[[f32; 4]]) -> Vec<T> {
     let c = ctx();
     let pipeline = gpu::shader::compute_pipeline(c, "test_sampling", entry).unwrap();
     let params_buf = gpu::uniform_buffer(c, "params", &params);
-    let out =
-        gpu::storage_buffer_zeroed(c, "out", params.count as u64 * size_of::<T>() as u64).unwrap();
+    let out = gpu::storage_buffer_zeroed(c, "out", params.count as u64 * size_of::<T>() as u64).unwrap();
     let mut keep = Vec::new();
-    let mut entries = vec![wgpu::BindGroupEntry {
-        binding: 0,
-        resource: params_buf.as_entire_binding(),
-    }];
+    let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: params_buf.as_entire_binding() }];
     if entry == "twins" {
         keep.push(gpu::storage_buffer(c, "inputs", inputs).unwrap());
         keep.push(gpu::storage_buffer(c, "normals", normals).unwrap());
-        entries.push(wgpu::BindGroupEntry {
-            binding: 1,
-            resource: keep[0].as_entire_binding(),
-        });
-        entries.push(wgpu::BindGroupEntry {
-            binding: 2,
-            resource: keep[1].as_entire_binding(),
-        });
-        entries.push(wgpu::BindGroupEntry {
-            binding: 3,
-            resource: out.as_entire_binding(),
-        });
+        entries.push(wgpu::BindGroupEntry { binding: 1, resource: keep[0].as_entire_binding() });
+        entries.push(wgpu::BindGroupEntry { binding: 2, resource: keep[1].as_entire_binding() });
+        entries.push(wgpu::BindGroupEntry { binding: 3, resource: out.as_entire_binding() });
     } else {
-        entries.push(wgpu::BindGroupEntry {
-            binding: 4,
-            resource: out.as_entire_binding(),
-        });
+        entries.push(wgpu::BindGroupEntry { binding: 4, resource: out.as_entire_binding() });
     }
     let bind_group = c
         .with_validation(|| {
@@ -128,10 +99,8 @@ fn run<T: Pod>(
         .unwrap();
     let mut enc = c.device.create_command_encoder(&Default::default());
     {
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some(entry),
-            timestamp_writes: None,
-        });
+        let mut pass = enc
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(entry), timestamp_writes: None });
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bind_group, &[]);
         pass.dispatch_workgroups(params.count.div_ceil(64), 1, 1);
@@ -150,16 +119,8 @@ fn uniform_normal(u: Vec2) -> Vec3 {
 /// Largest |a - b| relative to the larger vector's magnitude (componentwise
 /// relative error is meaningless for components near zero).
 fn rel_err(a: &[f32], b: &[f32]) -> f64 {
-    let scale = a
-        .iter()
-        .chain(b)
-        .fold(0.0f64, |m, &x| m.max((x as f64).abs()))
-        .max(f64::MIN_POSITIVE);
-    a.iter()
-        .zip(b)
-        .map(|(&x, &y)| (x as f64 - y as f64).abs())
-        .fold(0.0, f64::max)
-        / scale
+    let scale = a.iter().chain(b).fold(0.0f64, |m, &x| m.max((x as f64).abs())).max(f64::MIN_POSITIVE);
+    a.iter().zip(b).map(|(&x, &y)| (x as f64 - y as f64).abs()).fold(0.0, f64::max) / scale
 }
 
 #[test]
@@ -175,22 +136,12 @@ fn gpu_matches_rust_twins() {
         [0.999, 0.001],
         [1e-7, 0.5],
     ];
-    let mut normals: Vec<[f32; 4]> = [
-        Vec3::Z,
-        -Vec3::Z,
-        Vec3::X,
-        -Vec3::X,
-        Vec3::Y,
-        -Vec3::Y,
-        Vec3::new(1.0, 0.0, -0.0),
-    ]
-    .iter()
-    .chain(&[
-        Vec3::new(1e-4, 0.0, -1.0).normalize(),
-        Vec3::new(0.6, 0.0, -0.8),
-    ])
-    .map(|n| [n.x, n.y, n.z, 0.0])
-    .collect();
+    let mut normals: Vec<[f32; 4]> =
+        [Vec3::Z, -Vec3::Z, Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::new(1.0, 0.0, -0.0)]
+            .iter()
+            .chain(&[Vec3::new(1e-4, 0.0, -1.0).normalize(), Vec3::new(0.6, 0.0, -0.8)])
+            .map(|n| [n.x, n.y, n.z, 0.0])
+            .collect();
     let mut input_rng = Rng::new(12345, 0, 99);
     while inputs.len() < 4096 {
         inputs.push(input_rng.next_2f().to_array());
@@ -201,12 +152,7 @@ fn gpu_matches_rust_twins() {
     }
 
     for (frame, seed) in [(0u32, 0u32), (7, 0xDEAD_BEEF), (u32::MAX, 3)] {
-        let params = TestParams {
-            count: inputs.len() as u32,
-            frame,
-            seed,
-            _pad: 0,
-        };
+        let params = TestParams { count: inputs.len() as u32, frame, seed, _pad: 0 };
         let out: Vec<SampleOut> = run("twins", params, &inputs, &normals);
         assert_eq!(out.len(), inputs.len());
         let mut worst = [0.0f64; 4];
@@ -218,11 +164,7 @@ fn gpu_matches_rust_twins() {
                 sampling::pcg_hash(i32_.wrapping_mul(0x9E37_79B9).wrapping_add(seed)),
                 "hash {i}"
             );
-            assert_eq!(
-                o.seed_state,
-                sampling::rng_seed(i32_, frame, seed),
-                "seed {i}"
-            );
+            assert_eq!(o.seed_state, sampling::rng_seed(i32_, frame, seed), "seed {i}");
             let mut r = Rng::new(i32_, frame, seed);
             let ru = [r.next_u32(), r.next_u32(), r.next_u32(), r.next_u32()];
             assert_eq!(o.rand_u, ru, "rand_u32 {i}");
@@ -236,36 +178,20 @@ fn gpu_matches_rust_twins() {
             let d = sampling::cosine_hemisphere(u);
             let e = rel_err(&o.cosine[..3], &d.to_array());
             worst[0] = worst[0].max(e);
-            assert!(
-                e <= TOL,
-                "cosine_hemisphere({u}) {i}: gpu {:?} cpu {d} (rel {e:e})",
-                o.cosine
-            );
+            assert!(e <= TOL, "cosine_hemisphere({u}) {i}: gpu {:?} cpu {d} (rel {e:e})", o.cosine);
             let pdf = sampling::cosine_hemisphere_pdf(d.z);
             let e = rel_err(&o.cosine[3..], &[pdf]);
             worst[1] = worst[1].max(e);
-            assert!(
-                e <= TOL,
-                "pdf {i}: gpu {} cpu {pdf} (rel {e:e})",
-                o.cosine[3]
-            );
+            assert!(e <= TOL, "pdf {i}: gpu {} cpu {pdf} (rel {e:e})", o.cosine[3]);
 
             let b = sampling::sample_triangle(u);
             let e = rel_err(&o.triangle[..3], &b.to_array());
             worst[2] = worst[2].max(e);
-            assert!(
-                e <= TOL,
-                "sample_triangle({u}) {i}: gpu {:?} cpu {b} (rel {e:e})",
-                o.triangle
-            );
+            assert!(e <= TOL, "sample_triangle({u}) {i}: gpu {:?} cpu {b} (rel {e:e})", o.triangle);
 
             let n = Vec3::from_slice(&normals[i][..3]);
             let m = sampling::onb(n);
-            for (g, col) in [
-                (&o.tangent, m.x_axis),
-                (&o.bitangent, m.y_axis),
-                (&o.normal, m.z_axis),
-            ] {
+            for (g, col) in [(&o.tangent, m.x_axis), (&o.bitangent, m.y_axis), (&o.normal, m.z_axis)] {
                 let e = rel_err(&g[..3], &col.to_array());
                 worst[3] = worst[3].max(e);
                 assert!(e <= TOL, "onb({n}) {i}: gpu {:?} cpu {col} (rel {e:e})", g);
@@ -285,28 +211,15 @@ fn gpu_matches_rust_twins() {
 /// correction over all tests at overall p >= 0.01.
 #[test]
 fn gpu_samplers_pass_chi_square() {
-    let n: u32 = if ctx().info.is_software() {
-        1 << 19
-    } else {
-        1 << 22
-    };
+    let n: u32 = if ctx().info.is_software() { 1 << 19 } else { 1 << 22 };
     let seeds = [1u32, 2, 0xC0FFEE];
     let alpha = sidak(0.01, 2 * seeds.len());
     for seed in seeds {
-        let params = TestParams {
-            count: n,
-            frame: 5,
-            seed,
-            _pad: 0,
-        };
+        let params = TestParams { count: n, frame: 5, seed, _pad: 0 };
         let out: Vec<ChiOut> = run("chi_samples", params, &[], &[]);
 
-        let (counts, below) = bin_cosine(
-            out.iter()
-                .map(|o| [o.direction[0], o.direction[1], o.direction[2]]),
-            16,
-            32,
-        );
+        let (counts, below) =
+            bin_cosine(out.iter().map(|o| [o.direction[0], o.direction[1], o.direction[2]]), 16, 32);
         assert_eq!(below, 0, "directions below the horizon");
         let expected = vec![n as f64 / counts.len() as f64; counts.len()];
         let chi = chi_square(&counts, &expected);
@@ -317,22 +230,12 @@ fn gpu_samplers_pass_chi_square() {
         );
         for o in &out {
             let len = Vec3::from_slice(&o.direction[..3]).length();
-            assert!(
-                (len - 1.0).abs() < 1e-5,
-                "non-unit direction {:?}",
-                o.direction
-            );
+            assert!((len - 1.0).abs() < 1e-5, "non-unit direction {:?}", o.direction);
         }
 
-        let (counts, outside) = bin_triangle(
-            out.iter()
-                .map(|o| [o.triangle[0], o.triangle[1], o.triangle[2]]),
-            16,
-        );
-        assert!(
-            outside as f64 <= 1e-5 * n as f64,
-            "{outside} samples on/over the far edge"
-        );
+        let (counts, outside) =
+            bin_triangle(out.iter().map(|o| [o.triangle[0], o.triangle[1], o.triangle[2]]), 16);
+        assert!(outside as f64 <= 1e-5 * n as f64, "{outside} samples on/over the far edge");
         let inside = (n as u64 - outside) as f64;
         let expected = vec![inside / counts.len() as f64; counts.len()];
         let chi = chi_square(&counts, &expected);
@@ -350,9 +253,7 @@ fn gpu_samplers_pass_chi_square() {
 fn cpu_twins_pass_chi_square_and_wrong_density_fails() {
     let n = 1u32 << 18;
     let mut rng = Rng::new(0, 0, 77);
-    let dirs: Vec<[f32; 3]> = (0..n)
-        .map(|_| sampling::cosine_hemisphere(rng.next_2f()).to_array())
-        .collect();
+    let dirs: Vec<[f32; 3]> = (0..n).map(|_| sampling::cosine_hemisphere(rng.next_2f()).to_array()).collect();
     let (counts, _) = bin_cosine(dirs.iter().copied(), 16, 32);
     let expected = vec![n as f64 / counts.len() as f64; counts.len()];
     let alpha = sidak(0.01, 2);
@@ -368,15 +269,10 @@ fn cpu_twins_pass_chi_square_and_wrong_density_fails() {
     });
     let (counts, _) = bin_cosine(wrong, 16, 32);
     let chi = chi_square(&counts, &expected);
-    assert!(
-        chi.p_value < 1e-6,
-        "uniform hemisphere should fail: {chi:?}"
-    );
+    assert!(chi.p_value < 1e-6, "uniform hemisphere should fail: {chi:?}");
 
     let mut rng = Rng::new(0, 0, 79);
-    let barys: Vec<[f32; 3]> = (0..n)
-        .map(|_| sampling::sample_triangle(rng.next_2f()).to_array())
-        .collect();
+    let barys: Vec<[f32; 3]> = (0..n).map(|_| sampling::sample_triangle(rng.next_2f()).to_array()).collect();
     let (counts, outside) = bin_triangle(barys.iter().copied(), 16);
     let expected = vec![(n as u64 - outside) as f64 / counts.len() as f64; counts.len()];
     let chi = chi_square(&counts, &expected);
@@ -391,10 +287,7 @@ fn cpu_twins_pass_chi_square_and_wrong_density_fails() {
     });
     let (counts, _) = bin_triangle(wrong, 16);
     let chi = chi_square(&counts, &expected);
-    assert!(
-        chi.p_value < 1e-6,
-        "linear triangle map should fail: {chi:?}"
-    );
+    assert!(chi.p_value < 1e-6, "linear triangle map should fail: {chi:?}");
 }
 
 #[test]
@@ -409,14 +302,8 @@ fn chi_square_pools_low_count_cells() {
     assert!((p - 0.05).abs() < 1e-9, "{p}");
     // chi2 = 20^2/100 * 2 = 8 at 1 dof: p = erfc(2).
     let chi = chi_square(&[80, 120], &[100.0, 100.0]);
-    assert!(
-        (chi.statistic - 8.0).abs() < 1e-12 && chi.dof == 1,
-        "{chi:?}"
-    );
-    assert!(
-        (chi.p_value - 0.004_677_734_981_047_266).abs() < 1e-12,
-        "{chi:?}"
-    );
+    assert!((chi.statistic - 8.0).abs() < 1e-12 && chi.dof == 1, "{chi:?}");
+    assert!((chi.p_value - 0.004_677_734_981_047_266).abs() < 1e-12, "{chi:?}");
     // A hit in a cell of zero expectation is an outright failure.
     assert_eq!(chi_square(&[1, 9], &[0.0, 10.0]).p_value, 0.0);
 }

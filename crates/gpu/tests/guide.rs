@@ -43,29 +43,18 @@ fn diffuse(name: &str, albedo: f32) -> Material {
 }
 
 fn emitter(name: &str, radiance: f32) -> Material {
-    Material {
-        emission: Vec3::splat(radiance),
-        ..diffuse(name, 0.0)
-    }
+    Material { emission: Vec3::splat(radiance), ..diffuse(name, 0.0) }
 }
 
 fn glass(ior: f32) -> Material {
-    Material {
-        kind: MaterialKind::Dielectric,
-        ior,
-        ..diffuse("glass", 0.0)
-    }
+    Material { kind: MaterialKind::Dielectric, ior, ..diffuse("glass", 0.0) }
 }
 
 /// Two triangles over `o + s u + t v` (s, t in [0, 1]), facing `u x v`.
 fn quad(o: Vec3, u: Vec3, v: Vec3, m: u32, out: &mut Vec<Triangle>) {
     let n = u.cross(v).normalize();
     for p in [[o, o + u, o + u + v], [o, o + u + v, o + v]] {
-        out.push(Triangle {
-            p,
-            n: [n; 3],
-            material: m,
-        });
+        out.push(Triangle { p, n: [n; 3], material: m });
     }
 }
 
@@ -82,25 +71,13 @@ fn cuboid(lo: Vec3, hi: Vec3, inward: bool, m: u32, out: &mut Vec<Triangle>) {
         (lo, y, x),
     ];
     for (o, u, v) in faces {
-        if inward {
-            quad(o, v, u, m, out)
-        } else {
-            quad(o, u, v, m, out)
-        }
+        if inward { quad(o, v, u, m, out) } else { quad(o, u, v, m, out) }
     }
 }
 
 fn make_scene(triangles: Vec<Triangle>, materials: Vec<Material>, dims: [u32; 3]) -> Scene {
     let camera = Camera::look_at(Vec3::new(0.0, 1.0, 5.0), Vec3::ZERO, Vec3::Y, 0.7);
-    Scene::from_parts(
-        triangles,
-        materials,
-        camera,
-        Settings {
-            voxel_dims: dims,
-            ..Settings::default()
-        },
-    )
+    Scene::from_parts(triangles, materials, camera, Settings { voxel_dims: dims, ..Settings::default() })
 }
 
 // ---- running the guide --------------------------------------------------------------------
@@ -108,8 +85,7 @@ fn make_scene(triangles: Vec<Triangle>, materials: Vec<Material>, dims: [u32; 3]
 fn voxelizer() -> &'static GpuVoxelizer {
     static V: OnceLock<GpuVoxelizer> = OnceLock::new();
     V.get_or_init(|| {
-        GpuVoxelizer::new(ctx(), VoxelizeSettings::default())
-            .unwrap_or_else(|e| panic!("voxelizer: {e}"))
+        GpuVoxelizer::new(ctx(), VoxelizeSettings::default()).unwrap_or_else(|e| panic!("voxelizer: {e}"))
     })
 }
 
@@ -122,9 +98,7 @@ fn builder(settings: GuideSettings) -> Arc<GuideBuilder> {
     if let Some((_, b)) = cache.lock().unwrap().iter().find(|(s, _)| *s == settings) {
         return b.clone();
     }
-    let b = Arc::new(
-        GuideBuilder::new(ctx(), settings).unwrap_or_else(|e| panic!("guide builder: {e}")),
-    );
+    let b = Arc::new(GuideBuilder::new(ctx(), settings).unwrap_or_else(|e| panic!("guide builder: {e}")));
     cache.lock().unwrap().push((settings, b.clone()));
     b
 }
@@ -136,10 +110,7 @@ fn lock() -> std::sync::MutexGuard<'static, ()> {
 }
 
 fn test_settings() -> GuideSettings {
-    GuideSettings {
-        keep_radiance: true,
-        ..GuideSettings::default()
-    }
+    GuideSettings { keep_radiance: true, ..GuideSettings::default() }
 }
 
 /// Uploads the scene with the tracer's BVH, voxelizes it on the GPU and builds the guide.
@@ -149,17 +120,9 @@ fn build_on(scene: &Scene, grid: &VoxelGrid, settings: GuideSettings) -> Guide {
     let bvh = Bvh::build(&scene.triangles);
     let data = SceneData::new(scene, &bvh);
     let gs = GpuScene::upload(c, &data).unwrap_or_else(|e| panic!("upload: {e}"));
-    let (tags, _) = voxelizer()
-        .run_scene(c, grid, scene)
-        .unwrap_or_else(|e| panic!("voxelize: {e}"));
+    let (tags, _) = voxelizer().run_scene(c, grid, scene).unwrap_or_else(|e| panic!("voxelize: {e}"));
     builder(settings)
-        .build(
-            c,
-            scene,
-            SceneBuffers::new(&gs.nodes, &gs.triangles, &gs.normals, &gs.materials),
-            grid,
-            tags,
-        )
+        .build(c, scene, SceneBuffers::new(&gs.nodes, &gs.triangles, &gs.normals, &gs.materials), grid, tags)
         .unwrap_or_else(|e| panic!("build_guide: {e}"))
 }
 
@@ -189,16 +152,10 @@ fn check_records(what: &str, r: &Readback) {
     for (i, bins) in r.radiance.iter().enumerate() {
         let c = voxel::coords(r.tags.dims, i);
         for (b, &x) in bins.iter().enumerate() {
-            assert!(
-                x.is_finite() && x >= 0.0,
-                "{what}: voxel {c:?} bin {b} has radiance {x}"
-            );
+            assert!(x.is_finite() && x >= 0.0, "{what}: voxel {c:?} bin {b} has radiance {x}");
         }
         if r.tags.bits[i] == 0 {
-            assert!(
-                r.records[i].is_empty(),
-                "{what}: empty voxel {c:?} has a record"
-            );
+            assert!(r.records[i].is_empty(), "{what}: empty voxel {c:?} has a record");
         }
         assert_eq!(
             r.records[i],
@@ -209,9 +166,7 @@ fn check_records(what: &str, r: &Readback) {
 }
 
 fn argmax(bins: &[f32; 128]) -> usize {
-    (0..128)
-        .max_by(|&a, &b| bins[a].total_cmp(&bins[b]))
-        .unwrap()
+    (0..128).max_by(|&a, &b| bins[a].total_cmp(&bins[b])).unwrap()
 }
 
 fn voxel_center(grid: &VoxelGrid, c: [u32; 3]) -> Vec3 {
@@ -225,34 +180,12 @@ fn voxel_center(grid: &VoxelGrid, c: [u32; 3]) -> Vec3 {
 /// [-0.3, 0.3]^2 at y = 1.1 (two triangles facing up).
 fn plane_scene(occluder: bool, radiance: f32) -> Scene {
     let mut t = Vec::new();
-    quad(
-        Vec3::new(-1.0, 0.0, -1.0),
-        Vec3::Z * 2.0,
-        Vec3::X * 2.0,
-        0,
-        &mut t,
-    );
-    quad(
-        Vec3::new(-0.1, 2.0, -0.1),
-        Vec3::X * 0.2,
-        Vec3::Z * 0.2,
-        1,
-        &mut t,
-    );
+    quad(Vec3::new(-1.0, 0.0, -1.0), Vec3::Z * 2.0, Vec3::X * 2.0, 0, &mut t);
+    quad(Vec3::new(-0.1, 2.0, -0.1), Vec3::X * 0.2, Vec3::Z * 0.2, 1, &mut t);
     if occluder {
-        quad(
-            Vec3::new(-0.3, 1.1, -0.3),
-            Vec3::Z * 0.6,
-            Vec3::X * 0.6,
-            0,
-            &mut t,
-        );
+        quad(Vec3::new(-0.3, 1.1, -0.3), Vec3::Z * 0.6, Vec3::X * 0.6, 0, &mut t);
     }
-    make_scene(
-        t,
-        vec![diffuse("floor", 0.8), emitter("light", radiance)],
-        [8, 8, 8],
-    )
+    make_scene(t, vec![diffuse("floor", 0.8), emitter("light", radiance)], [8, 8, 8])
 }
 
 /// Whether the segment from `eye` to `p` crosses the occluder square.
@@ -290,10 +223,7 @@ fn expected_lit(grid: &VoxelGrid, eye: Vec3, occluder: bool) -> VoxelTags {
                 })
             };
             let (strict, loose) = (visible(0.05), visible(0.0));
-            assert_eq!(
-                strict, loose,
-                "set-up: floor voxel [{x}, 0, {z}] is lit only near its edge"
-            );
+            assert_eq!(strict, loose, "set-up: floor voxel [{x}, 0, {z}] is lit only near its edge");
             if strict {
                 out.insert([x, 0, z], LIT);
             }
@@ -301,22 +231,8 @@ fn expected_lit(grid: &VoxelGrid, eye: Vec3, occluder: bool) -> VoxelTags {
     }
     if occluder {
         let occ = [
-            (
-                [
-                    Vec3::new(-0.3, 1.1, -0.3),
-                    Vec3::new(0.3, 1.1, -0.3),
-                    Vec3::new(0.3, 1.1, 0.3),
-                ],
-                false,
-            ),
-            (
-                [
-                    Vec3::new(-0.3, 1.1, -0.3),
-                    Vec3::new(0.3, 1.1, 0.3),
-                    Vec3::new(-0.3, 1.1, 0.3),
-                ],
-                false,
-            ),
+            ([Vec3::new(-0.3, 1.1, -0.3), Vec3::new(0.3, 1.1, -0.3), Vec3::new(0.3, 1.1, 0.3)], false),
+            ([Vec3::new(-0.3, 1.1, -0.3), Vec3::new(0.3, 1.1, 0.3), Vec3::new(-0.3, 1.1, 0.3)], false),
         ];
         let tags = voxel::voxelize(grid, occ);
         for (c, bits) in tags.iter() {
@@ -329,10 +245,7 @@ fn expected_lit(grid: &VoxelGrid, eye: Vec3, occluder: bool) -> VoxelTags {
 }
 
 fn lit_set(tags: &VoxelTags) -> Vec<[u32; 3]> {
-    tags.iter()
-        .filter(|(_, b)| b & LIT != 0)
-        .map(|(c, _)| c)
-        .collect()
+    tags.iter().filter(|(_, b)| b & LIT != 0).map(|(c, _)| c).collect()
 }
 
 #[test]
@@ -355,10 +268,7 @@ fn rsm_lights_exactly_the_visible_part_of_a_plane() {
             // The shadow: the 4 x 4 floor voxels under the occluder are not lit.
             for x in 2..6 {
                 for z in 2..6 {
-                    assert!(
-                        !r.tags.has([x, 0, z], LIT),
-                        "[{x}, 0, {z}] is in the shadow"
-                    );
+                    assert!(!r.tags.has([x, 0, z], LIT), "[{x}, 0, {z}] is in the shadow");
                 }
             }
         } else {
@@ -413,14 +323,8 @@ fn injected_flux_is_emitted_power_times_form_factor_times_albedo() {
         "floor reflects {floor_up:.6} W (want {want:.6} = 0.8 x F {ff:.5} x {power:.5}), \
          emitter {emit_down:.6} W, elsewhere {other:.3e} W"
     );
-    assert!(
-        (floor_up - want).abs() < 2e-3 * want,
-        "reflected flux {floor_up} vs {want}"
-    );
-    assert!(
-        (emit_down - power).abs() < 1e-4 * power,
-        "emitted {emit_down} vs {power}"
-    );
+    assert!((floor_up - want).abs() < 2e-3 * want, "reflected flux {floor_up} vs {want}");
+    assert!((emit_down - power).abs() < 1e-4 * power, "emitted {emit_down} vs {power}");
     assert!(other < 1e-6 * power, "flux in unexpected channels: {other}");
     let counters = g.read_counters(ctx()).unwrap();
     assert!(counters[Counter::LitTexels as usize] > 10_000);
@@ -432,44 +336,17 @@ fn injected_flux_is_emitted_power_times_form_factor_times_albedo() {
 #[test]
 fn a_glass_slab_casts_caustic_voxels_on_the_plane_below() {
     let mut t = Vec::new();
-    quad(
-        Vec3::new(-1.0, 0.0, -1.0),
-        Vec3::Z * 2.0,
-        Vec3::X * 2.0,
-        0,
-        &mut t,
-    );
-    quad(
-        Vec3::new(-0.1, 2.0, -0.1),
-        Vec3::X * 0.2,
-        Vec3::Z * 0.2,
-        1,
-        &mut t,
-    );
-    cuboid(
-        Vec3::new(-0.4, 0.8, -0.4),
-        Vec3::new(0.4, 1.05, 0.4),
-        false,
-        2,
-        &mut t,
-    );
-    let scene = make_scene(
-        t,
-        vec![diffuse("floor", 0.8), emitter("light", 10.0), glass(1.5)],
-        [8, 8, 8],
-    );
+    quad(Vec3::new(-1.0, 0.0, -1.0), Vec3::Z * 2.0, Vec3::X * 2.0, 0, &mut t);
+    quad(Vec3::new(-0.1, 2.0, -0.1), Vec3::X * 0.2, Vec3::Z * 0.2, 1, &mut t);
+    cuboid(Vec3::new(-0.4, 0.8, -0.4), Vec3::new(0.4, 1.05, 0.4), false, 2, &mut t);
+    let scene = make_scene(t, vec![diffuse("floor", 0.8), emitter("light", 10.0), glass(1.5)], [8, 8, 8]);
     let g = build(&scene, test_settings());
     let r = read(&g);
     let counters = g.read_counters(ctx()).unwrap();
     eprintln!("counters {counters:?}");
     assert!(counters[Counter::DielectricTexels as usize] > 1000);
     assert!(counters[Counter::CausticDeposits as usize] > 1000);
-    let caustic: Vec<[u32; 3]> = r
-        .tags
-        .iter()
-        .filter(|(_, b)| b & CAUSTIC != 0)
-        .map(|(c, _)| c)
-        .collect();
+    let caustic: Vec<[u32; 3]> = r.tags.iter().filter(|(_, b)| b & CAUSTIC != 0).map(|(c, _)| c).collect();
     eprintln!("CAUSTIC voxels: {caustic:?}");
     for c in &caustic {
         assert_eq!(c[1], 0, "caustic voxel {c:?} is not on the floor");
@@ -488,11 +365,7 @@ fn a_glass_slab_casts_caustic_voxels_on_the_plane_below() {
     // The floor's corners see the light past the slab.
     for (x, z) in [(0, 0), (0, 7), (7, 0), (7, 7)] {
         let bits = r.tags.get([x, 0, z]);
-        assert!(
-            bits & LIT != 0 && bits & CAUSTIC == 0,
-            "corner [{x}, 0, {z}]: {}",
-            voxel::describe(bits)
-        );
+        assert!(bits & LIT != 0 && bits & CAUSTIC == 0, "corner [{x}, 0, {z}]: {}", voxel::describe(bits));
     }
     // The slab's voxels are LIT (texels landed on the glass) but receive no diffuse flux.
     let flux = g.read_flux(ctx()).unwrap();
@@ -513,29 +386,13 @@ fn grid_index(tags: &VoxelTags, c: [u32; 3]) -> usize {
 /// Floor [-2, 2]^2 at y = 0, a 0.3 x 0.3 emitter at y = 1.5 facing down, optionally a plate.
 fn cone_scene(plate: Option<(Vec3, Vec3)>) -> Scene {
     let mut t = Vec::new();
-    quad(
-        Vec3::new(-2.0, 0.0, -2.0),
-        Vec3::Z * 4.0,
-        Vec3::X * 4.0,
-        0,
-        &mut t,
-    );
-    quad(
-        Vec3::new(-0.15, 1.5, -0.15),
-        Vec3::X * 0.3,
-        Vec3::Z * 0.3,
-        1,
-        &mut t,
-    );
+    quad(Vec3::new(-2.0, 0.0, -2.0), Vec3::Z * 4.0, Vec3::X * 4.0, 0, &mut t);
+    quad(Vec3::new(-0.15, 1.5, -0.15), Vec3::X * 0.3, Vec3::Z * 0.3, 1, &mut t);
     if let Some((lo, hi)) = plate {
         let d = hi - lo;
         quad(lo, Vec3::Z * d.z, Vec3::X * d.x, 0, &mut t);
     }
-    make_scene(
-        t,
-        vec![diffuse("floor", 0.5), emitter("light", 20.0)],
-        [16, 6, 16],
-    )
+    make_scene(t, vec![diffuse("floor", 0.5), emitter("light", 20.0)], [16, 6, 16])
 }
 
 /// Angular distance (radians) of unit `d` from the edges of its bin.
@@ -564,10 +421,7 @@ fn cone_tracing_finds_the_emitter_and_its_shadow() {
         .max_by(|a, b| bin_margin(a.1).total_cmp(&bin_margin(b.1)))
         .unwrap();
     let bin = dir_to_bin(dir) as usize;
-    eprintln!(
-        "voxel {voxel:?}: light at {dir:?}, bin {bin}, margin {:.1} deg",
-        bin_margin(dir).to_degrees()
-    );
+    eprintln!("voxel {voxel:?}: light at {dir:?}, bin {bin}, margin {:.1} deg", bin_margin(dir).to_degrees());
     assert!(bin_margin(dir) > 4f32.to_radians());
 
     let a = read(&build_on(&scene, &grid, test_settings()));
@@ -602,10 +456,7 @@ fn cone_tracing_finds_the_emitter_and_its_shadow() {
         }
     }
     let margin = Vec3::new(0.3, 0.0, 0.3);
-    let (lo, hi) = (
-        (lo - margin).max(Vec3::new(-1.9, y, -1.9)),
-        (hi + margin).min(Vec3::new(1.9, y, 1.9)),
-    );
+    let (lo, hi) = ((lo - margin).max(Vec3::new(-1.9, y, -1.9)), (hi + margin).min(Vec3::new(1.9, y, 1.9)));
     eprintln!("plate {lo:?} .. {hi:?}");
     let shadowed = cone_scene(Some((Vec3::new(lo.x, y, lo.z), Vec3::new(hi.x, y, hi.z))));
     let grid_b = VoxelGrid::for_scene(&shadowed).unwrap();
@@ -680,10 +531,7 @@ fn mip_levels_match_their_cpu_twin() {
         .filter(|(i, _)| tags.bits[*i] & voxel::EMITTER != 0)
         .map(|(_, c)| c.ln[1])
         .fold(0.0, f32::max);
-    assert!(
-        top > 1.0 && top <= 20.0 * 1.01,
-        "emitter voxel radiance {top}"
-    );
+    assert!(top > 1.0 && top <= 20.0 * 1.01, "emitter voxel radiance {top}");
     for (i, c) in l0.iter().enumerate() {
         let a = if tags.bits[i] != 0 { 1.0 } else { 0.0 };
         assert_eq!(c.ap[0], a);
@@ -697,13 +545,8 @@ fn mip_levels_match_their_cpu_twin() {
 fn gpu_packing_is_record_quantize_bins_bit_for_bit() {
     let b = builder(test_settings());
     let mut rng = gpu::sampling::Rng::new(7, 0, 1);
-    let mut cases: Vec<[f32; 128]> = vec![
-        [0.0; 128],
-        [1.0; 128],
-        [f32::MAX; 128],
-        [f32::MIN_POSITIVE; 128],
-        [1e-40; 128],
-    ];
+    let mut cases: Vec<[f32; 128]> =
+        vec![[0.0; 128], [1.0; 128], [f32::MAX; 128], [f32::MIN_POSITIVE; 128], [1e-40; 128]];
     let mut mixed = [0.5f32; 128];
     mixed[3] = f32::NAN;
     mixed[4] = f32::INFINITY;
@@ -715,11 +558,7 @@ fn gpu_packing_is_record_quantize_bins_bit_for_bit() {
         let scale = (rng.next_f32() * 60.0 - 30.0).exp2();
         cases.push(std::array::from_fn(|_| {
             let u = rng.next_f32();
-            if u < 0.2 {
-                0.0
-            } else {
-                scale * (u * 40.0 - 20.0).exp2()
-            }
+            if u < 0.2 { 0.0 } else { scale * (u * 40.0 - 20.0).exp2() }
         }));
     }
     for curve in Curve::ALL {
@@ -741,37 +580,12 @@ fn records_are_valid_with_an_emitter_on_a_voxel_face_and_extreme_emission() {
     // between voxel layers 3 and 4, the floor in the grid's bottom face.
     for radiance in [10.0, 1e30] {
         let mut t = Vec::new();
-        quad(
-            Vec3::new(-1.0, 0.0, -1.0),
-            Vec3::Z * 2.0,
-            Vec3::X * 2.0,
-            0,
-            &mut t,
-        );
-        quad(
-            Vec3::new(-0.25, 1.0, -0.25),
-            Vec3::X * 0.5,
-            Vec3::Z * 0.5,
-            1,
-            &mut t,
-        );
-        quad(
-            Vec3::new(-1.0, 2.0, -1.0),
-            Vec3::X * 2.0,
-            Vec3::Z * 2.0,
-            0,
-            &mut t,
-        );
-        let scene = make_scene(
-            t,
-            vec![diffuse("white", 0.7), emitter("light", radiance)],
-            [8, 8, 8],
-        );
-        let grid = VoxelGrid::new(
-            Aabb::new(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 2.0, 1.0)),
-            [8, 8, 8],
-        )
-        .unwrap();
+        quad(Vec3::new(-1.0, 0.0, -1.0), Vec3::Z * 2.0, Vec3::X * 2.0, 0, &mut t);
+        quad(Vec3::new(-0.25, 1.0, -0.25), Vec3::X * 0.5, Vec3::Z * 0.5, 1, &mut t);
+        quad(Vec3::new(-1.0, 2.0, -1.0), Vec3::X * 2.0, Vec3::Z * 2.0, 0, &mut t);
+        let scene = make_scene(t, vec![diffuse("white", 0.7), emitter("light", radiance)], [8, 8, 8]);
+        let grid = VoxelGrid::new(Aabb::new(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 2.0, 1.0)), [8, 8, 8])
+            .unwrap();
         assert_eq!(grid.plane(1, 4), 1.0);
         let g = build_on(&scene, &grid, test_settings());
         let r = read(&g);
@@ -794,11 +608,7 @@ fn a_voxel_inside_an_emitting_box_sees_light_in_every_bin() {
     // Six inward-facing emitter walls (each its own group), a small diffuse cube inside.
     cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true, 1, &mut t);
     cuboid(Vec3::splat(-0.05), Vec3::splat(0.05), false, 0, &mut t);
-    let scene = make_scene(
-        t,
-        vec![diffuse("white", 0.5), emitter("light", 5.0)],
-        [7, 7, 7],
-    );
+    let scene = make_scene(t, vec![diffuse("white", 0.5), emitter("light", 5.0)], [7, 7, 7]);
     let g = build(&scene, test_settings());
     assert_eq!(g.groups.len(), 6, "one group per wall");
     assert_eq!(g.views.len(), 6);
@@ -808,10 +618,7 @@ fn a_voxel_inside_an_emitting_box_sees_light_in_every_bin() {
     let levels = r.records[i].levels();
     eprintln!("centre voxel levels {levels:?}");
     assert_eq!(levels.iter().max(), Some(&15));
-    assert!(
-        levels.iter().all(|&l| l >= 12),
-        "every direction sees an emitter: {levels:?}"
-    );
+    assert!(levels.iter().all(|&l| l >= 12), "every direction sees an emitter: {levels:?}");
     assert!(r.tags.has([3, 3, 3], LIT), "the cube is lit by the walls");
 }
 
@@ -819,8 +626,7 @@ fn a_voxel_inside_an_emitting_box_sees_light_in_every_bin() {
 
 fn shipped(name: &str) -> Scene {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.glb"));
-    scene::load(&path, &scene::LoadOptions::default())
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    scene::load(&path, &scene::LoadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 fn shipped_scene(name: &str, dims: [u32; 3]) {
@@ -832,11 +638,7 @@ fn shipped_scene(name: &str, dims: [u32; 3]) {
     let tags = g.read_tags(ctx()).unwrap();
     let records = g.read_irradiance_records(ctx()).unwrap();
     let counters = g.read_counters(ctx()).unwrap();
-    let times: Vec<String> = g
-        .timings
-        .iter()
-        .map(|(p, ms)| format!("{p} {ms:.2} ms"))
-        .collect();
+    let times: Vec<String> = g.timings.iter().map(|(p, ms)| format!("{p} {ms:.2} ms")).collect();
     eprintln!(
         "{name} ({} triangles, dims {dims:?}) on {}: {} groups, {} views, {} cones; {}; \
          GPU total {:.2} ms, wall {wall:.0} ms (incl. upload + voxelize); tags O {} L {} P {} C {}; \
@@ -854,11 +656,7 @@ fn shipped_scene(name: &str, dims: [u32; 3]) {
         tags.count_with(CAUSTIC),
     );
     assert_eq!(records.len(), tags.bits.len());
-    let empty_occupied = records
-        .iter()
-        .zip(&tags.bits)
-        .filter(|(r, b)| **b != 0 && r.is_empty())
-        .count();
+    let empty_occupied = records.iter().zip(&tags.bits).filter(|(r, b)| **b != 0 && r.is_empty()).count();
     eprintln!(
         "{name}: {empty_occupied} of {} tagged voxels have an empty record",
         tags.bits.iter().filter(|&&b| b != 0).count()
@@ -880,11 +678,7 @@ fn shipped_scene(name: &str, dims: [u32; 3]) {
     );
     let names: Vec<&str> = g.timings.iter().map(|t| t.0).collect();
     let mut want = vec!["rsm", "inject", "caustics", "volume", "mip", "cone"];
-    if scene
-        .materials
-        .iter()
-        .any(|m| m.kind == MaterialKind::Dielectric)
-    {
+    if scene.materials.iter().any(|m| m.kind == MaterialKind::Dielectric) {
         want.insert(0, "opacity");
     }
     assert_eq!(names, want);
@@ -903,20 +697,8 @@ fn underwater_builds_a_guide_with_caustics() {
 #[test]
 fn a_scene_without_emitters_gives_empty_records() {
     let mut t = Vec::new();
-    quad(
-        Vec3::new(-1.0, 0.0, -1.0),
-        Vec3::Z * 2.0,
-        Vec3::X * 2.0,
-        0,
-        &mut t,
-    );
-    cuboid(
-        Vec3::new(-0.2, 0.0, -0.2),
-        Vec3::new(0.2, 0.5, 0.2),
-        false,
-        0,
-        &mut t,
-    );
+    quad(Vec3::new(-1.0, 0.0, -1.0), Vec3::Z * 2.0, Vec3::X * 2.0, 0, &mut t);
+    cuboid(Vec3::new(-0.2, 0.0, -0.2), Vec3::new(0.2, 0.5, 0.2), false, 0, &mut t);
     let scene = make_scene(t, vec![diffuse("white", 0.5)], [6, 4, 6]);
     let g = build(&scene, test_settings());
     assert!(g.views.is_empty() && g.groups.is_empty());
@@ -932,77 +714,26 @@ fn the_rsm_cap_keeps_the_most_powerful_emitter() {
     // Two lights; with max_rsm = 1 only the brighter one casts LIT voxels, the other still
     // shines in the records.
     let mut t = Vec::new();
-    quad(
-        Vec3::new(-2.0, 0.0, -1.0),
-        Vec3::Z * 2.0,
-        Vec3::X * 4.0,
-        0,
-        &mut t,
-    );
-    quad(
-        Vec3::new(-1.6, 1.0, -0.1),
-        Vec3::X * 0.2,
-        Vec3::Z * 0.2,
-        1,
-        &mut t,
-    );
-    quad(
-        Vec3::new(1.4, 1.0, -0.1),
-        Vec3::X * 0.2,
-        Vec3::Z * 0.2,
-        2,
-        &mut t,
-    );
+    quad(Vec3::new(-2.0, 0.0, -1.0), Vec3::Z * 2.0, Vec3::X * 4.0, 0, &mut t);
+    quad(Vec3::new(-1.6, 1.0, -0.1), Vec3::X * 0.2, Vec3::Z * 0.2, 1, &mut t);
+    quad(Vec3::new(1.4, 1.0, -0.1), Vec3::X * 0.2, Vec3::Z * 0.2, 2, &mut t);
     // A wall between them, so each light reaches only its own half of the floor.
-    cuboid(
-        Vec3::new(-0.05, 0.0, -1.0),
-        Vec3::new(0.05, 1.0, 1.0),
-        false,
-        0,
-        &mut t,
-    );
-    let scene = make_scene(
-        t,
-        vec![
-            diffuse("white", 0.5),
-            emitter("dim", 5.0),
-            emitter("bright", 50.0),
-        ],
-        [16, 4, 8],
-    );
-    let g = build(
-        &scene,
-        GuideSettings {
-            max_rsm: 1,
-            ..test_settings()
-        },
-    );
+    cuboid(Vec3::new(-0.05, 0.0, -1.0), Vec3::new(0.05, 1.0, 1.0), false, 0, &mut t);
+    let scene =
+        make_scene(t, vec![diffuse("white", 0.5), emitter("dim", 5.0), emitter("bright", 50.0)], [16, 4, 8]);
+    let g = build(&scene, GuideSettings { max_rsm: 1, ..test_settings() });
     assert_eq!(g.groups.len(), 2);
     assert_eq!(g.views.len(), 1);
-    assert!(
-        g.views[0].eye.x > 0.0,
-        "the bright light at x = 1.5 gets the RSM"
-    );
+    assert!(g.views[0].eye.x > 0.0, "the bright light at x = 1.5 gets the RSM");
     let r = read(&g);
     check_records("rsm cap", &r);
-    let lit_x: Vec<u32> = r
-        .tags
-        .iter()
-        .filter(|(_, b)| b & LIT != 0)
-        .map(|(c, _)| c[0])
-        .collect();
-    assert!(
-        !lit_x.is_empty() && lit_x.iter().all(|&x| x >= 8),
-        "{lit_x:?}"
-    );
+    let lit_x: Vec<u32> = r.tags.iter().filter(|(_, b)| b & LIT != 0).map(|(c, _)| c[0]).collect();
+    assert!(!lit_x.is_empty() && lit_x.iter().all(|&x| x >= 8), "{lit_x:?}");
     // The dim light's floor voxel still sees it.
     let grid = VoxelGrid::for_scene(&scene).unwrap();
     let c = grid.voxel_of(Vec3::new(-1.5, 0.0, 0.0)).unwrap();
     let bins = r.radiance[grid_index(&r.tags, c)];
-    assert!(
-        bins[argmax(&bins)] > 0.0,
-        "the dim light is missing from {c:?}"
-    );
+    assert!(bins[argmax(&bins)] > 0.0, "the dim light is missing from {c:?}");
 }
 
 // ---- CPU pieces --------------------------------------------------------------------------------
@@ -1031,11 +762,7 @@ fn hemicube_form_factors_add_up_to_one() {
 fn normals_pack_to_15_bits_each() {
     let mut rng = gpu::sampling::Rng::new(3, 0, 1);
     for _ in 0..10_000 {
-        let d = Vec3::new(
-            rng.next_f32() - 0.5,
-            rng.next_f32() - 0.5,
-            rng.next_f32() - 0.5,
-        );
+        let d = Vec3::new(rng.next_f32() - 0.5, rng.next_f32() - 0.5, rng.next_f32() - 0.5);
         if d.length() < 1e-3 {
             continue;
         }
@@ -1067,10 +794,7 @@ fn cone_table_covers_every_bin_and_the_poles() {
         // Within 6 degrees of each pole there is a cone (K >= 4).
         if k >= 4 {
             for pole in [Vec3::Y, -Vec3::Y] {
-                let best = dirs
-                    .iter()
-                    .map(|d| Vec3::new(d[0], d[1], d[2]).dot(pole))
-                    .fold(-1.0, f32::max);
+                let best = dirs.iter().map(|d| Vec3::new(d[0], d[1], d[2]).dot(pole)).fold(-1.0, f32::max);
                 assert!(best > 6f32.to_radians().cos(), "K = {k}: pole {pole:?}");
             }
         }
@@ -1105,14 +829,7 @@ fn mip_chain_dims() {
     let l = volume::mip_levels([13, 18, 13], 16);
     assert_eq!(
         l.iter().map(|l| l.dims).collect::<Vec<_>>(),
-        vec![
-            [13, 18, 13],
-            [7, 9, 7],
-            [4, 5, 4],
-            [2, 3, 2],
-            [1, 2, 1],
-            [1, 1, 1]
-        ]
+        vec![[13, 18, 13], [7, 9, 7], [4, 5, 4], [2, 3, 2], [1, 2, 1], [1, 1, 1]]
     );
     assert_eq!(l[1].offset, 13 * 18 * 13);
     assert_eq!(volume::mip_levels([11, 11, 11], 16).len(), 5);
@@ -1127,27 +844,12 @@ fn mip_chain_dims() {
 #[test]
 fn settings_are_validated() {
     for bad in [
-        GuideSettings {
-            rsm_resolution: 255,
-            ..Default::default()
-        },
-        GuideSettings {
-            cones_per_bin: 0,
-            ..Default::default()
-        },
-        GuideSettings {
-            max_mip_levels: 0,
-            ..Default::default()
-        },
-        GuideSettings {
-            max_rsm: 65,
-            ..Default::default()
-        },
+        GuideSettings { rsm_resolution: 255, ..Default::default() },
+        GuideSettings { cones_per_bin: 0, ..Default::default() },
+        GuideSettings { max_mip_levels: 0, ..Default::default() },
+        GuideSettings { max_rsm: 65, ..Default::default() },
     ] {
-        assert!(matches!(
-            bad.validate(),
-            Err(gpu::GpuError::InvalidSetting(_))
-        ));
+        assert!(matches!(bad.validate(), Err(gpu::GpuError::InvalidSetting(_))));
     }
     GuideSettings::default().validate().unwrap();
 }
@@ -1158,20 +860,7 @@ fn settings_are_validated() {
 fn guide_structs_match_wgsl() {
     gpu::assert_wgsl_layout!(
         shader_struct_layout("rsm", "RsmFace"),
-        RsmFace {
-            eye,
-            near,
-            right,
-            y_scale,
-            up,
-            y_offset,
-            forward,
-            texel,
-            normal,
-            flux_norm,
-            power,
-            view
-        }
+        RsmFace { eye, near, right, y_scale, up, y_offset, forward, texel, normal, flux_norm, power, view }
     );
     gpu::assert_wgsl_layout!(
         shader_struct_layout("inject", "InjectParams"),
@@ -1189,38 +878,15 @@ fn guide_structs_match_wgsl() {
     );
     gpu::assert_wgsl_layout!(
         shader_struct_layout("inject", "EmitterTri"),
-        EmitterTri {
-            p0,
-            samples_side,
-            p1,
-            two_sided,
-            p2,
-            sample_flux
-        }
+        EmitterTri { p0, samples_side, p1, two_sided, p2, sample_flux }
     );
     gpu::assert_wgsl_layout!(
         shader_struct_layout("mip", "VolumeParams"),
-        VolumeParams {
-            src_dims,
-            src_offset,
-            dst_dims,
-            dst_offset,
-            face_area,
-            inv_flux_scale
-        }
+        VolumeParams { src_dims, src_offset, dst_dims, dst_offset, face_area, inv_flux_scale }
     );
-    gpu::assert_wgsl_layout!(
-        shader_struct_layout("mip", "Cell"),
-        VolumeCell { lp, ln, ap, an }
-    );
-    gpu::assert_wgsl_layout!(
-        shader_struct_layout("cone", "Cell"),
-        VolumeCell { lp, ln, ap, an }
-    );
-    gpu::assert_wgsl_layout!(
-        shader_struct_layout("cone", "LevelInfo"),
-        LevelInfo { dims, offset }
-    );
+    gpu::assert_wgsl_layout!(shader_struct_layout("mip", "Cell"), VolumeCell { lp, ln, ap, an });
+    gpu::assert_wgsl_layout!(shader_struct_layout("cone", "Cell"), VolumeCell { lp, ln, ap, an });
+    gpu::assert_wgsl_layout!(shader_struct_layout("cone", "LevelInfo"), LevelInfo { dims, offset });
     gpu::assert_wgsl_layout!(
         shader_struct_layout("cone", "ConeParams"),
         ConeParams {
@@ -1243,10 +909,7 @@ fn guide_structs_match_wgsl() {
         gpu::guide::build::GPU_TRIANGLE_BYTES,
         "SceneBuffers::triangle_count divides by the tracer's triangle size"
     );
-    gpu::assert_wgsl_layout!(
-        shader_struct_layout("cone", "IrradianceRecord"),
-        IrradianceRecord { words }
-    );
+    gpu::assert_wgsl_layout!(shader_struct_layout("cone", "IrradianceRecord"), IrradianceRecord { words });
 }
 
 #[test]
@@ -1255,25 +918,9 @@ fn no_light_leaks_through_a_closed_wall() {
     // the middle of voxel column 6), the light in the right half.
     let mut t = Vec::new();
     cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true, 0, &mut t);
-    cuboid(
-        Vec3::new(-0.01, -1.0, -1.0),
-        Vec3::new(0.01, 1.0, 1.0),
-        false,
-        0,
-        &mut t,
-    );
-    quad(
-        Vec3::new(0.3, 0.999, -0.2),
-        Vec3::X * 0.4,
-        Vec3::Z * 0.4,
-        1,
-        &mut t,
-    );
-    let scene = make_scene(
-        t,
-        vec![diffuse("white", 0.75), emitter("light", 18.0)],
-        [13, 13, 13],
-    );
+    cuboid(Vec3::new(-0.01, -1.0, -1.0), Vec3::new(0.01, 1.0, 1.0), false, 0, &mut t);
+    quad(Vec3::new(0.3, 0.999, -0.2), Vec3::X * 0.4, Vec3::Z * 0.4, 1, &mut t);
+    let scene = make_scene(t, vec![diffuse("white", 0.75), emitter("light", 18.0)], [13, 13, 13]);
     let g = build(&scene, test_settings());
     let r = read(&g);
     check_records("split box", &r);

@@ -62,39 +62,19 @@ fn reflects_offsets_and_size() {
 fn correct_twin_matches() {
     // The trailing WGSL padding is not a member: compare the members that
     // exist and the total size.
-    let rust = gpu::rust_layout!(CameraUniform {
-        origin,
-        fov_y,
-        right,
-        aspect,
-        up,
-        frame,
-        forward
-    });
+    let rust = gpu::rust_layout!(CameraUniform { origin, fov_y, right, aspect, up, frame, forward });
     let wgsl = wgsl_struct_layout(CAMERA_WGSL, "CameraUniform").unwrap();
     layout::compare(&wgsl, &rust).unwrap();
     gpu::assert_wgsl_layout!(
         wgsl_struct_layout(CAMERA_WGSL, "CameraUniform"),
-        CameraUniform {
-            origin,
-            fov_y,
-            right,
-            aspect,
-            up,
-            frame,
-            forward
-        }
+        CameraUniform { origin, fov_y, right, aspect, up, frame, forward }
     );
 }
 
 #[test]
 fn vec3_padding_mismatch_is_detected() {
-    let wgsl =
-        wgsl_struct_layout("struct PackedVec3s { a: vec3f, b: vec3f }", "PackedVec3s").unwrap();
-    assert_eq!(
-        wgsl.offsets(),
-        (32, vec![("a".into(), 0), ("b".into(), 16)])
-    );
+    let wgsl = wgsl_struct_layout("struct PackedVec3s { a: vec3f, b: vec3f }", "PackedVec3s").unwrap();
+    assert_eq!(wgsl.offsets(), (32, vec![("a".into(), 0), ("b".into(), 16)]));
     let rust = gpu::rust_layout!(PackedVec3s { a, b });
     let err = layout::compare(&wgsl, &rust).unwrap_err();
     let msg = err.to_string();
@@ -122,16 +102,10 @@ fn renamed_missing_and_extra_members() {
     let wgsl = wgsl_struct_layout("struct T { first: u32, other: u32 }", "T").unwrap();
     layout::compare(&wgsl, &gpu::rust_layout!(Two { first, second as "other" })).unwrap();
     let e = layout::compare(&wgsl, &gpu::rust_layout!(Two { first })).unwrap_err();
-    assert!(
-        e.to_string().contains("other (offset 4) is not listed"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("other (offset 4) is not listed"), "{e}");
     let one = wgsl_struct_layout("struct T { first: u32, _p: u32 }", "T").unwrap();
     let e = layout::compare(&one, &gpu::rust_layout!(Two { first, second })).unwrap_err();
-    assert!(
-        e.to_string().contains("member 1: WGSL _p, Rust second"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("member 1: WGSL _p, Rust second"), "{e}");
 }
 
 #[test]

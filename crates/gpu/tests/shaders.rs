@@ -7,19 +7,13 @@ use gpu::shader::{self, ShaderError};
 fn every_shader_composes_and_validates() {
     let names: Vec<&str> = shader::sources().iter().map(|(n, _)| *n).collect();
     for required in ["constants", "rng", "sampling", "test_sampling"] {
-        assert!(
-            names.contains(&required),
-            "{required}.wgsl is not embedded: {names:?}"
-        );
+        assert!(names.contains(&required), "{required}.wgsl is not embedded: {names:?}");
     }
     let mut failures = Vec::new();
     for name in &names {
         match shader::validate_shader(name) {
             Ok((composed, v)) => {
-                assert!(
-                    !composed.source.contains("#import"),
-                    "{name}: import left over"
-                );
+                assert!(!composed.source.contains("#import"), "{name}: import left over");
                 assert_eq!(composed.source.lines().count(), composed.origins.len());
                 // Modules without entry points (libraries) are fine.
                 let _ = v.module.entry_points.len();
@@ -27,37 +21,22 @@ fn every_shader_composes_and_validates() {
             Err(e) => failures.push(format!("{name}: {e}")),
         }
     }
-    assert!(
-        failures.is_empty(),
-        "shaders failed:\n{}",
-        failures.join("\n\n")
-    );
+    assert!(failures.is_empty(), "shaders failed:\n{}", failures.join("\n\n"));
 }
 
 #[test]
 fn test_kernel_has_its_entry_points() {
     let (_, v) = shader::validate_shader("test_sampling.wgsl").unwrap();
-    let eps: Vec<&str> = v
-        .module
-        .entry_points
-        .iter()
-        .map(|e| e.name.as_str())
-        .collect();
+    let eps: Vec<&str> = v.module.entry_points.iter().map(|e| e.name.as_str()).collect();
     assert_eq!(eps, ["twins", "chi_samples"]);
 }
 
 #[test]
 fn compose_dedupes_diamond_imports() {
     let table = [
-        (
-            "main",
-            "#import a\n#import b\nfn main_fn() -> f32 { return a() + b(); }\n",
-        ),
+        ("main", "#import a\n#import b\nfn main_fn() -> f32 { return a() + b(); }\n"),
         ("a", "#import base\nfn a() -> f32 { return base(); }\n"),
-        (
-            "b",
-            "#import base // a comment\n#import a\nfn b() -> f32 { return base(); }\n",
-        ),
+        ("b", "#import base // a comment\n#import a\nfn b() -> f32 { return base(); }\n"),
         ("base", "fn base() -> f32 { return 1.0; }\n"),
     ];
     let c = shader::compose_from(&table, "main").unwrap();
@@ -70,12 +49,7 @@ fn compose_dedupes_diamond_imports() {
     assert!(pos("fn b()") < pos("fn main_fn()"));
     shader::validate(&c.source).expect("composed diamond validates");
     // Line origins point back at the files.
-    let line = c
-        .source
-        .lines()
-        .position(|l| l.starts_with("fn b()"))
-        .unwrap()
-        + 1;
+    let line = c.source.lines().position(|l| l.starts_with("fn b()")).unwrap() + 1;
     let o = c.origin(line).unwrap();
     assert_eq!((o.file.as_str(), o.line), ("b", 3));
 }
@@ -96,66 +70,42 @@ fn unknown_import_names_file_and_line() {
         "{e:?}"
     );
     let msg = e.to_string();
-    assert!(
-        msg.contains("main.wgsl:2") && msg.contains("shaders/nope.wgsl"),
-        "{msg}"
-    );
+    assert!(msg.contains("main.wgsl:2") && msg.contains("shaders/nope.wgsl"), "{msg}");
 }
 
 #[test]
 fn unknown_shader_lists_available() {
     let e = shader::compose("no_such_shader").unwrap_err();
     let msg = e.to_string();
-    assert!(
-        msg.contains("no_such_shader") && msg.contains("rng"),
-        "{msg}"
-    );
+    assert!(msg.contains("no_such_shader") && msg.contains("rng"), "{msg}");
 }
 
 #[test]
 fn import_cycle_is_an_error() {
-    let table = [
-        ("a", "#import b\nfn a() {}\n"),
-        ("b", "#import c\nfn b() {}\n"),
-        ("c", "#import a\nfn c() {}\n"),
-    ];
+    let table =
+        [("a", "#import b\nfn a() {}\n"), ("b", "#import c\nfn b() {}\n"), ("c", "#import a\nfn c() {}\n")];
     let e = shader::compose_from(&table, "a").unwrap_err();
     match &e {
         ShaderError::ImportCycle { chain } => assert_eq!(chain, "a -> b -> c -> a"),
         other => panic!("expected a cycle, got {other:?}"),
     }
     let self_import = [("s", "#import s\n")];
-    assert!(matches!(
-        shader::compose_from(&self_import, "s"),
-        Err(ShaderError::ImportCycle { .. })
-    ));
+    assert!(matches!(shader::compose_from(&self_import, "s"), Err(ShaderError::ImportCycle { .. })));
 }
 
 #[test]
 fn import_must_be_top_level_and_well_formed() {
     let nested = [("m", "fn f() {\n#import x\n}\n"), ("x", "")];
     let e = shader::compose_from(&nested, "m").unwrap_err();
-    assert!(
-        matches!(e, ShaderError::BadDirective { line: 2, .. }),
-        "{e:?}"
-    );
+    assert!(matches!(e, ShaderError::BadDirective { line: 2, .. }), "{e:?}");
 
     let bad = [("m", "#include x\n")];
-    assert!(matches!(
-        shader::compose_from(&bad, "m"),
-        Err(ShaderError::BadDirective { .. })
-    ));
+    assert!(matches!(shader::compose_from(&bad, "m"), Err(ShaderError::BadDirective { .. })));
     let two = [("m", "#import x y\n")];
-    assert!(matches!(
-        shader::compose_from(&two, "m"),
-        Err(ShaderError::BadDirective { .. })
-    ));
+    assert!(matches!(shader::compose_from(&two, "m"), Err(ShaderError::BadDirective { .. })));
     // Inside a block comment, `#import` is just text; braces in comments
     // do not count.
-    let commented = [
-        ("m", "/* {\n#import nope\n*/\n// {\n#import x\n"),
-        ("x", "const X: i32 = 1;\n"),
-    ];
+    let commented = [("m", "/* {\n#import nope\n*/\n// {\n#import x\n"), ("x", "const X: i32 = 1;\n")];
     let c = shader::compose_from(&commented, "m").unwrap();
     assert!(c.source.contains("const X"));
 }
@@ -163,14 +113,8 @@ fn import_must_be_top_level_and_well_formed() {
 #[test]
 fn errors_point_at_the_original_file() {
     let table = [
-        (
-            "main",
-            "#import lib\nfn main_fn() -> f32 { return lib_fn(); }\n",
-        ),
-        (
-            "lib",
-            "// line 1\n// line 2\nfn lib_fn() -> f32 { return undefined_thing; }\n",
-        ),
+        ("main", "#import lib\nfn main_fn() -> f32 { return lib_fn(); }\n"),
+        ("lib", "// line 1\n// line 2\nfn lib_fn() -> f32 { return undefined_thing; }\n"),
     ];
     let c = shader::compose_from(&table, "main").unwrap();
     let e = shader::validate_composed(&c, shader::default_capabilities()).unwrap_err();
@@ -184,8 +128,5 @@ fn errors_point_at_the_original_file() {
     let table = [("v", "fn f() -> u32 { return 1.0; }\n")];
     let c = shader::compose_from(&table, "v").unwrap();
     let e = shader::validate_composed(&c, shader::default_capabilities()).unwrap_err();
-    assert!(
-        e.to_string().lines().next().unwrap().contains("v.wgsl:1"),
-        "{e}"
-    );
+    assert!(e.to_string().lines().next().unwrap().contains("v.wgsl:1"), "{e}");
 }

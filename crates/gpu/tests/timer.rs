@@ -59,37 +59,25 @@ impl Spin {
             label: Some("spin"),
             source: wgpu::ShaderSource::Wgsl(SPIN_WGSL.into()),
         });
-        let pipeline = c
-            .device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("spin"),
-                layout: None,
-                module: &module,
-                entry_point: Some("spin"),
-                compilation_options: Default::default(),
-                cache: None,
-            });
+        let pipeline = c.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("spin"),
+            layout: None,
+            module: &module,
+            entry_point: Some("spin"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
         let params = gpu::uniform_buffer(c, "spin params", &[1u32, 0, 0, 0]);
         let out = gpu::storage_buffer_zeroed(c, "spin out", INVOCATIONS as u64 * 4).unwrap();
         let bind_group = c.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("spin"),
             layout: &pipeline.get_bind_group_layout(0),
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: params.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: out.as_entire_binding(),
-                },
+                wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: out.as_entire_binding() },
             ],
         });
-        Spin {
-            pipeline,
-            bind_group,
-            params,
-        }
+        Spin { pipeline, bind_group, params }
     }
 
     /// Runs `passes` timed compute passes of `iterations` each in one
@@ -103,8 +91,7 @@ impl Spin {
         iterations: u32,
         passes: u32,
     ) -> (GpuTimings, f64) {
-        c.queue
-            .write_buffer(&self.params, 0, bytemuck_bytes(&[iterations, 0, 0, 0]));
+        c.queue.write_buffer(&self.params, 0, bytemuck_bytes(&[iterations, 0, 0, 0]));
         c.wait().unwrap();
         let t0 = Instant::now();
         let mut enc = c.device.create_command_encoder(&Default::default());
@@ -116,12 +103,10 @@ impl Spin {
         for i in 0..passes {
             match how {
                 Api::Pass => timer.compute_pass(&mut enc, Some("spin"), i, fill),
-                Api::Descriptor => {
-                    fill(&mut enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some("spin"),
-                        timestamp_writes: timer.compute_pass_timestamp_writes(i),
-                    }))
-                }
+                Api::Descriptor => fill(&mut enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("spin"),
+                    timestamp_writes: timer.compute_pass_timestamp_writes(i),
+                })),
             }
         }
         timer.resolve(&mut enc);
@@ -146,11 +131,7 @@ impl Raster {
     fn new(c: &GpuContext) -> Self {
         let target = c.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("render target"),
-            size: wgpu::Extent3d {
-                width: 256,
-                height: 256,
-                depth_or_array_layers: 1,
-            },
+            size: wgpu::Extent3d { width: 256, height: 256, depth_or_array_layers: 1 },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -175,37 +156,32 @@ impl Raster {
                 .into(),
             ),
         });
-        let pipeline = c
-            .device
-            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("triangle"),
-                layout: None,
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: Default::default(),
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: wgpu::TextureFormat::Rgba8Unorm,
-                        blend: Some(wgpu::BlendState::ALPHA_BLENDING),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            });
-        Raster {
-            view: target.create_view(&Default::default()),
-            pipeline,
-        }
+        let pipeline = c.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("triangle"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: wgpu::TextureFormat::Rgba8Unorm,
+                    blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        Raster { view: target.create_view(&Default::default()), pipeline }
     }
 
     fn run(&self, c: &GpuContext, timer: &GpuTimer, how: Api, instances: u32) -> (GpuTimings, f64) {
@@ -325,19 +301,9 @@ fn compute_pass_times_stay_plausible_after_a_timed_render_pass() {
     for (name, timer) in [("new timer", GpuTimer::new(c, 4)), ("old timer", timer)] {
         for how in [Api::Pass, Api::Descriptor] {
             let r = spin.run(c, &timer, how, iterations, 1);
-            check(
-                &format!("after a render pass, one pass, {name}"),
-                how,
-                &timer,
-                r,
-            );
+            check(&format!("after a render pass, one pass, {name}"), how, &timer, r);
             let r = spin.run(c, &timer, how, iterations / 2, 3);
-            check(
-                &format!("after a render pass, three passes, {name}"),
-                how,
-                &timer,
-                r,
-            );
+            check(&format!("after a render pass, three passes, {name}"), how, &timer, r);
         }
     }
 

@@ -30,15 +30,12 @@ use bytemuck::{Pod, Zeroable};
 use common::ctx;
 use glam::Vec3;
 use gpu::guide::voxelize::{DEFAULT_SUPERSAMPLE, VOX_TRI_EMISSIVE, pack_triangles};
-use gpu::guide::{
-    GpuVoxelizer, Precision, VoxTriangle, VoxelizeParams, VoxelizeSettings, VoxelizeStats,
-};
+use gpu::guide::{GpuVoxelizer, Precision, VoxTriangle, VoxelizeParams, VoxelizeSettings, VoxelizeStats};
 use gpu::layout::shader_struct_layout;
 use gpu::sampling::Rng;
 use scene::Aabb;
 use voxel::{
-    EMITTER, OCCUPIED, VoxelGrid, VoxelTags, describe, triangle_box_overlap, triangle_voxels,
-    voxelize,
+    EMITTER, OCCUPIED, VoxelGrid, VoxelTags, describe, triangle_box_overlap, triangle_voxels, voxelize,
 };
 
 type Tri = ([Vec3; 3], bool);
@@ -59,10 +56,7 @@ fn precisions() -> Vec<Precision> {
     if ctx().has(gpu::wgpu::Features::SHADER_F64) {
         p.push(Precision::F64);
     } else {
-        eprintln!(
-            "note: {} lacks SHADER_F64; only the f32 test runs",
-            ctx().info
-        );
+        eprintln!("note: {} lacks SHADER_F64; only the f32 test runs", ctx().info);
     }
     p
 }
@@ -70,36 +64,20 @@ fn precisions() -> Vec<Precision> {
 fn voxelizer(supersample: u32, precision: Precision) -> &'static GpuVoxelizer {
     static V: [[OnceLock<GpuVoxelizer>; 3]; 17] = [const { [const { OnceLock::new() }; 3] }; 17];
     V[supersample as usize][precision as usize].get_or_init(|| {
-        GpuVoxelizer::new(
-            ctx(),
-            VoxelizeSettings {
-                supersample,
-                precision,
-            },
-        )
-        .unwrap_or_else(|e| panic!("voxelizer at supersample {supersample}, {precision:?}: {e}"))
+        GpuVoxelizer::new(ctx(), VoxelizeSettings { supersample, precision })
+            .unwrap_or_else(|e| panic!("voxelizer at supersample {supersample}, {precision:?}: {e}"))
     })
 }
 
 fn workspace_file(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel)
 }
 
 /// The tolerance distance for `grid` and the test's precision.
 fn delta(grid: &VoxelGrid, precision: Precision) -> f32 {
     let b = grid.bounds;
-    let scale = b
-        .extent()
-        .max_element()
-        .max(b.min.abs().max_element())
-        .max(b.max.abs().max_element());
-    let rel = if precision == Precision::F64 {
-        DELTA_REL_F64
-    } else {
-        DELTA_REL
-    };
+    let scale = b.extent().max_element().max(b.min.abs().max_element()).max(b.max.abs().max_element());
+    let rel = if precision == Precision::F64 { DELTA_REL_F64 } else { DELTA_REL };
     rel * scale
 }
 
@@ -139,8 +117,7 @@ fn bounds_meet(tri: &[Vec3; 3], b: &Aabb) -> bool {
 
 /// Whether a vertex lies in the closed box: also decided exactly on the GPU.
 fn vertex_inside(tri: &[Vec3; 3], b: &Aabb) -> bool {
-    tri.iter()
-        .any(|p| (0..3).all(|k| b.min[k] <= p[k] && p[k] <= b.max[k]))
+    tri.iter().any(|p| (0..3).all(|k| b.min[k] <= p[k] && p[k] <= b.max[k]))
 }
 
 /// Over-marking `b` is rounding when the triangle passes within `d` of it
@@ -207,11 +184,7 @@ fn describe_triangle(grid: &VoxelGrid, tris: &[Tri], i: usize, voxel: [u32; 3]) 
     let (p, emissive) = tris[i];
     let b = grid.voxel_bounds(voxel);
     let vox = triangle_voxels(grid, &p);
-    let shown = if vox.len() <= 12 {
-        format!("{vox:?}")
-    } else {
-        format!("{} voxels", vox.len())
-    };
+    let shown = if vox.len() <= 12 { format!("{vox:?}") } else { format!("{} voxels", vox.len()) };
     let relation = if vox.contains(&voxel) {
         format!("reaches {:.3e} into the voxel", depth(&p, &b))
     } else {
@@ -268,10 +241,7 @@ fn explain(
                     "    {} marked by the GPU only: {}",
                     describe(flag),
                     if ok {
-                        format!(
-                            "tolerated, {} triangle(s) pass within {d:e} of the voxel",
-                            near.len()
-                        )
+                        format!("tolerated, {} triangle(s) pass within {d:e} of the voxel", near.len())
                     } else {
                         format!(
                             "NOT explained: no triangle comes within {d:e} of the voxel \
@@ -283,9 +253,7 @@ fn explain(
                     // The nearest relevant triangles within a voxel, for the report.
                     (0..tris.len())
                         .filter(relevant)
-                        .filter(|&i| {
-                            triangle_box_overlap(&tris[i].0, &grown(&b, b.extent().max_element()))
-                        })
+                        .filter(|&i| triangle_box_overlap(&tris[i].0, &grown(&b, b.extent().max_element())))
                         .collect()
                 } else {
                     near
@@ -300,11 +268,8 @@ fn explain(
                     .filter(relevant)
                     .filter(|&i| triangle_box_overlap(&tris[i].0, &b))
                     .collect();
-                let deep: Vec<usize> = touching
-                    .iter()
-                    .copied()
-                    .filter(|&i| !miss_is_rounding(&tris[i].0, &b, d))
-                    .collect();
+                let deep: Vec<usize> =
+                    touching.iter().copied().filter(|&i| !miss_is_rounding(&tris[i].0, &b, d)).collect();
                 let ok = deep.is_empty();
                 tolerated &= ok;
                 let _ = writeln!(
@@ -329,13 +294,7 @@ fn explain(
                 }
             }
         }
-        out.push(Difference {
-            voxel: c,
-            gpu: g,
-            cpu: k,
-            tolerated,
-            text,
-        });
+        out.push(Difference { voxel: c, gpu: g, cpu: k, tolerated, text });
     }
     out
 }
@@ -357,9 +316,7 @@ fn check_with(
         .run(c, grid, tris.iter().copied())
         .unwrap_or_else(|e| panic!("{name}: GPU voxelization failed: {e}"));
     assert_eq!(stats.precision, precision);
-    let gpu = gpu_tags
-        .read(c)
-        .unwrap_or_else(|e| panic!("{name}: readback failed: {e}"));
+    let gpu = gpu_tags.read(c).unwrap_or_else(|e| panic!("{name}: readback failed: {e}"));
     let diffs = explain(grid, tris, &gpu, cpu, precision);
     let bad: Vec<&Difference> = diffs.iter().filter(|d| !d.tolerated).collect();
     let listing: String = diffs.iter().map(|d| d.text.as_str()).collect();
@@ -374,10 +331,7 @@ fn check_with(
         );
     }
     if !diffs.is_empty() {
-        eprintln!(
-            "{name}: {} differences, all within rounding distance:\n{listing}",
-            diffs.len()
-        );
+        eprintln!("{name}: {} differences, all within rounding distance:\n{listing}", diffs.len());
     }
     for d in &diffs {
         assert!(d.gpu != d.cpu && d.voxel.iter().zip(grid.dims).all(|(&a, b)| a < b));
@@ -421,11 +375,7 @@ fn odd_grid() -> VoxelGrid {
 
 /// Far from the origin: coordinates around 1e3, voxels of ~0.1.
 fn offset_grid() -> VoxelGrid {
-    VoxelGrid::new(
-        Aabb::new(v(1000.0, -2000.5, 500.25), v(1003.1, -1998.3, 501.9)),
-        [29, 23, 17],
-    )
-    .unwrap()
+    VoxelGrid::new(Aabb::new(v(1000.0, -2000.5, 500.25), v(1003.1, -1998.3, 501.9)), [29, 23, 17]).unwrap()
 }
 
 /// One voxel thick, long and thin voxels.
@@ -452,11 +402,7 @@ impl Rand {
     }
     fn unit(&mut self) -> Vec3 {
         loop {
-            let p = v(
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-            );
+            let p = v(self.range(-1.0, 1.0), self.range(-1.0, 1.0), self.range(-1.0, 1.0));
             let l = p.length();
             if l > 0.1 && l <= 1.0 {
                 return p / l;
@@ -464,31 +410,19 @@ impl Rand {
         }
     }
     fn point_in(&mut self, b: &Aabb) -> Vec3 {
-        v(
-            self.range(b.min.x, b.max.x),
-            self.range(b.min.y, b.max.y),
-            self.range(b.min.z, b.max.z),
-        )
+        v(self.range(b.min.x, b.max.x), self.range(b.min.y, b.max.y), self.range(b.min.z, b.max.z))
     }
 }
 
 fn load_scene(file: &str) -> scene::Scene {
     let path = workspace_file(file);
-    scene::load(&path, &Default::default())
-        .unwrap_or_else(|e| panic!("loading {}: {e}", path.display()))
+    scene::load(&path, &Default::default()).unwrap_or_else(|e| panic!("loading {}: {e}", path.display()))
 }
 
 fn scene_case(file: &str, expect_dims: [u32; 3]) {
     let scene = load_scene(file);
-    assert_eq!(
-        scene.settings.voxel_dims, expect_dims,
-        "{file}: the scene's voxel dims"
-    );
-    let tris: Vec<Tri> = scene
-        .triangles
-        .iter()
-        .map(|t| (t.p, scene.is_emissive(t)))
-        .collect();
+    assert_eq!(scene.settings.voxel_dims, expect_dims, "{file}: the scene's voxel dims");
+    let tris: Vec<Tri> = scene.triangles.iter().map(|t| (t.p, scene.is_emissive(t))).collect();
     let grid = VoxelGrid::for_scene(&scene).unwrap();
     for dims in [expect_dims, [32, 32, 32]] {
         let g = VoxelGrid::new(grid.bounds, dims).unwrap();
@@ -502,9 +436,7 @@ fn scene_case(file: &str, expect_dims: [u32; 3]) {
                     stats.triangles,
                     tags.count_with(OCCUPIED),
                     tags.count_with(EMITTER),
-                    stats
-                        .pass_ms()
-                        .map_or("n/a".into(), |ms| format!("{ms:.3} ms")),
+                    stats.pass_ms().map_or("n/a".into(), |ms| format!("{ms:.3} ms")),
                     stats.timings.source,
                     stats.target_size
                 );
@@ -529,44 +461,20 @@ fn triangles_in_voxel_faces_tag_both_sides() {
     let g = grid4();
     let tris: Vec<Tri> = vec![
         // In z = 2, general position inside the face plane.
-        (
-            [v(0.3, 0.2, 2.0), v(2.7, 0.4, 2.0), v(0.5, 1.6, 2.0)],
-            false,
-        ),
+        ([v(0.3, 0.2, 2.0), v(2.7, 0.4, 2.0), v(0.5, 1.6, 2.0)], false),
         // In x = 1, edges on y = 1 and z = 3 planes.
-        (
-            [v(1.0, 1.0, 0.5), v(1.0, 1.0, 3.0), v(1.0, 3.5, 3.0)],
-            false,
-        ),
+        ([v(1.0, 1.0, 0.5), v(1.0, 1.0, 3.0), v(1.0, 3.5, 3.0)], false),
         // In y = 3: a full voxel face (both triangles of a quad).
-        (
-            [v(1.0, 3.0, 1.0), v(2.0, 3.0, 1.0), v(2.0, 3.0, 2.0)],
-            false,
-        ),
-        (
-            [v(1.0, 3.0, 1.0), v(2.0, 3.0, 2.0), v(1.0, 3.0, 2.0)],
-            false,
-        ),
+        ([v(1.0, 3.0, 1.0), v(2.0, 3.0, 1.0), v(2.0, 3.0, 2.0)], false),
+        ([v(1.0, 3.0, 1.0), v(2.0, 3.0, 2.0), v(1.0, 3.0, 2.0)], false),
         // In z = 1 with its hypotenuse through the voxel corners (2, 2), (1, 3), (3, 1).
-        (
-            [v(0.0, 0.0, 1.0), v(4.0, 0.0, 1.0), v(0.0, 4.0, 1.0)],
-            false,
-        ),
+        ([v(0.0, 0.0, 1.0), v(4.0, 0.0, 1.0), v(0.0, 4.0, 1.0)], false),
         // A voxel edge as a degenerate triangle: x = 2, y = 2, z in [0.5, 3.5].
-        (
-            [v(2.0, 2.0, 0.5), v(2.0, 2.0, 3.5), v(2.0, 2.0, 1.0)],
-            false,
-        ),
+        ([v(2.0, 2.0, 0.5), v(2.0, 2.0, 3.5), v(2.0, 2.0, 1.0)], false),
         // One vertex exactly on a voxel corner, the rest in one voxel.
-        (
-            [v(2.0, 2.0, 2.0), v(2.4, 2.3, 2.6), v(2.7, 2.1, 2.2)],
-            false,
-        ),
+        ([v(2.0, 2.0, 2.0), v(2.4, 2.3, 2.6), v(2.7, 2.1, 2.2)], false),
         // Only a vertex touches voxel corner (3, 3, 3) from outside the voxel (2, 2, 2).
-        (
-            [v(3.0, 3.0, 3.0), v(3.9, 3.2, 3.5), v(3.4, 3.8, 3.1)],
-            false,
-        ),
+        ([v(3.0, 3.0, 3.0), v(3.9, 3.2, 3.5), v(3.4, 3.8, 3.1)], false),
     ];
     check_each("grid4 face triangles", &g, &tris);
     // The oracle tags both sides: check that the test exercises it.
@@ -594,35 +502,11 @@ fn triangles_in_the_grid_faces() {
         let e = g.bounds.extent();
         let tris: Vec<Tri> = vec![
             // Covering the min z face and the max x face completely.
-            (
-                [
-                    v(lo.x, lo.y, lo.z),
-                    v(hi.x, lo.y, lo.z),
-                    v(hi.x, hi.y, lo.z),
-                ],
-                false,
-            ),
-            (
-                [
-                    v(lo.x, lo.y, lo.z),
-                    v(hi.x, hi.y, lo.z),
-                    v(lo.x, hi.y, lo.z),
-                ],
-                false,
-            ),
-            (
-                [v(hi.x, lo.y, lo.z), v(hi.x, hi.y, lo.z), v(hi.x, c.y, hi.z)],
-                true,
-            ),
+            ([v(lo.x, lo.y, lo.z), v(hi.x, lo.y, lo.z), v(hi.x, hi.y, lo.z)], false),
+            ([v(lo.x, lo.y, lo.z), v(hi.x, hi.y, lo.z), v(lo.x, hi.y, lo.z)], false),
+            ([v(hi.x, lo.y, lo.z), v(hi.x, hi.y, lo.z), v(hi.x, c.y, hi.z)], true),
             // Part of the max y face, sticking out of the grid.
-            (
-                [
-                    v(c.x, hi.y, c.z),
-                    v(hi.x + e.x, hi.y, c.z),
-                    v(c.x, hi.y, hi.z + 0.5 * e.z),
-                ],
-                false,
-            ),
+            ([v(c.x, hi.y, c.z), v(hi.x + e.x, hi.y, c.z), v(c.x, hi.y, hi.z + 0.5 * e.z)], false),
             // Just outside the max z face: tags nothing.
             (
                 [
@@ -635,10 +519,7 @@ fn triangles_in_the_grid_faces() {
             // Touching the grid only at its corner `hi`, from outside.
             ([hi, hi + v(1.0, 0.2, 0.3), hi + v(0.4, 1.0, 0.1)], false),
             // Along the min x / min y grid edge.
-            (
-                [v(lo.x, lo.y, lo.z), v(lo.x, lo.y, hi.z), v(lo.x, lo.y, c.z)],
-                false,
-            ),
+            ([v(lo.x, lo.y, lo.z), v(lo.x, lo.y, hi.z), v(lo.x, lo.y, c.z)], false),
             // Entirely outside.
             ([lo - e, lo - 0.5 * e, lo - v(0.1, 0.9, 0.3) * e], false),
         ];
@@ -744,39 +625,14 @@ fn emitters_get_their_own_bit() {
     let g = odd_grid();
     let c = g.bounds.center();
     let tris: Vec<Tri> = vec![
-        (
-            [
-                c + v(-0.9, -0.5, 0.1),
-                c + v(0.8, -0.4, 0.0),
-                c + v(0.0, 0.6, 0.2),
-            ],
-            false,
-        ),
-        (
-            [
-                c + v(-0.9, -0.5, 0.3),
-                c + v(0.8, -0.4, 0.2),
-                c + v(0.0, 0.6, 0.4),
-            ],
-            true,
-        ),
-        (
-            [
-                c + v(0.2, -0.8, -1.0),
-                c + v(0.3, 0.7, -1.1),
-                c + v(0.1, 0.1, 1.2),
-            ],
-            true,
-        ),
+        ([c + v(-0.9, -0.5, 0.1), c + v(0.8, -0.4, 0.0), c + v(0.0, 0.6, 0.2)], false),
+        ([c + v(-0.9, -0.5, 0.3), c + v(0.8, -0.4, 0.2), c + v(0.0, 0.6, 0.4)], true),
+        ([c + v(0.2, -0.8, -1.0), c + v(0.3, 0.7, -1.1), c + v(0.1, 0.1, 1.2)], true),
     ];
     let tags = check("emitters", &g, &tris);
     assert!(tags.count_with(OCCUPIED | EMITTER) > 0);
     assert!(tags.count_with(OCCUPIED) > tags.count_with(EMITTER));
-    assert_eq!(
-        tags.bits.iter().filter(|&&b| b == EMITTER).count(),
-        0,
-        "EMITTER without OCCUPIED"
-    );
+    assert_eq!(tags.bits.iter().filter(|&&b| b == EMITTER).count(), 0, "EMITTER without OCCUPIED");
 }
 
 #[test]
@@ -786,10 +642,7 @@ fn a_triangle_spanning_the_grid() {
         let e = g.bounds.extent();
         let tris: Vec<Tri> = vec![
             // Diagonal through the whole grid, vertices far outside.
-            (
-                [lo - e, v(hi.x + e.x, lo.y - e.y, hi.z + e.z), hi + e],
-                false,
-            ),
+            ([lo - e, v(hi.x + e.x, lo.y - e.y, hi.z + e.z), hi + e], false),
             // Through the corners lo, (hi.x, hi.y, lo.z), (lo.x, hi.y, hi.z).
             ([lo, v(hi.x, hi.y, lo.z), v(lo.x, hi.y, hi.z)], true),
             // Big and steep, nearly axis-aligned.
@@ -826,14 +679,7 @@ fn random_batches() {
         let cpu = voxelize(&g, few.iter().copied());
         for p in precisions() {
             for s in [1, 2, 8] {
-                check_with(
-                    &format!("random batch in {:?}", g.dims),
-                    &g,
-                    few,
-                    &cpu,
-                    s,
-                    p,
-                );
+                check_with(&format!("random batch in {:?}", g.dims), &g, few, &cpu, s, p);
             }
         }
     }
@@ -844,10 +690,7 @@ fn random_batches() {
 #[test]
 fn explanations_reject_real_differences() {
     let g = grid4();
-    let tri = (
-        [v(0.5, 0.5, 1.0), v(3.5, 0.5, 1.0), v(0.5, 3.5, 1.0)],
-        false,
-    );
+    let tri = ([v(0.5, 0.5, 1.0), v(3.5, 0.5, 1.0), v(0.5, 3.5, 1.0)], false);
     let cpu = voxelize(&g, [tri]);
     // In z = 1 it tags the layers z = 0 and z = 1; a missed voxel of either is
     // a real miss (the triangle crosses the voxel's face, not just its edge).
@@ -897,27 +740,12 @@ fn explanations_reject_real_differences() {
 fn non_finite_triangles_are_skipped_and_empty_input_is_empty() {
     let g = grid4();
     let c = ctx();
-    let good = (
-        [v(0.5, 0.5, 0.5), v(3.5, 0.5, 0.5), v(0.5, 3.5, 1.5)],
-        false,
-    );
+    let good = ([v(0.5, 0.5, 0.5), v(3.5, 0.5, 0.5), v(0.5, 3.5, 1.5)], false);
     let bad = [
-        (
-            [v(f32::NAN, 0.5, 0.5), v(3.5, 0.5, 0.5), v(0.5, 3.5, 1.5)],
-            true,
-        ),
-        (
-            [
-                v(1.0, 1.0, 1.0),
-                v(f32::INFINITY, 0.5, 0.5),
-                v(0.5, 3.5, 1.5),
-            ],
-            true,
-        ),
+        ([v(f32::NAN, 0.5, 0.5), v(3.5, 0.5, 0.5), v(0.5, 3.5, 1.5)], true),
+        ([v(1.0, 1.0, 1.0), v(f32::INFINITY, 0.5, 0.5), v(0.5, 3.5, 1.5)], true),
     ];
-    let (tags, stats) = voxelizer(4, Precision::Auto)
-        .run(c, &g, [good, bad[0], bad[1]])
-        .unwrap();
+    let (tags, stats) = voxelizer(4, Precision::Auto).run(c, &g, [good, bad[0], bad[1]]).unwrap();
     assert_eq!((stats.triangles, stats.skipped), (1, 2));
     let tags = tags.read(c).unwrap();
     assert!(tags.diff(&voxelize(&g, [good])).is_empty());
@@ -931,10 +759,7 @@ fn non_finite_triangles_are_skipped_and_empty_input_is_empty() {
 
 #[test]
 fn bad_settings_are_errors() {
-    let settings = VoxelizeSettings {
-        supersample: 0,
-        ..Default::default()
-    };
+    let settings = VoxelizeSettings { supersample: 0, ..Default::default() };
     let e = match GpuVoxelizer::new(ctx(), settings) {
         Err(e) => e.to_string(),
         Ok(_) => panic!("supersample 0 accepted"),
@@ -972,40 +797,26 @@ fn gpu_tri_box(tris: &[[Vec3; 3]], boxes: &[Aabb], precision: Precision) -> Vec<
     let cases: Vec<TriBoxCase> = tris
         .iter()
         .zip(boxes)
-        .map(|(t, b)| TriBoxCase {
-            p0: w(t[0]),
-            p1: w(t[1]),
-            p2: w(t[2]),
-            lo: w(b.min),
-            hi: w(b.max),
-        })
+        .map(|(t, b)| TriBoxCase { p0: w(t[0]), p1: w(t[1]), p2: w(t[2]), lo: w(b.min), hi: w(b.max) })
         .collect();
     let composed = gpu::guide::voxelize::compose_with_precision("test_tri_box", precision).unwrap();
     let module = gpu::shader::module_from_composed(c, &composed).unwrap();
-    let pipeline = c
-        .device
-        .create_compute_pipeline(&gpu::wgpu::ComputePipelineDescriptor {
-            label: Some("tri_box_cases"),
-            layout: None,
-            module: &module,
-            entry_point: Some("tri_box_cases"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+    let pipeline = c.device.create_compute_pipeline(&gpu::wgpu::ComputePipelineDescriptor {
+        label: Some("tri_box_cases"),
+        layout: None,
+        module: &module,
+        entry_point: Some("tri_box_cases"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
     let case_buf = gpu::storage_buffer(c, "tri/box cases", &cases).unwrap();
     let out = gpu::storage_buffer_zeroed(c, "verdicts", 4 * cases.len() as u64).unwrap();
     let bg = c.device.create_bind_group(&gpu::wgpu::BindGroupDescriptor {
         label: None,
         layout: &pipeline.get_bind_group_layout(0),
         entries: &[
-            gpu::wgpu::BindGroupEntry {
-                binding: 0,
-                resource: case_buf.as_entire_binding(),
-            },
-            gpu::wgpu::BindGroupEntry {
-                binding: 1,
-                resource: out.as_entire_binding(),
-            },
+            gpu::wgpu::BindGroupEntry { binding: 0, resource: case_buf.as_entire_binding() },
+            gpu::wgpu::BindGroupEntry { binding: 1, resource: out.as_entire_binding() },
         ],
     });
     let mut enc = c.device.create_command_encoder(&Default::default());
@@ -1079,18 +890,11 @@ fn wgsl_triangle_box_test_matches_its_twin() {
             Aabb::new(v(0.0, 0.0, 0.0), v(1.0, 1.0, 1.0))
         } else {
             let lo = r.point_in(&unit);
-            Aabb::new(
-                lo,
-                lo + v(r.range(0.05, 1.0), r.range(0.05, 1.0), r.range(0.05, 1.0)),
-            )
+            Aabb::new(lo, lo + v(r.range(0.05, 1.0), r.range(0.05, 1.0), r.range(0.05, 1.0)))
         };
         let around = grown(&b, 0.6);
         let t = match i % 4 {
-            0 => [
-                r.point_in(&around),
-                r.point_in(&around),
-                r.point_in(&around),
-            ],
+            0 => [r.point_in(&around), r.point_in(&around), r.point_in(&around)],
             1 => {
                 // Lattice points: exact touches of faces, edges and corners.
                 let mut q = || {
@@ -1124,12 +928,7 @@ fn wgsl_triangle_box_test_matches_its_twin() {
             tris.len()
         );
         assert!(overlaps > 2000 && overlaps < tris.len() - 2000);
-        assert!(
-            bad.is_empty(),
-            "{p:?}: {} unexplained:\n{}",
-            bad.len(),
-            bad.join("\n")
-        );
+        assert!(bad.is_empty(), "{p:?}: {} unexplained:\n{}", bad.len(), bad.join("\n"));
         assert!(
             tolerated * 1000 < tris.len(),
             "{p:?}: {tolerated} near-touch differences: too many for rounding"
@@ -1149,10 +948,7 @@ fn wgsl_triangle_box_test_on_slivers() {
     let (mut tris, mut boxes) = (Vec::new(), Vec::new());
     for i in 0..50_000 {
         let lo = r.point_in(&unit);
-        let b = Aabb::new(
-            lo,
-            lo + v(r.range(0.05, 1.0), r.range(0.05, 1.0), r.range(0.05, 1.0)),
-        );
+        let b = Aabb::new(lo, lo + v(r.range(0.05, 1.0), r.range(0.05, 1.0), r.range(0.05, 1.0)));
         let pick = |r: &mut Rand, k: usize| if r.f() < 0.5 { b.min[k] } else { b.max[k] };
         let corner = v(pick(&mut r, 0), pick(&mut r, 1), pick(&mut r, 2));
         let q = corner + r.unit() * 1e-3 * r.f();
@@ -1162,11 +958,7 @@ fn wgsl_triangle_box_test_on_slivers() {
         let len = r.range(0.2, 1.5);
         let t = if i % 2 == 0 {
             // Needle-like: the apex beside q, off a long edge through q.
-            [
-                q - dir * len * r.f(),
-                q + dir * len * r.f(),
-                q + side * width * len,
-            ]
+            [q - dir * len * r.f(), q + dir * len * r.f(), q + side * width * len]
         } else {
             // Cap: the apex close to the middle of the long edge.
             let a = q - dir * len * 0.5;
@@ -1186,21 +978,12 @@ fn wgsl_triangle_box_test_on_slivers() {
             bad.len()
         );
         if p == Precision::F64 {
-            assert!(
-                bad.is_empty(),
-                "F64: {} unexplained:\n{}",
-                bad.len(),
-                bad.join("\n")
-            );
+            assert!(bad.is_empty(), "F64: {} unexplained:\n{}", bad.len(), bad.join("\n"));
         } else {
             // The documented f32 bound: ~1e-7 / sin(angle) of the distance to the
             // sliver's line, which is at most ~1e-3 here.
             assert!(worst < 2e-3, "F32: a disagreement {worst:e} from the box");
-            assert!(
-                bad.len() * 50 < tris.len(),
-                "F32: {} disagreements",
-                bad.len()
-            );
+            assert!(bad.len() * 50 < tris.len(), "F32: {} disagreements", bad.len());
         }
     }
 }
@@ -1214,10 +997,7 @@ fn f64_is_used_where_available() {
         assert!(has, "lavapipe should grant SHADER_F64");
     }
     let want = if has { Precision::F64 } else { Precision::F32 };
-    assert_eq!(
-        voxelizer(DEFAULT_SUPERSAMPLE, Precision::Auto).precision(),
-        want
-    );
+    assert_eq!(voxelizer(DEFAULT_SUPERSAMPLE, Precision::Auto).precision(), want);
     assert_eq!(Precision::Auto.resolve(c).unwrap(), want);
     if !has {
         assert!(Precision::F64.resolve(c).is_err());
@@ -1232,28 +1012,15 @@ fn shared_constants_match_wgsl() {
         format!("const TAG_EMITTER: u32 = {EMITTER}u;"),
         format!("const VOX_TRI_EMISSIVE: u32 = {VOX_TRI_EMISSIVE}u;"),
     ] {
-        assert!(
-            src.lines().any(|l| l.trim() == line),
-            "voxelize.wgsl lacks {line:?}"
-        );
+        assert!(src.lines().any(|l| l.trim() == line), "voxelize.wgsl lacks {line:?}");
     }
     // The f64 variant differs from the f32 one in the one precision line.
     let f32_src = gpu::guide::voxelize::compose_with_precision("voxelize", Precision::F32).unwrap();
     let f64_src = gpu::guide::voxelize::compose_with_precision("voxelize", Precision::F64).unwrap();
     assert_eq!(f32_src.source, src);
-    let changed: Vec<(&str, &str)> = f32_src
-        .source
-        .lines()
-        .zip(f64_src.source.lines())
-        .filter(|(a, b)| a != b)
-        .collect();
-    assert_eq!(
-        changed,
-        [(
-            gpu::guide::voxelize::TRI_BOX_F32_LINE,
-            gpu::guide::voxelize::TRI_BOX_F64_LINE
-        )]
-    );
+    let changed: Vec<(&str, &str)> =
+        f32_src.source.lines().zip(f64_src.source.lines()).filter(|(a, b)| a != b).collect();
+    assert_eq!(changed, [(gpu::guide::voxelize::TRI_BOX_F32_LINE, gpu::guide::voxelize::TRI_BOX_F64_LINE)]);
     assert_eq!(f32_src.origins.len(), f64_src.source.lines().count());
 }
 
@@ -1278,14 +1045,7 @@ fn shared_struct_layouts_match_wgsl() {
     );
     gpu::assert_wgsl_layout!(
         shader_struct_layout("voxelize", "VoxTriangle"),
-        VoxTriangle {
-            p0,
-            flags,
-            p1,
-            _pad0,
-            p2,
-            _pad1
-        }
+        VoxTriangle { p0, flags, p1, _pad0, p2, _pad1 }
     );
     gpu::assert_wgsl_layout!(
         shader_struct_layout("test_tri_box", "TriBoxCase"),

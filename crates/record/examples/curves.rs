@@ -5,9 +5,7 @@
 //!
 //! `cargo run --release -p record --example curves [points]`
 
-use record::measure::{
-    SphereQuadrature, mean_variance_factor, measurement_normals, synthetic_fields,
-};
+use record::measure::{SphereQuadrature, mean_variance_factor, measurement_normals, synthetic_fields};
 use record::quantize::{Curve, max_radiance, quantize_bins, weights};
 
 /// Log curve with `k` levels per octave (level 15 = max, clamped to 1).
@@ -24,22 +22,11 @@ fn log_k_weights(means: &[f32; 128], k: f64) -> [f32; 128] {
 }
 
 fn main() {
-    let n: usize = std::env::args()
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1 << 20);
+    let n: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1 << 20);
     let q = SphereQuadrature::fibonacci(n);
     let normals = measurement_normals();
     let fields = synthetic_fields();
-    let columns = [
-        "f32 bins",
-        "linear",
-        "lin-floor",
-        "log k=1",
-        "log k=2",
-        "log k=3",
-        "cosine",
-    ];
+    let columns = ["f32 bins", "linear", "lin-floor", "log k=1", "log k=2", "log k=3", "cosine"];
     for alpha in [1.0f32, 0.5] {
         println!(
             "\nalpha = {alpha}: variance factor (int f^2/p)/(int f)^2, f = L cos+, mean over {} normals, {n} points",
@@ -55,14 +42,8 @@ fn main() {
             let means = q.bin_means(&values);
             let guides: Vec<Option<[f32; 128]>> = vec![
                 Some(means),
-                Some(weights(
-                    &quantize_bins(&means, Curve::Linear),
-                    Curve::Linear,
-                )),
-                Some(weights(
-                    &quantize_bins(&means, Curve::LinearFloor),
-                    Curve::LinearFloor,
-                )),
+                Some(weights(&quantize_bins(&means, Curve::Linear), Curve::Linear)),
+                Some(weights(&quantize_bins(&means, Curve::LinearFloor), Curve::LinearFloor)),
                 Some(weights(&quantize_bins(&means, Curve::Log), Curve::Log)),
                 Some(log_k_weights(&means, 2.0)),
                 Some(log_k_weights(&means, 3.0)),

@@ -233,12 +233,7 @@ pub fn dir_to_bin(d: Vec3) -> u32 {
 /// times `phi` in `[phi_lo, phi_hi)` (closed at the poles).
 pub fn bin_bounds(bin: u32) -> (f32, f32, f32, f32) {
     let (p, a) = (bin_row(bin), bin_sector(bin));
-    (
-        row_edge_cos(p + 1),
-        row_edge_cos(p),
-        a as f32 * SECTOR_WIDTH,
-        (a + 1) as f32 * SECTOR_WIDTH,
-    )
+    (row_edge_cos(p + 1), row_edge_cos(p), a as f32 * SECTOR_WIDTH, (a + 1) as f32 * SECTOR_WIDTH)
 }
 
 /// Solid angle of a bin, `(cos_hi - cos_lo) (phi_hi - phi_lo)`: `pi / 32`
@@ -294,10 +289,8 @@ fn cos_sin_small(t: f32) -> (f32, f32) {
 pub fn sample_in_bin(bin: u32, u: Vec2) -> Vec3 {
     let (p, a) = (bin_row(bin), bin_sector(bin));
     let cos_lo = row_edge_cos(p + 1);
-    let c = (cos_lo + u.x * ROW_COS_WIDTH).clamp(
-        cos_lo + SAMPLE_MARGIN,
-        cos_lo + (ROW_COS_WIDTH - SAMPLE_MARGIN),
-    );
+    let c = (cos_lo + u.x * ROW_COS_WIDTH)
+        .clamp(cos_lo + SAMPLE_MARGIN, cos_lo + (ROW_COS_WIDTH - SAMPLE_MARGIN));
     let s = ((1.0 - c) * (1.0 + c)).max(0.0).sqrt();
     const HALF: f32 = 0.5 * SECTOR_WIDTH - SAMPLE_MARGIN;
     let t = ((u.y - 0.5) * SECTOR_WIDTH).clamp(-HALF, HALF);

@@ -38,8 +38,7 @@
 use glam::Vec3;
 
 use crate::bins::{
-    AZIMUTH_BINS, BIN_COUNT, POLAR_BINS, azimuth_sector, bin_index, row_edge_cos, row_edge_sin,
-    sector_edge,
+    AZIMUTH_BINS, BIN_COUNT, POLAR_BINS, azimuth_sector, bin_index, row_edge_cos, row_edge_sin, sector_edge,
 };
 
 /// 128 bits, bin `b` at bit `b % 32` of word `b / 32` (WGSL: `vec4u`).

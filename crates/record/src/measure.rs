@@ -58,26 +58,14 @@ impl SphereQuadrature {
             sum[b as usize] += v;
             count[b as usize] += 1;
         }
-        std::array::from_fn(|b| {
-            if count[b] == 0 {
-                0.0
-            } else {
-                (sum[b] / count[b] as f64) as f32
-            }
-        })
+        std::array::from_fn(|b| if count[b] == 0 { 0.0 } else { (sum[b] / count[b] as f64) as f32 })
     }
 
     /// Variance factor of sampling `f = values * cos+(n)` with the mixture
     /// `alpha * guide + (1 - alpha) * cos+ / pi` (alpha forced to 0 when the
     /// guide is empty; `guide = None` is cosine sampling alone). NaN when
     /// `int f = 0`.
-    pub fn variance_factor(
-        &self,
-        values: &[f64],
-        normal: Vec3,
-        alpha: f32,
-        guide: Option<&Guide>,
-    ) -> f64 {
+    pub fn variance_factor(&self, values: &[f64], normal: Vec3, alpha: f32, guide: Option<&Guide>) -> f64 {
         let alpha = guide.map_or(0.0, |g| effective_alpha(alpha, g)) as f64;
         let (mut i1, mut i2) = (0.0f64, 0.0f64);
         for ((&d, &b), &l) in self.dirs.iter().zip(&self.bins).zip(values) {
@@ -107,38 +95,16 @@ pub fn synthetic_fields() -> Vec<Field> {
     let mu2 = DVec3::new(-0.6, 0.5, -0.2).normalize();
     let mu3 = DVec3::new(0.7, -0.2, 0.1).normalize();
     let cone = move |d: Vec3, mu: DVec3, deg: f64| {
-        if d.as_dvec3().dot(mu) >= deg.to_radians().cos() {
-            1.0
-        } else {
-            0.0
-        }
+        if d.as_dvec3().dot(mu) >= deg.to_radians().cos() { 1.0 } else { 0.0 }
     };
     vec![
-        (
-            "sun 3deg + ambient",
-            Box::new(move |d| 1.0 + 1000.0 * cone(d, mu1, 3.0)),
-        ),
-        (
-            "lamp 10deg + ambient",
-            Box::new(move |d| 1.0 + 50.0 * cone(d, mu1, 10.0)),
-        ),
-        (
-            "two peaks",
-            Box::new(move |d| 0.5 + 100.0 * cone(d, mu1, 8.0) + 30.0 * cone(d, mu2, 8.0)),
-        ),
+        ("sun 3deg + ambient", Box::new(move |d| 1.0 + 1000.0 * cone(d, mu1, 3.0))),
+        ("lamp 10deg + ambient", Box::new(move |d| 1.0 + 50.0 * cone(d, mu1, 10.0))),
+        ("two peaks", Box::new(move |d| 0.5 + 100.0 * cone(d, mu1, 8.0) + 30.0 * cone(d, mu2, 8.0))),
         ("uniform", Box::new(|_| 1.0)),
-        (
-            "sky gradient",
-            Box::new(|d| 0.05 + (d.y.max(0.0) as f64).powi(2)),
-        ),
-        (
-            "hdr (1e6 : 1)",
-            Box::new(move |d| 0.01 + 1e4 * cone(d, mu1, 2.0) + 10.0 * cone(d, mu3, 20.0)),
-        ),
-        (
-            "lamp + lit wall",
-            Box::new(move |d| 0.2 + 50.0 * cone(d, mu1, 10.0) + 3.0 * cone(d, mu2, 40.0)),
-        ),
+        ("sky gradient", Box::new(|d| 0.05 + (d.y.max(0.0) as f64).powi(2))),
+        ("hdr (1e6 : 1)", Box::new(move |d| 0.01 + 1e4 * cone(d, mu1, 2.0) + 10.0 * cone(d, mu3, 20.0))),
+        ("lamp + lit wall", Box::new(move |d| 0.2 + 50.0 * cone(d, mu1, 10.0) + 3.0 * cone(d, mu2, 40.0))),
     ]
 }
 

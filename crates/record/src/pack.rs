@@ -45,9 +45,7 @@ const _: () = assert!(std::mem::size_of::<IrradianceRecord>() == RECORD_BYTES);
 
 impl IrradianceRecord {
     /// The empty record.
-    pub const EMPTY: Self = Self {
-        words: [0; RECORD_WORDS],
-    };
+    pub const EMPTY: Self = Self { words: [0; RECORD_WORDS] };
 
     /// Level (0..=15) of `bin` (0..128; wraps modulo 128 like WGSL, never panics).
     #[inline]

@@ -150,11 +150,7 @@ pub fn quantize(x: f32, max: f32, curve: Curve) -> u8 {
                     level += 1;
                 }
             }
-            if curve == Curve::LinearFloor {
-                level.max(1)
-            } else {
-                level
-            }
+            if curve == Curve::LinearFloor { level.max(1) } else { level }
         }
         Curve::Log => {
             let mut level = MAX_LEVEL;
@@ -193,11 +189,7 @@ fn pow2(e: i32) -> f32 {
 
 /// The brightest finite bin of `radiance` (0 if none is positive).
 pub fn max_radiance(radiance: &[f32; BIN_COUNT as usize]) -> f32 {
-    radiance
-        .iter()
-        .copied()
-        .filter(|x| x.is_finite())
-        .fold(0.0, f32::max)
+    radiance.iter().copied().filter(|x| x.is_finite()).fold(0.0, f32::max)
 }
 
 /// A record from 128 bin radiances (bin order), relative to their maximum.
@@ -273,10 +265,7 @@ mod tests {
         x[5] = 2.0;
         x[6] = 1.0;
         let r = quantize_bins(&x, Curve::Log);
-        assert_eq!(
-            (r.get(3), r.get(4), r.get(5), r.get(6), r.get(0)),
-            (0, 0, 15, 14, 0)
-        );
+        assert_eq!((r.get(3), r.get(4), r.get(5), r.get(6), r.get(0)), (0, 0, 15, 14, 0));
         assert!(quantize_bins(&[0.0; 128], Curve::Log).is_empty());
     }
 

@@ -78,11 +78,7 @@ impl Guide {
             masked = [0.0; BIN_COUNT as usize];
             total = 0.0;
         }
-        Self {
-            weights: masked,
-            mask,
-            total,
-        }
+        Self { weights: masked, mask, total }
     }
 
     /// True when the guide cannot sample (use alpha = 0).
@@ -92,11 +88,7 @@ impl Guide {
 
     /// Probability of picking `bin`.
     pub fn bin_probability(&self, bin: u32) -> f32 {
-        if self.is_empty() {
-            0.0
-        } else {
-            self.weights[(bin % BIN_COUNT) as usize] / self.total
-        }
+        if self.is_empty() { 0.0 } else { self.weights[(bin % BIN_COUNT) as usize] / self.total }
     }
 
     /// Density of a direction in the bin of weight `w`; the one formula both
@@ -144,11 +136,7 @@ impl Guide {
         // u.x * total can round up to total: take the last bin that can be drawn.
         let bin = chosen.unwrap_or(last_nonzero) as u32;
         let w = self.weights[bin as usize];
-        Some(GuideSample {
-            dir: sample_in_bin(bin, Vec2::new(u.y, u.z)),
-            pdf: self.bin_pdf(w),
-            bin,
-        })
+        Some(GuideSample { dir: sample_in_bin(bin, Vec2::new(u.y, u.z)), pdf: self.bin_pdf(w), bin })
     }
 }
 
@@ -158,15 +146,8 @@ pub fn pdf_guide(record: &IrradianceRecord, normal: Vec3, curve: Curve, dir: Vec
 }
 
 /// One-shot [`Guide::sample`]: `(direction, pdf)`.
-pub fn sample_guide(
-    record: &IrradianceRecord,
-    normal: Vec3,
-    curve: Curve,
-    u: Vec3,
-) -> Option<(Vec3, f32)> {
-    Guide::new(record, normal, curve)
-        .sample(u)
-        .map(|s| (s.dir, s.pdf))
+pub fn sample_guide(record: &IrradianceRecord, normal: Vec3, curve: Curve, u: Vec3) -> Option<(Vec3, f32)> {
+    Guide::new(record, normal, curve).sample(u).map(|s| (s.dir, s.pdf))
 }
 
 /// The one-sample mixture density `alpha * pdf_guide + (1 - alpha) * pdf_bsdf`

@@ -9,8 +9,8 @@ use common::{edge_distance, uniform_dir};
 use glam::{Vec2, Vec3};
 use gpu::sampling::Rng;
 use record::bins::{
-    BIN_COUNT, BIN_SOLID_ANGLE, SAMPLE_MARGIN, azimuth_sector, bin_bounds, bin_center,
-    bin_solid_angle, dir_to_bin, polar_row, sample_in_bin,
+    BIN_COUNT, BIN_SOLID_ANGLE, SAMPLE_MARGIN, azimuth_sector, bin_bounds, bin_center, bin_solid_angle,
+    dir_to_bin, polar_row, sample_in_bin,
 };
 use record::measure::SphereQuadrature;
 
@@ -45,17 +45,8 @@ fn bin_centers_map_back_to_their_bins() {
 
 #[test]
 fn samples_in_a_bin_stay_in_it() {
-    let edges = [
-        0.0,
-        1e-7,
-        SAMPLE_MARGIN,
-        0.25,
-        0.5,
-        0.75,
-        1.0 - 1e-7,
-        1.0 - gpu::sampling::INV_2_POW_24,
-        1.0,
-    ];
+    let edges =
+        [0.0, 1e-7, SAMPLE_MARGIN, 0.25, 0.5, 0.75, 1.0 - 1e-7, 1.0 - gpu::sampling::INV_2_POW_24, 1.0];
     let mut rng = Rng::new(0, 0, 11);
     for b in 0..BIN_COUNT {
         let (cl, ch, pl, ph) = bin_bounds(b);
@@ -77,10 +68,7 @@ fn samples_in_a_bin_stay_in_it() {
             if phi < 0.0 {
                 phi += TAU;
             }
-            assert!(
-                phi >= pl as f64 - 1e-6 && phi < ph as f64 + 1e-6,
-                "phi {phi} outside [{pl}, {ph})"
-            );
+            assert!(phi >= pl as f64 - 1e-6 && phi < ph as f64 + 1e-6, "phi {phi} outside [{pl}, {ph})");
         }
         // u maps monotonically: cos from u.x, phi from u.y.
         let lo = sample_in_bin(b, Vec2::new(0.1, 0.5));
@@ -108,10 +96,7 @@ fn solid_angles_sum_to_four_pi_and_bins_have_equal_area() {
     }
     let expect = (1 << 20) as f64 / 128.0;
     for (b, &c) in counts.iter().enumerate() {
-        assert!(
-            (c as f64 - expect).abs() < 0.01 * expect,
-            "bin {b}: {c} points, expected {expect}"
-        );
+        assert!((c as f64 - expect).abs() < 0.01 * expect, "bin {b}: {c} points, expected {expect}");
     }
 }
 
@@ -141,10 +126,7 @@ fn every_direction_maps_to_exactly_one_bin() {
             assert_eq!(dir_to_bin(d * 0.013), b);
         }
     }
-    assert!(
-        near_edge < 5,
-        "{near_edge} disagreements with the f64 reference"
-    );
+    assert!(near_edge < 5, "{near_edge} disagreements with the f64 reference");
 }
 
 #[test]
@@ -216,8 +198,5 @@ fn bad_input_gives_a_valid_bin_without_panicking() {
     assert_eq!(dir_to_bin(Vec3::new(inf, 0.0, 0.0)), 64);
     assert_eq!(dir_to_bin(Vec3::new(0.0, -inf, 0.0)), 112);
     assert_eq!(dir_to_bin(Vec3::splat(f32::MAX)), dir_to_bin(Vec3::ONE));
-    assert_eq!(
-        dir_to_bin(Vec3::splat(f32::MIN_POSITIVE / 8.0)),
-        dir_to_bin(Vec3::ONE)
-    );
+    assert_eq!(dir_to_bin(Vec3::splat(f32::MIN_POSITIVE / 8.0)), dir_to_bin(Vec3::ONE));
 }

@@ -3,9 +3,7 @@
 //! within 20% of unquantised bins on every synthetic field and beats the
 //! linear curves on the high-dynamic-range one.
 
-use record::measure::{
-    SphereQuadrature, mean_variance_factor, measurement_normals, synthetic_fields,
-};
+use record::measure::{SphereQuadrature, mean_variance_factor, measurement_normals, synthetic_fields};
 use record::quantize::{Curve, quantize_bins, weights};
 
 #[test]
@@ -16,20 +14,14 @@ fn log_curve_is_the_robust_default() {
     for (name, field) in synthetic_fields() {
         let values = q.eval(&field);
         let means = q.bin_means(&values);
-        let v =
-            |w: Option<&[f32; 128]>, alpha| mean_variance_factor(&q, &values, w, &normals, alpha);
+        let v = |w: Option<&[f32; 128]>, alpha| mean_variance_factor(&q, &values, w, &normals, alpha);
         let w = |c: Curve| weights(&quantize_bins(&means, c), c);
         for alpha in [1.0f32, 0.5] {
             let best = v(Some(&means), alpha);
             let log = v(Some(&w(Curve::Log)), alpha);
             let cosine = v(None, alpha);
-            eprintln!(
-                "{name:22} alpha {alpha}: f32 bins {best:.3}, log {log:.3}, cosine {cosine:.3}"
-            );
-            assert!(
-                log.is_finite() && log <= 1.2 * best,
-                "{name} alpha {alpha}: log {log}, bins {best}"
-            );
+            eprintln!("{name:22} alpha {alpha}: f32 bins {best:.3}, log {log:.3}, cosine {cosine:.3}");
+            assert!(log.is_finite() && log <= 1.2 * best, "{name} alpha {alpha}: log {log}, bins {best}");
             if name != "uniform" {
                 // (Uniform light: cosine sampling is ideal and the guide, which
                 // ignores the cosine, loses about 1.5x.)

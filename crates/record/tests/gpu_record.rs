@@ -70,37 +70,18 @@ fn record_struct_matches_wgsl() {
         IrradianceRecord { words }
     );
     let l = gpu::layout::shader_struct_layout("record", "IrradianceRecord").unwrap();
-    assert_eq!(
-        (l.size, l.align),
-        (64, 16),
-        "array<IrradianceRecord> stride 64"
-    );
+    assert_eq!((l.size, l.align), (64, 16), "array<IrradianceRecord> stride 64");
 }
 
 #[test]
 fn test_structs_match_wgsl() {
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_record", "TestParams"),
-        TestParams {
-            count,
-            curve,
-            seed,
-            record_index,
-            normal
-        }
+        TestParams { count, curve, seed, record_index, normal }
     );
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_record", "TwinIn"),
-        TwinIn {
-            dir,
-            normal,
-            u,
-            quant,
-            record,
-            bin,
-            level,
-            _pad
-        }
+        TwinIn { dir, normal, u, quant, record, bin, level, _pad }
     );
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_record", "TwinOut"),
@@ -138,10 +119,7 @@ fn dispatch<T: Pod>(
     let pipeline = gpu::shader::compute_pipeline(c, "test_record", entry).unwrap();
     let entries: Vec<wgpu::BindGroupEntry> = bindings
         .iter()
-        .map(|&(binding, b)| wgpu::BindGroupEntry {
-            binding,
-            resource: b.as_entire_binding(),
-        })
+        .map(|&(binding, b)| wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() })
         .collect();
     let bind_group = c
         .with_validation(|| {
@@ -154,10 +132,8 @@ fn dispatch<T: Pod>(
         .unwrap();
     let mut enc = c.device.create_command_encoder(&Default::default());
     {
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some(entry),
-            timestamp_writes: None,
-        });
+        let mut pass = enc
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(entry), timestamp_writes: None });
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bind_group, &[]);
         let groups = count.div_ceil(64);
@@ -169,13 +145,7 @@ fn dispatch<T: Pod>(
 }
 
 fn params(count: u32, curve: Curve, seed: u32, record_index: u32, normal: Vec3) -> TestParams {
-    TestParams {
-        count,
-        curve: curve.id(),
-        seed,
-        record_index,
-        normal: [normal.x, normal.y, normal.z, 0.0],
-    }
+    TestParams { count, curve: curve.id(), seed, record_index, normal: [normal.x, normal.y, normal.z, 0.0] }
 }
 
 #[test]
@@ -210,12 +180,8 @@ fn packing_is_bit_exact() {
     let lv = gpu::storage_buffer(c, "levels_in", &levels).unwrap();
     let packed = gpu::storage_buffer_zeroed(c, "packed_out", (n * 64) as u64).unwrap();
     let unpacked = gpu::storage_buffer_zeroed(c, "levels_out", (n * 128 * 4) as u64).unwrap();
-    let got_packed: Vec<IrradianceRecord> = dispatch(
-        "pack",
-        n as u32,
-        &[(0, &p), (1, &recs), (4, &lv), (5, &packed), (6, &unpacked)],
-        &packed,
-    );
+    let got_packed: Vec<IrradianceRecord> =
+        dispatch("pack", n as u32, &[(0, &p), (1, &recs), (4, &lv), (5, &packed), (6, &unpacked)], &packed);
     let got_levels: Vec<u32> = gpu::read_buffer(c, &unpacked, ..).unwrap();
     for i in 0..n {
         let l: [u8; 128] = std::array::from_fn(|b| levels[i * 128 + b].min(255) as u8);
@@ -223,27 +189,15 @@ fn packing_is_bit_exact() {
         assert_eq!(got_packed[i], want, "record {i} packed by WGSL");
         let want_levels = records[i].levels();
         for b in 0..128 {
-            assert_eq!(
-                got_levels[i * 128 + b],
-                want_levels[b] as u32,
-                "record {i} bin {b} unpacked by WGSL"
-            );
+            assert_eq!(got_levels[i * 128 + b], want_levels[b] as u32, "record {i} bin {b} unpacked by WGSL");
         }
     }
 }
 
 /// Largest |a - b| relative to the larger magnitude in either slice.
 fn rel_err(a: &[f32], b: &[f32]) -> f64 {
-    let scale = a
-        .iter()
-        .chain(b)
-        .fold(0.0f64, |m, &x| m.max((x as f64).abs()))
-        .max(f64::MIN_POSITIVE);
-    a.iter()
-        .zip(b)
-        .map(|(&x, &y)| (x as f64 - y as f64).abs())
-        .fold(0.0, f64::max)
-        / scale
+    let scale = a.iter().chain(b).fold(0.0f64, |m, &x| m.max((x as f64).abs())).max(f64::MIN_POSITIVE);
+    a.iter().zip(b).map(|(&x, &y)| (x as f64 - y as f64).abs()).fold(0.0, f64::max) / scale
 }
 
 /// Largest `dot(dir, n)` over a bin on a 24 x 24 grid of its (cos, phi)
@@ -275,11 +229,7 @@ fn masks_differ_only_at_tangent_bins(gpu: [u32; 4], n: Vec3, what: &dyn Fn() -> 
         let (w, bit) = ((b / 32) as usize, b % 32);
         if (gpu[w] >> bit) & 1 != (cpu[w] >> bit) & 1 {
             let m = grid_max_dot(b, n);
-            assert!(
-                m.abs() < 1e-3,
-                "mask differs at bin {b}, whose max dot is {m}: {}",
-                what()
-            );
+            assert!(m.abs() < 1e-3, "mask differs at bin {b}, whose max dot is {m}: {}", what());
         }
     }
     true
@@ -353,14 +303,8 @@ fn twin_inputs(records: &[IrradianceRecord]) -> Vec<TwinIn> {
                 .get(i)
                 .copied()
                 .unwrap_or_else(|| Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()));
-            let dir = dirs
-                .get(i)
-                .copied()
-                .unwrap_or_else(|| uniform_dir(rng.next_2f()));
-            let normal = normals
-                .get(i % 64)
-                .copied()
-                .unwrap_or_else(|| uniform_dir(rng.next_2f()));
+            let dir = dirs.get(i).copied().unwrap_or_else(|| uniform_dir(rng.next_2f()));
+            let normal = normals.get(i % 64).copied().unwrap_or_else(|| uniform_dir(rng.next_2f()));
             let max = (rng.next_f32() * 40.0 - 20.0).exp2();
             let x = match i % 8 {
                 0 => 0.0,
@@ -397,16 +341,10 @@ fn wgsl_matches_rust_twins() {
     let n = inputs.len() as u32;
     let recs = gpu::storage_buffer(c, "records", &records).unwrap();
     let inb = gpu::storage_buffer(c, "twin_in", &inputs).unwrap();
-    let out =
-        gpu::storage_buffer_zeroed(c, "twin_out", n as u64 * size_of::<TwinOut>() as u64).unwrap();
+    let out = gpu::storage_buffer_zeroed(c, "twin_out", n as u64 * size_of::<TwinOut>() as u64).unwrap();
     for curve in Curve::ALL {
         let p = gpu::uniform_buffer(c, "params", &params(n, curve, 0, 0, Vec3::Y));
-        let got: Vec<TwinOut> = dispatch(
-            "twins",
-            n,
-            &[(0, &p), (1, &recs), (2, &inb), (3, &out)],
-            &out,
-        );
+        let got: Vec<TwinOut> = dispatch("twins", n, &[(0, &p), (1, &recs), (2, &inb), (3, &out)], &out);
         let mut worst = [0.0f64; 4];
         let mut edge_mismatches = 0;
         let mut exact_centers = 0;
@@ -417,27 +355,15 @@ fn wgsl_matches_rust_twins() {
             let dir = Vec3::from_slice(&t.dir[..3]);
             let normal = Vec3::from_slice(&t.normal[..3]);
             let u = Vec3::from_slice(&t.u[..3]);
-            let ctx_msg = || {
-                format!(
-                    "case {i} ({curve:?}): dir {dir} normal {normal} u {u} bin {}",
-                    t.bin
-                )
-            };
-            for f in o
-                .center
-                .iter()
-                .chain(&o.in_bin)
-                .chain(&o.sample)
-                .chain(&o.bounds)
-                .chain(&[
-                    o.weight,
-                    o.pdf,
-                    o.total,
-                    o.sample_pdf_again,
-                    o.alpha,
-                    o.mixture,
-                ])
-            {
+            let ctx_msg = || format!("case {i} ({curve:?}): dir {dir} normal {normal} u {u} bin {}", t.bin);
+            for f in o.center.iter().chain(&o.in_bin).chain(&o.sample).chain(&o.bounds).chain(&[
+                o.weight,
+                o.pdf,
+                o.total,
+                o.sample_pdf_again,
+                o.alpha,
+                o.mixture,
+            ]) {
                 assert!(f.is_finite(), "non-finite output {o:?}: {}", ctx_msg());
             }
 
@@ -446,27 +372,12 @@ fn wgsl_matches_rust_twins() {
             let e = rel_err(&o.center[..3], &want_center.to_array());
             worst[0] = worst[0].max(e);
             exact_centers += (o.center[..3] == want_center.to_array()) as u32;
-            assert!(
-                e <= 1e-6,
-                "center {:?} vs {want_center}: {}",
-                o.center,
-                ctx_msg()
-            );
+            assert!(e <= 1e-6, "center {:?} vs {want_center}: {}", o.center, ctx_msg());
             let want_in = sample_in_bin(t.bin, Vec2::new(u.x, u.y));
             let e = rel_err(&o.in_bin[..3], &want_in.to_array());
             worst[1] = worst[1].max(e);
-            assert!(
-                e <= 1e-6,
-                "sample_in_bin {:?} vs {want_in}: {}",
-                o.in_bin,
-                ctx_msg()
-            );
-            assert_eq!(
-                o.in_bin_bin,
-                t.bin,
-                "GPU sample_in_bin left its bin: {}",
-                ctx_msg()
-            );
+            assert!(e <= 1e-6, "sample_in_bin {:?} vs {want_in}: {}", o.in_bin, ctx_msg());
+            assert_eq!(o.in_bin_bin, t.bin, "GPU sample_in_bin left its bin: {}", ctx_msg());
             let (cl, ch, pl, ph) = bin_bounds(t.bin);
             assert_eq!(o.bounds, [cl, ch, pl, ph], "bounds: {}", ctx_msg());
             let want_bin = dir_to_bin(dir);
@@ -488,12 +399,7 @@ fn wgsl_matches_rust_twins() {
                 "quantize({x:e}, {max:e}): {}",
                 ctx_msg()
             );
-            assert_eq!(
-                o.weight,
-                dequantize(t.level as u8, curve),
-                "weight: {}",
-                ctx_msg()
-            );
+            assert_eq!(o.weight, dequantize(t.level as u8, curve), "weight: {}", ctx_msg());
 
             if masks_differ_only_at_tangent_bins(o.mask, normal, &ctx_msg) {
                 // The guide differs by a tangent bin's weight: nothing below
@@ -518,20 +424,11 @@ fn wgsl_matches_rust_twins() {
                 let a = effective_alpha(0.5, &g);
                 assert_eq!(o.alpha, a);
                 let m = mixture_pdf(a, g.pdf(dir), 0.25);
-                assert!(
-                    rel_err(&[o.mixture], &[m]) <= 1e-6,
-                    "mixture: {}",
-                    ctx_msg()
-                );
+                assert!(rel_err(&[o.mixture], &[m]) <= 1e-6, "mixture: {}", ctx_msg());
             }
             match g.sample(u) {
                 None => {
-                    assert_eq!(
-                        o.sample,
-                        [0.0; 4],
-                        "empty guide must not sample: {}",
-                        ctx_msg()
-                    );
+                    assert_eq!(o.sample, [0.0; 4], "empty guide must not sample: {}", ctx_msg());
                     assert_eq!(o.alpha, 0.0);
                 }
                 Some(s) if o.sample_bin != s.bin && near_cumulative_edge(&g, u.x) => {
@@ -541,24 +438,9 @@ fn wgsl_matches_rust_twins() {
                     assert_eq!(o.sample_bin, s.bin, "sampled bin: {}", ctx_msg());
                     let e = rel_err(&o.sample[..3], &s.dir.to_array());
                     worst[3] = worst[3].max(e);
-                    assert!(
-                        e <= 1e-6,
-                        "sample {:?} vs {}: {}",
-                        o.sample,
-                        s.dir,
-                        ctx_msg()
-                    );
-                    assert!(
-                        rel_err(&[o.sample[3]], &[s.pdf]) <= 1e-6,
-                        "sample pdf: {}",
-                        ctx_msg()
-                    );
-                    assert_eq!(
-                        o.sample_dir_bin,
-                        o.sample_bin,
-                        "GPU sample left its bin: {}",
-                        ctx_msg()
-                    );
+                    assert!(e <= 1e-6, "sample {:?} vs {}: {}", o.sample, s.dir, ctx_msg());
+                    assert!(rel_err(&[o.sample[3]], &[s.pdf]) <= 1e-6, "sample pdf: {}", ctx_msg());
+                    assert_eq!(o.sample_dir_bin, o.sample_bin, "GPU sample left its bin: {}", ctx_msg());
                     assert_eq!(
                         o.sample_pdf_again,
                         o.sample[3],
@@ -576,10 +458,7 @@ fn wgsl_matches_rust_twins() {
              a cumulative-sum edge",
             worst[0], worst[1], worst[2], worst[3]
         );
-        assert!(
-            tangent_mask_differences <= n as usize / 64,
-            "too many tangent-bin mask differences"
-        );
+        assert!(tangent_mask_differences <= n as usize / 64, "too many tangent-bin mask differences");
         assert!(cumulative_edge_differences <= 8);
     }
 }
@@ -592,11 +471,7 @@ fn wgsl_matches_rust_twins() {
 #[test]
 fn gpu_sampler_passes_chi_square() {
     let c = ctx();
-    let n: u32 = if c.info.is_software() {
-        1 << 17
-    } else {
-        1 << 20
-    };
+    let n: u32 = if c.info.is_software() { 1 << 17 } else { 1 << 20 };
     let named = test_records();
     let records: Vec<IrradianceRecord> = named.iter().map(|(_, r)| *r).collect();
     let recs = gpu::storage_buffer(c, "records", &records).unwrap();
@@ -610,18 +485,14 @@ fn gpu_sampler_passes_chi_square() {
             }
         }
     }
-    let testable = cases
-        .iter()
-        .filter(|c| !Guide::new(&records[c.0], c.3, c.4).is_empty())
-        .count();
+    let testable = cases.iter().filter(|c| !Guide::new(&records[c.0], c.3, c.4).is_empty()).count();
     let alpha = sidak(0.01, testable);
     let mut worst = 1.0f64;
     let mut twin_bin_mismatches = 0u64;
     for (k, &(ri, rn, nn, normal, curve)) in cases.iter().enumerate() {
         let seed = 1000 + k as u32;
         let p = gpu::uniform_buffer(c, "params", &params(n, curve, seed, ri as u32, normal));
-        let got: Vec<[f32; 4]> =
-            dispatch("chi_samples", n, &[(0, &p), (1, &recs), (7, &out)], &out);
+        let got: Vec<[f32; 4]> = dispatch("chi_samples", n, &[(0, &p), (1, &recs), (7, &out)], &out);
         let guide = Guide::new(&records[ri], normal, curve);
         let what = format!("{rn} record, normal {nn}, {curve:?}");
         if guide.is_empty() {
@@ -637,11 +508,7 @@ fn gpu_sampler_passes_chi_square() {
             assert!((d.length() - 1.0).abs() < 1e-5, "{what}: sample {i} {s:?}");
             assert!(s[3] > 0.0, "{what}: sample {i} has pdf {}", s[3]);
             let want = guide.pdf(d);
-            assert!(
-                rel_err(&[s[3]], &[want]) <= 1e-6,
-                "{what}: sample {i} pdf {} vs Rust {want}",
-                s[3]
-            );
+            assert!(rel_err(&[s[3]], &[want]) <= 1e-6, "{what}: sample {i} pdf {} vs Rust {want}", s[3]);
             // The Rust twin with the same random numbers.
             let mut rng = Rng::new(i as u32, ri as u32, seed);
             let u = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
@@ -663,10 +530,7 @@ fn gpu_sampler_passes_chi_square() {
             }
             dirs.push(d);
         }
-        let chi = chi_square(
-            &count_cells(dirs.into_iter()),
-            &expected_cells(&guide, n as u64),
-        );
+        let chi = chi_square(&count_cells(dirs.into_iter()), &expected_cells(&guide, n as u64));
         worst = worst.min(chi.p_value);
         assert!(chi.p_value >= alpha, "{what}: {chi:?} (alpha {alpha:e})");
     }

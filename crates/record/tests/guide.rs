@@ -6,16 +6,12 @@ mod common;
 
 use std::f64::consts::{PI, TAU};
 
-use common::{
-    chi_square, count_cells, expected_cells, sidak, test_normals, test_records, uniform_dir,
-};
+use common::{chi_square, count_cells, expected_cells, sidak, test_normals, test_records, uniform_dir};
 use glam::{Vec2, Vec3};
 use gpu::sampling::Rng;
 use record::bins::{BIN_COUNT, bin_bounds, dir_to_bin, sample_in_bin};
 use record::mask::hemisphere_mask;
-use record::{
-    Curve, Guide, IrradianceRecord, effective_alpha, mixture_pdf, pdf_guide, sample_guide,
-};
+use record::{Curve, Guide, IrradianceRecord, effective_alpha, mixture_pdf, pdf_guide, sample_guide};
 
 #[test]
 fn cpu_sampler_passes_chi_square_against_its_pdf() {
@@ -33,10 +29,7 @@ fn cpu_sampler_passes_chi_square_against_its_pdf() {
             }
         }
     }
-    let testable = cases
-        .iter()
-        .filter(|c| !Guide::new(&c.2, c.3, c.4).is_empty())
-        .count();
+    let testable = cases.iter().filter(|c| !Guide::new(&c.2, c.3, c.4).is_empty()).count();
     let alpha = sidak(0.01, testable);
     let mut worst = 1.0f64;
     for (seed, (rn, nn, rec, normal, curve)) in cases.into_iter().enumerate() {
@@ -62,10 +55,7 @@ fn cpu_sampler_passes_chi_square_against_its_pdf() {
         }
         let chi = chi_square(&count_cells(dirs.into_iter()), &expected_cells(&guide, n));
         worst = worst.min(chi.p_value);
-        assert!(
-            chi.p_value >= alpha,
-            "{rn} record, normal {nn}, {curve:?}: {chi:?} (alpha {alpha:e})"
-        );
+        assert!(chi.p_value >= alpha, "{rn} record, normal {nn}, {curve:?}: {chi:?} (alpha {alpha:e})");
     }
     eprintln!("{testable} chi-square cases, smallest p = {worst:.4}, Šidák alpha = {alpha:.2e}");
 }
@@ -78,9 +68,7 @@ fn chi_square_rejects_a_wrong_sampler() {
     let n = 1u64 << 18;
     let mut rng = Rng::new(0, 0, 5);
     let dirs = (0..n).map(|_| {
-        let s = guide
-            .sample(Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()))
-            .unwrap();
+        let s = guide.sample(Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32())).unwrap();
         let (cl, ch, _, _) = bin_bounds(s.bin);
         let (t0, t1) = ((ch as f64).acos(), (cl as f64).acos());
         let t = t0 + (t1 - t0) * rng.next_f32() as f64;
@@ -131,10 +119,7 @@ fn guide_and_mixture_pdfs_integrate_to_one() {
                         512,
                         1024,
                     );
-                    assert!(
-                        (total - 1.0).abs() < 1e-3,
-                        "{rn} {nn} {curve:?} alpha {alpha}: {total}"
-                    );
+                    assert!((total - 1.0).abs() < 1e-3, "{rn} {nn} {curve:?} alpha {alpha}: {total}");
                 }
             }
         }
@@ -185,10 +170,7 @@ fn empty_and_fully_masked_guides_cannot_sample() {
     assert_eq!(g.pdf(Vec3::Y), 0.0);
     assert!(g.sample(Vec3::splat(0.5)).is_none());
     assert_eq!(effective_alpha(0.5, &g), 0.0);
-    assert_eq!(
-        pdf_guide(&IrradianceRecord::EMPTY, Vec3::Y, Curve::Log, Vec3::X),
-        0.0
-    );
+    assert_eq!(pdf_guide(&IrradianceRecord::EMPTY, Vec3::Y, Curve::Log, Vec3::X), 0.0);
     assert!(sample_guide(&IrradianceRecord::EMPTY, Vec3::Y, Curve::Log, Vec3::ZERO).is_none());
     // Only light from below a floor.
     let mut below = IrradianceRecord::EMPTY;
@@ -224,13 +206,7 @@ fn no_nan_or_inf_on_hard_cases() {
         Vec3::new(1e-7, 1.0, 0.0).normalize(),
         Vec3::new(1.0, 0.3, -0.7).normalize(),
     ];
-    let mut dirs = vec![
-        Vec3::Y,
-        -Vec3::Y,
-        Vec3::X,
-        Vec3::new(1.0, -0.0, -0.0),
-        Vec3::ZERO,
-    ];
+    let mut dirs = vec![Vec3::Y, -Vec3::Y, Vec3::X, Vec3::new(1.0, -0.0, -0.0), Vec3::ZERO];
     for b in 0..BIN_COUNT {
         let (cl, ch, pl, ph) = bin_bounds(b);
         for c in [cl, ch] {

@@ -21,33 +21,15 @@ pub enum Problem {
     #[error("invalid glTF: {0}")]
     Invalid(String),
     #[error("buffer {index} ({uri}) cannot be loaded: {reason}")]
-    MissingBuffer {
-        index: usize,
-        uri: String,
-        reason: String,
-    },
-    #[error(
-        "buffer {index} holds {actual} bytes but declares byteLength {declared} (truncated file?)"
-    )]
-    ShortBuffer {
-        index: usize,
-        declared: usize,
-        actual: usize,
-    },
+    MissingBuffer { index: usize, uri: String, reason: String },
+    #[error("buffer {index} holds {actual} bytes but declares byteLength {declared} (truncated file?)")]
+    ShortBuffer { index: usize, declared: usize, actual: usize },
     #[error("mesh '{mesh}': {what}")]
     BadAccessor { mesh: String, what: String },
     #[error("mesh '{mesh}': index {index} is out of range ({vertices} vertices)")]
-    IndexOutOfRange {
-        mesh: String,
-        index: u32,
-        vertices: usize,
-    },
+    IndexOutOfRange { mesh: String, index: u32, vertices: usize },
     #[error("mesh '{mesh}': vertex {vertex} has a non-finite position ({value})")]
-    NonFinite {
-        mesh: String,
-        vertex: usize,
-        value: String,
-    },
+    NonFinite { mesh: String, vertex: usize, value: String },
     #[error("the scene has no triangles")]
     NoTriangles,
     #[error(
@@ -64,9 +46,6 @@ pub enum Problem {
 
 impl LoadError {
     pub(crate) fn new(path: &std::path::Path, problem: Problem) -> Self {
-        LoadError {
-            path: path.to_path_buf(),
-            problem,
-        }
+        LoadError { path: path.to_path_buf(), problem }
     }
 }

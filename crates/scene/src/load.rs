@@ -29,18 +29,15 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<Scene, LoadError> {
 /// Loads from memory; `path` names the file in messages and is the base for relative URIs.
 pub fn load_bytes(bytes: &[u8], path: &Path, opts: &LoadOptions) -> Result<Scene, LoadError> {
     let err = |p| LoadError::new(path, p);
-    let looks_like = bytes.starts_with(b"glTF")
-        || bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
+    let looks_like =
+        bytes.starts_with(b"glTF") || bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
     if !looks_like {
         return Err(err(Problem::NotGltf));
     }
     if bytes.starts_with(b"glTF") && bytes.len() >= 12 {
         let declared = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
         if bytes.len() < declared {
-            return Err(err(Problem::Truncated {
-                declared,
-                actual: bytes.len(),
-            }));
+            return Err(err(Problem::Truncated { declared, actual: bytes.len() }));
         }
     }
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| {
@@ -58,20 +55,18 @@ fn load_buffers(gltf: &gltf::Gltf, path: &Path) -> Result<Vec<Vec<u8>>, Problem>
     let mut out = Vec::new();
     for b in gltf.document.buffers() {
         let index = b.index();
-        let missing = |uri: &str, reason: String| Problem::MissingBuffer {
-            index,
-            uri: uri.to_string(),
-            reason,
-        };
+        let missing =
+            |uri: &str, reason: String| Problem::MissingBuffer { index, uri: uri.to_string(), reason };
         let data = match b.source() {
             gltf::buffer::Source::Bin => gltf
                 .blob
                 .clone()
                 .ok_or_else(|| missing("GLB BIN chunk", "the file has no BIN chunk".into()))?,
             gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
-                let payload = uri.split_once(";base64,").map(|(_, d)| d).ok_or_else(|| {
-                    missing("data URI", "only base64 data URIs are supported".into())
-                })?;
+                let payload = uri
+                    .split_once(";base64,")
+                    .map(|(_, d)| d)
+                    .ok_or_else(|| missing("data URI", "only base64 data URIs are supported".into()))?;
                 base64::engine::general_purpose::STANDARD
                     .decode(payload)
                     .map_err(|e| missing("data URI", e.to_string()))?
@@ -82,11 +77,7 @@ fn load_buffers(gltf: &gltf::Gltf, path: &Path) -> Result<Vec<Vec<u8>>, Problem>
             }
         };
         if data.len() < b.length() {
-            return Err(Problem::ShortBuffer {
-                index,
-                declared: b.length(),
-                actual: data.len(),
-            });
+            return Err(Problem::ShortBuffer { index, declared: b.length(), actual: data.len() });
         }
         out.push(data);
     }
@@ -100,9 +91,8 @@ fn percent_decode(s: &str) -> String {
     let mut i = 0;
     while i < b.len() {
         if b[i] == b'%' && i + 2 < b.len() {
-            if let Some(v) = std::str::from_utf8(&b[i + 1..i + 3])
-                .ok()
-                .and_then(|h| u8::from_str_radix(h, 16).ok())
+            if let Some(v) =
+                std::str::from_utf8(&b[i + 1..i + 3]).ok().and_then(|h| u8::from_str_radix(h, 16).ok())
             {
                 out.push(v);
                 i += 3;
@@ -135,17 +125,10 @@ fn build(doc: &gltf::Document, buffers: &[Vec<u8>], opts: &LoadOptions) -> Resul
         }
     }
     if doc.animations().next().is_some() {
-        un.report(
-            "animations (the rest pose is rendered)",
-            false,
-            "animations",
-        );
+        un.report("animations (the rest pose is rendered)", false, "animations");
     }
 
-    let mut materials: Vec<Material> = doc
-        .materials()
-        .map(|m| material::convert(&m, &mut un))
-        .collect();
+    let mut materials: Vec<Material> = doc.materials().map(|m| material::convert(&m, &mut un)).collect();
     let default_index = materials.len() as u32;
     let mut default_used = false;
 
@@ -158,8 +141,7 @@ fn build(doc: &gltf::Document, buffers: &[Vec<u8>], opts: &LoadOptions) -> Resul
         None => {
             // No scene object: every node that is nobody's child is a root.
             let mut is_child = vec![false; doc.nodes().len()];
-            doc.nodes()
-                .for_each(|n| n.children().for_each(|c| is_child[c.index()] = true));
+            doc.nodes().for_each(|n| n.children().for_each(|c| is_child[c.index()] = true));
             doc.nodes().filter(|n| !is_child[n.index()]).collect()
         }
     };
@@ -167,15 +149,10 @@ fn build(doc: &gltf::Document, buffers: &[Vec<u8>], opts: &LoadOptions) -> Resul
         roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
     while let Some((node, parent, depth)) = stack.pop() {
         if depth > 256 {
-            return Err(Problem::Invalid(
-                "node hierarchy deeper than 256 (a cycle?)".into(),
-            ));
+            return Err(Problem::Invalid("node hierarchy deeper than 256 (a cycle?)".into()));
         }
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-        let node_name = node
-            .name()
-            .map(str::to_string)
-            .unwrap_or_else(|| format!("node {}", node.index()));
+        let node_name = node.name().map(str::to_string).unwrap_or_else(|| format!("node {}", node.index()));
         if node.skin().is_some() {
             un.report("skins (the bind pose is rendered)", false, &node_name);
         }
@@ -183,25 +160,15 @@ fn build(doc: &gltf::Document, buffers: &[Vec<u8>], opts: &LoadOptions) -> Resul
             cameras.push((node_name.clone(), cam, world));
         }
         if let Some(mesh) = node.mesh() {
-            let mesh_name = mesh
-                .name()
-                .map(str::to_string)
-                .unwrap_or_else(|| format!("mesh {}", mesh.index()));
+            let mesh_name =
+                mesh.name().map(str::to_string).unwrap_or_else(|| format!("mesh {}", mesh.index()));
             for prim in mesh.primitives() {
                 if prim.mode() != Mode::Triangles {
-                    un.report(
-                        &format!("primitive mode {:?}", prim.mode()),
-                        true,
-                        &mesh_name,
-                    );
+                    un.report(&format!("primitive mode {:?}", prim.mode()), true, &mesh_name);
                     continue;
                 }
                 if prim.morph_targets().next().is_some() {
-                    un.report(
-                        "morph targets (the base shape is rendered)",
-                        false,
-                        &mesh_name,
-                    );
+                    un.report("morph targets (the base shape is rendered)", false, &mesh_name);
                 }
                 let material = match prim.material().index() {
                     Some(i) => i as u32,
@@ -210,8 +177,7 @@ fn build(doc: &gltf::Document, buffers: &[Vec<u8>], opts: &LoadOptions) -> Resul
                         default_index
                     }
                 };
-                degenerate +=
-                    read_primitive(&prim, &mesh_name, buffers, world, material, &mut triangles)?;
+                degenerate += read_primitive(&prim, &mesh_name, buffers, world, material, &mut triangles)?;
             }
         }
         for c in node.children() {
@@ -220,14 +186,11 @@ fn build(doc: &gltf::Document, buffers: &[Vec<u8>], opts: &LoadOptions) -> Resul
     }
     if default_used {
         materials.push(material::default_material());
-        warnings
-            .push("primitives without a material are rendered as a light grey Lambertian".into());
+        warnings.push("primitives without a material are rendered as a light grey Lambertian".into());
     }
     warnings.extend(un.finish(opts.lenient).map_err(Problem::Unsupported)?);
     if degenerate > 0 {
-        warnings.push(format!(
-            "dropped {degenerate} degenerate (zero-area) triangles"
-        ));
+        warnings.push(format!("dropped {degenerate} degenerate (zero-area) triangles"));
     }
     if triangles.is_empty() {
         return Err(Problem::NoTriangles);
@@ -241,10 +204,7 @@ fn build(doc: &gltf::Document, buffers: &[Vec<u8>], opts: &LoadOptions) -> Resul
         (Some(c), _) => c,
         (None, Some((name, cam, world))) => {
             if cameras.len() > 1 {
-                warnings.push(format!(
-                    "{} cameras in the file; using '{name}'",
-                    cameras.len()
-                ));
+                warnings.push(format!("{} cameras in the file; using '{name}'", cameras.len()));
             }
             convert_camera(cam, *world, name)?
         }
@@ -259,9 +219,7 @@ fn build(doc: &gltf::Document, buffers: &[Vec<u8>], opts: &LoadOptions) -> Resul
 
 fn convert_camera(cam: &gltf::Camera, world: Mat4, name: &str) -> Result<Camera, Problem> {
     let gltf::camera::Projection::Perspective(p) = cam.projection() else {
-        return Err(Problem::Unsupported(format!(
-            "orthographic camera '{name}'"
-        )));
+        return Err(Problem::Unsupported(format!("orthographic camera '{name}'")));
     };
     let position = world.transform_point3(Vec3::ZERO);
     let forward = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
@@ -269,30 +227,15 @@ fn convert_camera(cam: &gltf::Camera, world: Mat4, name: &str) -> Result<Camera,
     let up = (up - forward * up.dot(forward)).normalize_or_zero();
     let fov_ok = p.yfov().is_finite() && p.yfov() > 0.0 && p.yfov() < std::f32::consts::PI;
     if forward == Vec3::ZERO || up == Vec3::ZERO || !position.is_finite() || !fov_ok {
-        return Err(Problem::Invalid(format!(
-            "camera '{name}' has a degenerate transform or field of view"
-        )));
+        return Err(Problem::Invalid(format!("camera '{name}' has a degenerate transform or field of view")));
     }
-    Ok(Camera {
-        position,
-        forward,
-        up,
-        yfov: p.yfov(),
-        aspect: p.aspect_ratio(),
-    })
+    Ok(Camera { position, forward, up, yfov: p.yfov(), aspect: p.aspect_ratio() })
 }
 
 fn check_accessor(acc: &gltf::Accessor, mesh: &str, what: &str, ok: bool) -> Result<(), Problem> {
-    let bad = |w: String| Problem::BadAccessor {
-        mesh: mesh.to_string(),
-        what: w,
-    };
+    let bad = |w: String| Problem::BadAccessor { mesh: mesh.to_string(), what: w };
     if !ok {
-        return Err(bad(format!(
-            "{what} accessor has type {:?} {:?}",
-            acc.dimensions(),
-            acc.data_type()
-        )));
+        return Err(bad(format!("{what} accessor has type {:?} {:?}", acc.dimensions(), acc.data_type())));
     }
     if acc.count() == 0 {
         return Err(bad(format!("{what} accessor is empty")));
@@ -315,13 +258,8 @@ fn read_primitive(
     material: u32,
     out: &mut Vec<Triangle>,
 ) -> Result<usize, Problem> {
-    let bad = |w: &str| Problem::BadAccessor {
-        mesh: mesh.to_string(),
-        what: w.to_string(),
-    };
-    let pos_acc = prim
-        .get(&Semantic::Positions)
-        .ok_or_else(|| bad("primitive has no POSITION"))?;
+    let bad = |w: &str| Problem::BadAccessor { mesh: mesh.to_string(), what: w.to_string() };
+    let pos_acc = prim.get(&Semantic::Positions).ok_or_else(|| bad("primitive has no POSITION"))?;
     let is_vec3_f32 =
         |a: &gltf::Accessor| a.dimensions() == Dimensions::Vec3 && a.data_type() == DataType::F32;
     check_accessor(&pos_acc, mesh, "POSITION", is_vec3_f32(&pos_acc))?;
@@ -337,42 +275,20 @@ fn read_primitive(
 
     let reader = prim.reader(|b| buffers.get(b.index()).map(|v| v.as_slice()));
     let out_of_buffer = || bad("accessor reaches past the end of its buffer view or buffer");
-    let positions: Vec<Vec3> = reader
-        .read_positions()
-        .ok_or_else(out_of_buffer)?
-        .map(Vec3::from)
-        .collect();
+    let positions: Vec<Vec3> = reader.read_positions().ok_or_else(out_of_buffer)?.map(Vec3::from).collect();
     if let Some((vertex, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
-        return Err(Problem::NonFinite {
-            mesh: mesh.to_string(),
-            vertex,
-            value: format!("{p}"),
-        });
+        return Err(Problem::NonFinite { mesh: mesh.to_string(), vertex, value: format!("{p}") });
     }
     let normals: Option<Vec<Vec3>> = match nrm_acc {
-        Some(_) => Some(
-            reader
-                .read_normals()
-                .ok_or_else(out_of_buffer)?
-                .map(Vec3::from)
-                .collect(),
-        ),
+        Some(_) => Some(reader.read_normals().ok_or_else(out_of_buffer)?.map(Vec3::from).collect()),
         None => None,
     };
     let indices: Vec<u32> = match prim.indices() {
-        Some(_) => reader
-            .read_indices()
-            .ok_or_else(out_of_buffer)?
-            .into_u32()
-            .collect(),
+        Some(_) => reader.read_indices().ok_or_else(out_of_buffer)?.into_u32().collect(),
         None => (0..positions.len() as u32).collect(),
     };
     if let Some(&index) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-        return Err(Problem::IndexOutOfRange {
-            mesh: mesh.to_string(),
-            index,
-            vertices: positions.len(),
-        });
+        return Err(Problem::IndexOutOfRange { mesh: mesh.to_string(), index, vertices: positions.len() });
     }
     if indices.len() % 3 != 0 {
         return Err(bad("index count is not a multiple of 3"));
@@ -409,11 +325,7 @@ fn read_primitive(
         let n = idx.map(|i| match &normals {
             Some(ns) => {
                 let n = (normal_matrix * ns[i]).normalize_or_zero();
-                if n.is_finite() && n != Vec3::ZERO {
-                    n
-                } else {
-                    ng
-                }
+                if n.is_finite() && n != Vec3::ZERO { n } else { ng }
             }
             None => ng,
         });

@@ -20,10 +20,7 @@ pub(crate) struct Unsupported {
 impl Unsupported {
     /// `changes_image`: ignoring the feature would render something else than the file means.
     pub fn report(&mut self, feature: &str, changes_image: bool, name: &str) {
-        let e = self
-            .items
-            .entry(feature.to_string())
-            .or_insert((false, Vec::new()));
+        let e = self.items.entry(feature.to_string()).or_insert((false, Vec::new()));
         e.0 |= changes_image;
         if !e.1.iter().any(|n| n == name) {
             e.1.push(name.to_string());
@@ -46,12 +43,7 @@ impl Unsupported {
 
 fn list(names: &[String]) -> String {
     const SHOWN: usize = 4;
-    let mut s = names
-        .iter()
-        .take(SHOWN)
-        .map(|n| format!("'{n}'"))
-        .collect::<Vec<_>>()
-        .join(", ");
+    let mut s = names.iter().take(SHOWN).map(|n| format!("'{n}'")).collect::<Vec<_>>().join(", ");
     if names.len() > SHOWN {
         s.push_str(&format!(" and {} more", names.len() - SHOWN));
     }
@@ -72,10 +64,7 @@ pub(crate) fn default_material() -> Material {
 }
 
 pub(crate) fn convert(m: &gltf::Material, un: &mut Unsupported) -> Material {
-    let name = m
-        .name()
-        .map(str::to_string)
-        .unwrap_or_else(|| format!("material {}", m.index().unwrap_or(0)));
+    let name = m.name().map(str::to_string).unwrap_or_else(|| format!("material {}", m.index().unwrap_or(0)));
     let pbr = m.pbr_metallic_roughness();
     let base = pbr.base_color_factor();
     let strength = m.emissive_strength().unwrap_or(1.0);
@@ -88,17 +77,9 @@ pub(crate) fn convert(m: &gltf::Material, un: &mut Unsupported) -> Material {
     });
 
     for (tex, what, changes) in [
-        (
-            pbr.base_color_texture().is_some(),
-            "base colour textures",
-            true,
-        ),
+        (pbr.base_color_texture().is_some(), "base colour textures", true),
         (m.emissive_texture().is_some(), "emissive textures", true),
-        (
-            pbr.metallic_roughness_texture().is_some(),
-            "metallic-roughness textures",
-            true,
-        ),
+        (pbr.metallic_roughness_texture().is_some(), "metallic-roughness textures", true),
         (m.normal_texture().is_some(), "normal maps", false),
         (m.occlusion_texture().is_some(), "occlusion textures", false),
     ] {
@@ -109,32 +90,18 @@ pub(crate) fn convert(m: &gltf::Material, un: &mut Unsupported) -> Material {
     if m.alpha_mode() != gltf::material::AlphaMode::Opaque || base[3] < 1.0 {
         un.report("alpha blending and masking", true, &name);
     }
-    if m.volume()
-        .is_some_and(|v| v.attenuation_distance().is_finite())
-    {
-        un.report(
-            "volume attenuation (KHR_materials_volume attenuationDistance)",
-            true,
-            &name,
-        );
+    if m.volume().is_some_and(|v| v.attenuation_distance().is_finite()) {
+        un.report("volume attenuation (KHR_materials_volume attenuationDistance)", true, &name);
     }
 
     let emissive = emission.max_element() > 0.0;
     match transmission {
         Some(t) if t > 0.0 => {
             if t < 1.0 {
-                un.report(
-                    "partial transmission (transmissionFactor between 0 and 1)",
-                    true,
-                    &name,
-                );
+                un.report("partial transmission (transmissionFactor between 0 and 1)", true, &name);
             }
             if pbr.roughness_factor() > 0.0 {
-                un.report(
-                    "rough transmission (roughness > 0 on a transmissive material)",
-                    true,
-                    &name,
-                );
+                un.report("rough transmission (roughness > 0 on a transmissive material)", true, &name);
             }
             if emissive {
                 un.report("emissive dielectrics", true, &name);
@@ -150,18 +117,10 @@ pub(crate) fn convert(m: &gltf::Material, un: &mut Unsupported) -> Material {
         }
         _ => {
             if pbr.metallic_factor() > 0.0 {
-                un.report(
-                    "metallic materials (metallicFactor > 0; glTF's default is 1)",
-                    true,
-                    &name,
-                );
+                un.report("metallic materials (metallicFactor > 0; glTF's default is 1)", true, &name);
             }
             if pbr.roughness_factor() < 1.0 {
-                un.report(
-                    "glossy reflection (roughness < 1 on a diffuse material)",
-                    true,
-                    &name,
-                );
+                un.report("glossy reflection (roughness < 1 on a diffuse material)", true, &name);
             }
             Material {
                 name,

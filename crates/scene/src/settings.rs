@@ -24,9 +24,7 @@ pub(crate) fn read(doc: &gltf::Document) -> Result<Settings, Problem> {
             None => Ok(None),
             Some(x) => match x.as_u64() {
                 Some(n) if (lo..=hi).contains(&n) => Ok(Some(n as u32)),
-                _ => Err(Problem::Settings(format!(
-                    "'{key}' must be an integer in {lo}..={hi}, got {x}"
-                ))),
+                _ => Err(Problem::Settings(format!("'{key}' must be an integer in {lo}..={hi}, got {x}"))),
             },
         }
     };

@@ -11,10 +11,7 @@ pub struct Aabb {
 }
 
 impl Aabb {
-    pub const EMPTY: Aabb = Aabb {
-        min: Vec3::splat(f32::INFINITY),
-        max: Vec3::splat(f32::NEG_INFINITY),
-    };
+    pub const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
 
     pub fn new(min: Vec3, max: Vec3) -> Self {
         Aabb { min, max }
@@ -24,10 +21,7 @@ impl Aabb {
         self.max = self.max.max(p);
     }
     pub fn union(self, o: Aabb) -> Aabb {
-        Aabb {
-            min: self.min.min(o.min),
-            max: self.max.max(o.max),
-        }
+        Aabb { min: self.min.min(o.min), max: self.max.max(o.max) }
     }
     pub fn extent(&self) -> Vec3 {
         self.max - self.min
@@ -81,14 +75,10 @@ pub struct Triangle {
 
 impl Triangle {
     pub fn geometric_normal(&self) -> Vec3 {
-        (self.p[1] - self.p[0])
-            .cross(self.p[2] - self.p[0])
-            .normalize_or_zero()
+        (self.p[1] - self.p[0]).cross(self.p[2] - self.p[0]).normalize_or_zero()
     }
     pub fn area(&self) -> f32 {
-        0.5 * (self.p[1] - self.p[0])
-            .cross(self.p[2] - self.p[0])
-            .length()
+        0.5 * (self.p[1] - self.p[0]).cross(self.p[2] - self.p[0]).length()
     }
 }
 
@@ -117,13 +107,7 @@ impl Camera {
     pub fn look_at(position: Vec3, target: Vec3, up: Vec3, yfov: f32) -> Self {
         let forward = (target - position).normalize();
         let right = forward.cross(up).normalize();
-        Camera {
-            position,
-            forward,
-            up: right.cross(forward),
-            yfov,
-            aspect: None,
-        }
+        Camera { position, forward, up: right.cross(forward), yfov, aspect: None }
     }
 }
 
@@ -137,11 +121,7 @@ pub struct Settings {
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings {
-            voxel_dims: [16, 16, 16],
-            max_depth: 16,
-            reference_spp: 4096,
-        }
+        Settings { voxel_dims: [16, 16, 16], max_depth: 16, reference_spp: 4096 }
     }
 }
 
@@ -179,7 +159,12 @@ pub fn emitters_of(triangles: &[Triangle], materials: &[Material]) -> Vec<Emitte
 impl Scene {
     /// A scene from its parts, with emitters and bounds derived; no validation (the loader
     /// validates files; tests use this to build cases a file could not hold).
-    pub fn from_parts(triangles: Vec<Triangle>, materials: Vec<Material>, camera: Camera, settings: Settings) -> Scene {
+    pub fn from_parts(
+        triangles: Vec<Triangle>,
+        materials: Vec<Material>,
+        camera: Camera,
+        settings: Settings,
+    ) -> Scene {
         let emitters = emitters_of(&triangles, &materials);
         let mut bounds = Aabb::EMPTY;
         triangles.iter().flat_map(|t| t.p).filter(|p| p.is_finite()).for_each(|p| bounds.grow(p));

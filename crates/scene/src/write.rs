@@ -69,12 +69,7 @@ impl GltfBuilder {
                     "baseColorFactor": [num(albedo.x), num(albedo.y), num(albedo.z), 1.0],
                     "metallicFactor": 0.0, "roughnessFactor": 1.0 }
             }),
-            MaterialDesc::Emitter {
-                name,
-                color,
-                strength,
-                double_sided,
-            } => {
+            MaterialDesc::Emitter { name, color, strength, double_sided } => {
                 self.extensions.insert("KHR_materials_emissive_strength");
                 json!({
                     "name": name,
@@ -85,11 +80,7 @@ impl GltfBuilder {
                 })
             }
             MaterialDesc::Dielectric { name, ior } => {
-                for e in [
-                    "KHR_materials_transmission",
-                    "KHR_materials_ior",
-                    "KHR_materials_volume",
-                ] {
+                for e in ["KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_volume"] {
                     self.extensions.insert(e);
                 }
                 json!({
@@ -111,25 +102,21 @@ impl GltfBuilder {
         while self.bin.len() % 4 != 0 {
             self.bin.push(0);
         }
-        self.views.push(json!({ "buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len(), "target": target }));
+        self.views.push(
+            json!({ "buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len(), "target": target }),
+        );
         self.bin.extend_from_slice(bytes);
         self.views.len() - 1
     }
 
     fn vec3_accessor(&mut self, data: &[Vec3], with_bounds: bool) -> usize {
-        let bytes: Vec<u8> = data
-            .iter()
-            .flat_map(|v| v.to_array())
-            .flat_map(f32::to_le_bytes)
-            .collect();
+        let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_array()).flat_map(f32::to_le_bytes).collect();
         let view = self.push_view(&bytes, 34962);
-        let mut acc = json!({ "bufferView": view, "componentType": 5126, "count": data.len(), "type": "VEC3" });
+        let mut acc =
+            json!({ "bufferView": view, "componentType": 5126, "count": data.len(), "type": "VEC3" });
         if with_bounds {
-            let (lo, hi) = data
-                .iter()
-                .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| {
-                    (lo.min(p), hi.max(p))
-                });
+            let (lo, hi) =
+                data.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)));
             acc["min"] = vec(lo);
             acc["max"] = vec(hi);
         }
@@ -165,7 +152,9 @@ impl GltfBuilder {
         }
         let ibytes: Vec<u8> = indices.iter().flat_map(|i| i.to_le_bytes()).collect();
         let view = self.push_view(&ibytes, 34963);
-        self.accessors.push(json!({ "bufferView": view, "componentType": 5125, "count": indices.len(), "type": "SCALAR" }));
+        self.accessors.push(
+            json!({ "bufferView": view, "componentType": 5125, "count": indices.len(), "type": "SCALAR" }),
+        );
         let idx = self.accessors.len() - 1;
         self.meshes.push(json!({ "name": name, "primitives": [{ "attributes": attributes, "indices": idx, "material": material, "mode": 4 }] }));
         let mut node = json!({ "name": name, "mesh": self.meshes.len() - 1 });
@@ -200,8 +189,7 @@ impl GltfBuilder {
     }
 
     fn root(&self, buffer: Value) -> Value {
-        let mut scene =
-            json!({ "name": "scene", "nodes": (0..self.nodes.len()).collect::<Vec<_>>() });
+        let mut scene = json!({ "name": "scene", "nodes": (0..self.nodes.len()).collect::<Vec<_>>() });
         if let Some(e) = &self.scene_extras {
             scene["extras"] = e.clone();
         }
@@ -229,8 +217,7 @@ impl GltfBuilder {
         while bin.len() % 4 != 0 {
             bin.push(0);
         }
-        let mut js =
-            serde_json::to_vec(&self.root(json!({ "byteLength": self.bin.len() }))).expect("JSON");
+        let mut js = serde_json::to_vec(&self.root(json!({ "byteLength": self.bin.len() }))).expect("JSON");
         while js.len() % 4 != 0 {
             js.push(b' ');
         }
@@ -251,10 +238,7 @@ impl GltfBuilder {
     /// JSON glTF with the buffer in an external file named `bin_uri` (returned beside it).
     pub fn to_gltf_external(&self, bin_uri: &str) -> (String, Vec<u8>) {
         let js = self.root(json!({ "byteLength": self.bin.len(), "uri": bin_uri }));
-        (
-            serde_json::to_string_pretty(&js).expect("JSON"),
-            self.bin.clone(),
-        )
+        (serde_json::to_string_pretty(&js).expect("JSON"), self.bin.clone())
     }
 
     /// JSON glTF with the buffer embedded as a base64 data URI.
@@ -263,9 +247,7 @@ impl GltfBuilder {
             "data:application/octet-stream;base64,{}",
             base64::engine::general_purpose::STANDARD.encode(&self.bin)
         );
-        serde_json::to_string_pretty(
-            &self.root(json!({ "byteLength": self.bin.len(), "uri": uri })),
-        )
-        .expect("JSON")
+        serde_json::to_string_pretty(&self.root(json!({ "byteLength": self.bin.len(), "uri": uri })))
+            .expect("JSON")
     }
 }

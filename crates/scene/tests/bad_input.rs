@@ -9,37 +9,18 @@ use serde_json::json;
 
 #[test]
 fn missing_file() {
-    let e = scene::load(
-        std::path::Path::new("/nonexistent/dir/scene.glb"),
-        &LoadOptions::default(),
-    )
-    .unwrap_err();
+    let e =
+        scene::load(std::path::Path::new("/nonexistent/dir/scene.glb"), &LoadOptions::default()).unwrap_err();
     assert!(matches!(e.problem, Problem::Io(_)), "{e}");
-    assert!(
-        e.to_string().starts_with("/nonexistent/dir/scene.glb: "),
-        "{e}"
-    );
+    assert!(e.to_string().starts_with("/nonexistent/dir/scene.glb: "), "{e}");
 }
 
 #[test]
 fn truncated_file_at_every_cut() {
     let bytes = minimal(true, true).to_glb();
     // Cut inside the header, the JSON chunk and the BIN chunk.
-    for cut in [
-        0,
-        3,
-        11,
-        20,
-        40,
-        bytes.len() / 2,
-        bytes.len() - 5,
-        bytes.len() - 1,
-    ] {
-        let r = scene::load_bytes(
-            &bytes[..cut],
-            std::path::Path::new("test.glb"),
-            &LoadOptions::default(),
-        );
+    for cut in [0, 3, 11, 20, 40, bytes.len() / 2, bytes.len() - 5, bytes.len() - 1] {
+        let r = scene::load_bytes(&bytes[..cut], std::path::Path::new("test.glb"), &LoadOptions::default());
         let (p, line) = problem(r);
         if cut >= 12 {
             assert!(matches!(p, Problem::Truncated { .. }), "cut {cut}: {line}");
@@ -61,22 +42,10 @@ fn truncated_file_at_every_cut() {
 
 #[test]
 fn not_gltf() {
-    for junk in [
-        &b"hello world"[..],
-        &[0u8, 1, 2, 3, 255, 254][..],
-        b"",
-        b"{\"not\": \"gltf\"}",
-    ] {
-        let r = scene::load_bytes(
-            junk,
-            std::path::Path::new("test.glb"),
-            &LoadOptions::default(),
-        );
+    for junk in [&b"hello world"[..], &[0u8, 1, 2, 3, 255, 254][..], b"", b"{\"not\": \"gltf\"}"] {
+        let r = scene::load_bytes(junk, std::path::Path::new("test.glb"), &LoadOptions::default());
         let (p, line) = problem(r);
-        assert!(
-            matches!(p, Problem::NotGltf | Problem::Invalid(_)),
-            "{line}"
-        );
+        assert!(matches!(p, Problem::NotGltf | Problem::Invalid(_)), "{line}");
     }
 }
 
@@ -104,32 +73,16 @@ fn short_external_buffer() {
 #[test]
 fn no_triangles() {
     let mut b = GltfBuilder::new();
-    b.camera(
-        "cam",
-        &scene::Camera::look_at(Vec3::Z, Vec3::ZERO, Vec3::Y, 1.0),
-        1.0,
-    );
+    b.camera("cam", &scene::Camera::look_at(Vec3::Z, Vec3::ZERO, Vec3::Y, 1.0), 1.0);
     // A mesh whose only triangles are degenerate counts as none.
-    let m = b.material(&MaterialDesc::Diffuse {
-        name: "w".into(),
-        albedo: Vec3::ONE,
-    });
-    b.mesh(
-        "flat",
-        &[Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
-        None,
-        &[0, 1, 2],
-        m,
-    );
+    let m = b.material(&MaterialDesc::Diffuse { name: "w".into(), albedo: Vec3::ONE });
+    b.mesh("flat", &[Vec3::ZERO, Vec3::X, Vec3::X * 2.0], None, &[0, 1, 2], m);
     assert!(matches!(problem(load_glb(&b)).0, Problem::NoTriangles));
 }
 
 #[test]
 fn no_emitter() {
-    assert!(matches!(
-        problem(load_glb(&minimal(false, true))).0,
-        Problem::NoEmitter
-    ));
+    assert!(matches!(problem(load_glb(&minimal(false, true))).0, Problem::NoEmitter));
 }
 
 #[test]
@@ -137,10 +90,7 @@ fn no_camera_unless_given() {
     let b = minimal(true, false);
     assert!(matches!(problem(load_glb(&b)).0, Problem::NoCamera));
     let cam = scene::Camera::look_at(Vec3::new(0.0, 2.0, 2.0), Vec3::ZERO, Vec3::Y, 0.7);
-    let opts = LoadOptions {
-        camera: Some(cam),
-        lenient: false,
-    };
+    let opts = LoadOptions { camera: Some(cam), lenient: false };
     let s = scene::load_bytes(&b.to_glb(), std::path::Path::new("test.glb"), &opts).unwrap();
     assert_eq!(s.camera, cam);
 }
@@ -149,70 +99,33 @@ fn no_camera_unless_given() {
 fn non_finite_positions() {
     for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
         let mut b = minimal(true, true);
-        let m = b.material(&MaterialDesc::Diffuse {
-            name: "w".into(),
-            albedo: Vec3::ONE,
-        });
-        b.mesh(
-            "broken",
-            &[Vec3::ZERO, Vec3::new(bad, 0.0, 0.0), Vec3::Y],
-            None,
-            &[0, 1, 2],
-            m,
-        );
+        let m = b.material(&MaterialDesc::Diffuse { name: "w".into(), albedo: Vec3::ONE });
+        b.mesh("broken", &[Vec3::ZERO, Vec3::new(bad, 0.0, 0.0), Vec3::Y], None, &[0, 1, 2], m);
         let (p, line) = problem(load_glb(&b));
-        assert!(
-            matches!(p, Problem::NonFinite { .. } | Problem::Invalid(_)),
-            "{line}"
-        );
-        assert!(
-            line.contains("broken") || line.contains("Invalid") || line.contains("invalid"),
-            "{line}"
-        );
+        assert!(matches!(p, Problem::NonFinite { .. } | Problem::Invalid(_)), "{line}");
+        assert!(line.contains("broken") || line.contains("Invalid") || line.contains("invalid"), "{line}");
     }
 }
 
 #[test]
 fn degenerate_triangles_dropped_and_counted() {
     let mut b = minimal(true, true);
-    let m = b.material(&MaterialDesc::Diffuse {
-        name: "w".into(),
-        albedo: Vec3::ONE,
-    });
+    let m = b.material(&MaterialDesc::Diffuse { name: "w".into(), albedo: Vec3::ONE });
     let p = [Vec3::ZERO, Vec3::X, Vec3::X * 2.0, Vec3::Y];
     // Collinear, repeated vertex, all equal, and one good triangle.
     b.mesh("mixed", &p, None, &[0, 1, 2, 0, 0, 3, 1, 1, 1, 0, 1, 3], m);
     let s = load_glb(&b).unwrap();
     assert_eq!(s.triangles.len(), 2 + 2 + 1);
-    assert!(
-        s.warnings
-            .iter()
-            .any(|w| w.contains("dropped 3 degenerate")),
-        "{:?}",
-        s.warnings
-    );
+    assert!(s.warnings.iter().any(|w| w.contains("dropped 3 degenerate")), "{:?}", s.warnings);
 }
 
 #[test]
 fn index_out_of_range() {
     let mut b = minimal(true, true);
-    let m = b.material(&MaterialDesc::Diffuse {
-        name: "w".into(),
-        albedo: Vec3::ONE,
-    });
+    let m = b.material(&MaterialDesc::Diffuse { name: "w".into(), albedo: Vec3::ONE });
     b.mesh("oob", &[Vec3::ZERO, Vec3::X, Vec3::Y], None, &[0, 1, 7], m);
     let (p, line) = problem(load_glb(&b));
-    assert!(
-        matches!(
-            p,
-            Problem::IndexOutOfRange {
-                index: 7,
-                vertices: 3,
-                ..
-            }
-        ),
-        "{line}"
-    );
+    assert!(matches!(p, Problem::IndexOutOfRange { index: 7, vertices: 3, .. }), "{line}");
 }
 
 #[test]
@@ -229,24 +142,14 @@ fn unsupported_features_error_or_warn_once() {
         matches!(p, Problem::Unsupported(_)) && line.contains("metallic") && line.contains("steel"),
         "{line}"
     );
-    let lenient = LoadOptions {
-        camera: None,
-        lenient: true,
-    };
+    let lenient = LoadOptions { camera: None, lenient: true };
     let s = scene::load_bytes(&b.to_glb(), std::path::Path::new("test.glb"), &lenient).unwrap();
-    assert_eq!(
-        s.warnings.iter().filter(|w| w.contains("metallic")).count(),
-        1,
-        "{:?}",
-        s.warnings
-    );
+    assert_eq!(s.warnings.iter().filter(|w| w.contains("metallic")).count(), 1, "{:?}", s.warnings);
 
     // Punctual lights are an extension we do not model.
     let mut b = minimal(true, true);
-    b.root_patch.insert(
-        "extensionsUsed".into(),
-        json!(["KHR_lights_punctual", "KHR_materials_emissive_strength"]),
-    );
+    b.root_patch
+        .insert("extensionsUsed".into(), json!(["KHR_lights_punctual", "KHR_materials_emissive_strength"]));
     let (_, line) = problem(load_glb(&b));
     assert!(line.contains("KHR_lights_punctual"), "{line}");
 }
@@ -254,14 +157,7 @@ fn unsupported_features_error_or_warn_once() {
 #[test]
 fn bad_settings() {
     let mut b = minimal(true, true);
-    b.settings(&scene::Settings {
-        voxel_dims: [0, 4, 4],
-        max_depth: 8,
-        reference_spp: 16,
-    });
+    b.settings(&scene::Settings { voxel_dims: [0, 4, 4], max_depth: 8, reference_spp: 16 });
     let (p, line) = problem(load_glb(&b));
-    assert!(
-        matches!(p, Problem::Settings(_)) && line.contains("voxel_dims"),
-        "{line}"
-    );
+    assert!(matches!(p, Problem::Settings(_)) && line.contains("voxel_dims"), "{line}");
 }

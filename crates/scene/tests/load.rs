@@ -26,10 +26,7 @@ fn glb_and_gltf_forms_agree() {
 #[test]
 fn node_transforms_apply_to_points_and_normals() {
     let mut b = minimal(true, true);
-    let m = b.material(&MaterialDesc::Diffuse {
-        name: "w".into(),
-        albedo: Vec3::ONE,
-    });
+    let m = b.material(&MaterialDesc::Diffuse { name: "w".into(), albedo: Vec3::ONE });
     let world = Mat4::from_scale_rotation_translation(
         Vec3::new(2.0, 0.5, 1.0),
         Quat::from_rotation_z(0.3),
@@ -37,45 +34,23 @@ fn node_transforms_apply_to_points_and_normals() {
     );
     let p = [Vec3::ZERO, Vec3::X, Vec3::Y];
     let n = [Vec3::new(1.0, 1.0, 1.0).normalize(); 3];
-    b.mesh_with_matrix(
-        "moved",
-        &p,
-        Some(&n),
-        &[0, 1, 2],
-        m,
-        Some(world.to_cols_array()),
-    );
+    b.mesh_with_matrix("moved", &p, Some(&n), &[0, 1, 2], m, Some(world.to_cols_array()));
     let s = load_glb(&b).unwrap();
     let t = s.triangles.iter().find(|t| t.material == m).unwrap();
     for k in 0..3 {
         assert!((t.p[k] - world.transform_point3(p[k])).length() < 1e-5);
         let expect = (glam::Mat3::from_mat4(world).inverse().transpose() * n[k]).normalize();
-        assert!(
-            (t.n[k] - expect).length() < 1e-5,
-            "{} vs {}",
-            t.n[k],
-            expect
-        );
+        assert!((t.n[k] - expect).length() < 1e-5, "{} vs {}", t.n[k], expect);
     }
 }
 
 #[test]
 fn mirroring_transform_keeps_the_front_face() {
     let mut b = minimal(true, true);
-    let m = b.material(&MaterialDesc::Diffuse {
-        name: "w".into(),
-        albedo: Vec3::ONE,
-    });
+    let m = b.material(&MaterialDesc::Diffuse { name: "w".into(), albedo: Vec3::ONE });
     let p = [Vec3::ZERO, Vec3::X, Vec3::Y]; // faces +z
     let mirror = Mat4::from_scale(Vec3::new(1.0, 1.0, -1.0));
-    b.mesh_with_matrix(
-        "mirrored",
-        &p,
-        None,
-        &[0, 1, 2],
-        m,
-        Some(mirror.to_cols_array()),
-    );
+    b.mesh_with_matrix("mirrored", &p, None, &[0, 1, 2], m, Some(mirror.to_cols_array()));
     let s = load_glb(&b).unwrap();
     let t = s.triangles.iter().find(|t| t.material == m).unwrap();
     // Mirrored in z, the front face now faces -z: the winding must say so too.
@@ -89,11 +64,7 @@ fn materials_emitters_and_camera() {
     assert_eq!(s.materials[0].kind, MaterialKind::Diffuse);
     assert_eq!(s.materials[0].albedo, Vec3::splat(0.5));
     let lamp = &s.materials[1];
-    assert_eq!(
-        lamp.emission,
-        Vec3::splat(2.0),
-        "emissiveFactor x emissive strength"
-    );
+    assert_eq!(lamp.emission, Vec3::splat(2.0), "emissiveFactor x emissive strength");
     assert!(!lamp.two_sided_emission);
     assert_eq!(s.emitters.len(), 2);
     let area: f32 = s.emitters.iter().map(|e| e.area).sum();
@@ -109,10 +80,7 @@ fn materials_emitters_and_camera() {
 #[test]
 fn dielectric_encoding() {
     let mut b = minimal(true, true);
-    let g = b.material(&MaterialDesc::Dielectric {
-        name: "glass".into(),
-        ior: 1.33,
-    });
+    let g = b.material(&MaterialDesc::Dielectric { name: "glass".into(), ior: 1.33 });
     b.mesh("pane", &[Vec3::ZERO, Vec3::X, Vec3::Y], None, &[0, 1, 2], g);
     let s = load_glb(&b).unwrap();
     let m = &s.materials[g as usize];
@@ -126,11 +94,7 @@ fn dielectric_encoding() {
 fn settings_default_and_read() {
     let mut b = minimal(true, true);
     assert_eq!(load_glb(&b).unwrap().settings, scene::Settings::default());
-    let set = scene::Settings {
-        voxel_dims: [3, 4, 5],
-        max_depth: 9,
-        reference_spp: 64,
-    };
+    let set = scene::Settings { voxel_dims: [3, 4, 5], max_depth: 9, reference_spp: 64 };
     b.settings(&set);
     assert_eq!(load_glb(&b).unwrap().settings, set);
 }

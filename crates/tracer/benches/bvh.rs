@@ -13,11 +13,7 @@ fn build(c: &mut Criterion) {
     for name in common::SCENES {
         let (label, tris) = common::bench_mesh(name);
         g.throughput(Throughput::Elements(tris.len() as u64));
-        let opts = |bins, parallel| BuildOptions {
-            bins,
-            parallel,
-            ..Default::default()
-        };
+        let opts = |bins, parallel| BuildOptions { bins, parallel, ..Default::default() };
         let variants = [
             ("bins32 (default)", BuildOptions::default()),
             ("bins16", opts(16, true)),
@@ -45,17 +41,9 @@ fn traverse(c: &mut Criterion) {
         let bvh = Bvh::build(&tris);
         let rays = common::rays(&tris, 10_000);
         g.throughput(Throughput::Elements(rays.len() as u64));
-        g.bench_with_input(
-            BenchmarkId::new("closest_10k_rays", &label),
-            &rays,
-            |b, rays| {
-                b.iter(|| {
-                    rays.iter()
-                        .filter(|(o, d)| bvh.intersect(*o, *d, f32::INFINITY).is_some())
-                        .count()
-                })
-            },
-        );
+        g.bench_with_input(BenchmarkId::new("closest_10k_rays", &label), &rays, |b, rays| {
+            b.iter(|| rays.iter().filter(|(o, d)| bvh.intersect(*o, *d, f32::INFINITY).is_some()).count())
+        });
     }
     g.finish();
 }

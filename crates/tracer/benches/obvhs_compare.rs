@@ -29,11 +29,7 @@ fn presets() -> [(&'static str, BvhBuildParams); 4] {
 
 fn obvhs_tris(tris: &[scene::Triangle]) -> Vec<OTri> {
     tris.iter()
-        .map(|t| OTri {
-            v0: Vec3A::from(t.p[0]),
-            v1: Vec3A::from(t.p[1]),
-            v2: Vec3A::from(t.p[2]),
-        })
+        .map(|t| OTri { v0: Vec3A::from(t.p[0]), v1: Vec3A::from(t.p[1]), v2: Vec3A::from(t.p[2]) })
         .collect()
 }
 
@@ -66,10 +62,7 @@ fn compare(c: &mut Criterion) {
     for name in common::SCENES {
         let (label, tris) = common::bench_mesh(name);
         let ours = Bvh::build(&tris).stats();
-        eprintln!(
-            "{label} binned-sah-32: SAH {:.3}, depth {}, nodes {}",
-            ours.sah, ours.depth, ours.nodes
-        );
+        eprintln!("{label} binned-sah-32: SAH {:.3}, depth {}, nodes {}", ours.sah, ours.depth, ours.nodes);
         g.bench_with_input(BenchmarkId::new("binned-sah-32", &label), &tris, |b, t| {
             b.iter(|| Bvh::build(black_box(t)))
         });

@@ -54,9 +54,7 @@ mod build;
 mod traverse;
 
 pub use build::BuildOptions;
-pub use traverse::{
-    DIR_EPS, NO_HIT, Ray, SLAB_EXIT_SCALE, diff_of_products, intersect_triangle, slab,
-};
+pub use traverse::{DIR_EPS, NO_HIT, Ray, SLAB_EXIT_SCALE, diff_of_products, intersect_triangle, slab};
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -120,11 +118,7 @@ impl GpuTriangle {
         }
     }
     pub fn vertices(&self) -> [Vec3; 3] {
-        [
-            Vec3::from_array(self.v0),
-            Vec3::from_array(self.v1),
-            Vec3::from_array(self.v2),
-        ]
+        [Vec3::from_array(self.v0), Vec3::from_array(self.v1), Vec3::from_array(self.v2)]
     }
 }
 
@@ -200,11 +194,7 @@ impl Bvh {
     /// Surface-area-heuristic cost of the tree: `(c_trav * sum_interior A(n) + c_isect *
     /// sum_leaves count(n) * A(n)) / A(root)`, with `A` the (padded) box surface area.
     pub fn sah_cost(&self, c_trav: f32, c_isect: f32) -> f32 {
-        sah_cost(
-            self.nodes.iter().map(|n| (n.min(), n.max(), n.count)),
-            c_trav,
-            c_isect,
-        )
+        sah_cost(self.nodes.iter().map(|n| (n.min(), n.max(), n.count)), c_trav, c_isect)
     }
 
     pub fn stats(&self) -> BvhStats {
@@ -222,11 +212,7 @@ impl Bvh {
 
 /// SAH cost of any node list given as `(min, max, count)` with `count == 0` for interior nodes
 /// and the root first (also used to rate other builders' trees with the same metric).
-pub fn sah_cost(
-    nodes: impl IntoIterator<Item = (Vec3, Vec3, u32)>,
-    c_trav: f32,
-    c_isect: f32,
-) -> f32 {
+pub fn sah_cost(nodes: impl IntoIterator<Item = (Vec3, Vec3, u32)>, c_trav: f32, c_isect: f32) -> f32 {
     let half_area = |min: Vec3, max: Vec3| {
         let e = (max - min).max(Vec3::ZERO);
         (e.x * e.y + e.y * e.z + e.z * e.x) as f64
@@ -242,11 +228,7 @@ pub fn sah_cost(
     let mut cost = 0.0f64;
     for (min, max, count) in it {
         let a = half_area(min, max);
-        cost += if count == 0 {
-            c_trav as f64 * a
-        } else {
-            c_isect as f64 * count as f64 * a
-        };
+        cost += if count == 0 { c_trav as f64 * a } else { c_isect as f64 * count as f64 * a };
     }
     (cost / root) as f32
 }

@@ -24,30 +24,14 @@ pub fn alias_table(weights: &[f32], tris: &[u32]) -> Vec<AliasEntry> {
     if n == 0 {
         return Vec::new();
     }
-    let w: Vec<f64> = weights
-        .iter()
-        .map(|&x| {
-            if x.is_finite() && x > 0.0 {
-                x as f64
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    let w: Vec<f64> =
+        weights.iter().map(|&x| if x.is_finite() && x > 0.0 { x as f64 } else { 0.0 }).collect();
     let total: f64 = w.iter().sum();
-    let pmf: Vec<f64> = if total > 0.0 {
-        w.iter().map(|x| x / total).collect()
-    } else {
-        vec![1.0 / n as f64; n]
-    };
+    let pmf: Vec<f64> =
+        if total > 0.0 { w.iter().map(|x| x / total).collect() } else { vec![1.0 / n as f64; n] };
     let mut scaled: Vec<f64> = pmf.iter().map(|p| p * n as f64).collect();
     let mut table: Vec<AliasEntry> = (0..n)
-        .map(|i| AliasEntry {
-            prob: 1.0,
-            alias_to: i as u32,
-            tri: tris[i],
-            pmf: pmf[i] as f32,
-        })
+        .map(|i| AliasEntry { prob: 1.0, alias_to: i as u32, tri: tris[i], pmf: pmf[i] as f32 })
         .collect();
     let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| scaled[i] < 1.0);
     while let (Some(&s), Some(&l)) = (small.last(), large.last()) {
@@ -72,11 +56,7 @@ pub fn alias_table(weights: &[f32], tris: &[u32]) -> Vec<AliasEntry> {
 pub fn pick(table: &[AliasEntry], u: (f32, f32)) -> usize {
     let n = table.len();
     let i = ((u.0 * n as f32) as usize).min(n - 1);
-    if u.1 < table[i].prob {
-        i
-    } else {
-        table[i].alias_to as usize
-    }
+    if u.1 < table[i].prob { i } else { table[i].alias_to as usize }
 }
 
 /// The exact probability with which [`pick`] returns each column, from the table itself (the
@@ -101,11 +81,7 @@ mod tests {
         let t = alias_table(&w, &(0..8).collect::<Vec<_>>());
         let total: f32 = w.iter().sum();
         for (p, (wi, e)) in pick_probabilities(&t).iter().zip(w.iter().zip(&t)) {
-            assert!(
-                (p - (*wi / total) as f64).abs() < 1e-6,
-                "{p} vs {}",
-                wi / total
-            );
+            assert!((p - (*wi / total) as f64).abs() < 1e-6, "{p} vs {}", wi / total);
             assert!((e.pmf - wi / total).abs() < 1e-6);
         }
     }

@@ -57,11 +57,7 @@ impl SceneData {
         }
         let emitters = alias_table(
             &scene.emitters.iter().map(|e| e.power).collect::<Vec<_>>(),
-            &scene
-                .emitters
-                .iter()
-                .map(|e| inverse[e.triangle as usize])
-                .collect::<Vec<_>>(),
+            &scene.emitters.iter().map(|e| inverse[e.triangle as usize]).collect::<Vec<_>>(),
         );
         let mut triangles = bvh.triangles().to_vec();
         for (e, a) in scene.emitters.iter().zip(&emitters) {
@@ -72,12 +68,7 @@ impl SceneData {
             .iter()
             .map(|&i| {
                 let n = scene.triangles[i as usize].n;
-                TriNormals {
-                    n0: n[0].into(),
-                    n1: n[1].into(),
-                    n2: n[2].into(),
-                    ..Default::default()
-                }
+                TriNormals { n0: n[0].into(), n1: n[1].into(), n2: n[2].into(), ..Default::default() }
             })
             .collect();
         let materials = scene
@@ -95,13 +86,7 @@ impl SceneData {
                 ..Default::default()
             })
             .collect();
-        SceneData {
-            nodes: bvh.nodes().to_vec(),
-            triangles,
-            normals,
-            materials,
-            emitters,
-        }
+        SceneData { nodes: bvh.nodes().to_vec(), triangles, normals, materials, emitters }
     }
 
     pub fn bytes(&self) -> u64 {
@@ -143,19 +128,10 @@ impl GpuScene {
         pipeline: &wgpu::ComputePipeline,
         used: &[u32],
     ) -> wgpu::BindGroup {
-        let all = [
-            &self.nodes,
-            &self.triangles,
-            &self.normals,
-            &self.materials,
-            &self.emitters,
-        ];
+        let all = [&self.nodes, &self.triangles, &self.normals, &self.materials, &self.emitters];
         let entries: Vec<wgpu::BindGroupEntry> = used
             .iter()
-            .map(|&b| wgpu::BindGroupEntry {
-                binding: b,
-                resource: all[b as usize].as_entire_binding(),
-            })
+            .map(|&b| wgpu::BindGroupEntry { binding: b, resource: all[b as usize].as_entire_binding() })
             .collect();
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("scene"),

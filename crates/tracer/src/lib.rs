@@ -4,8 +4,8 @@
 pub mod bvh;
 
 pub use bvh::{
-    BuildOptions, Bvh, BvhNode, BvhStats, GpuTriangle, Hit, MAX_DEPTH, Ray, STACK_SIZE,
-    diff_of_products, intersect_triangle, sah_cost, slab,
+    BuildOptions, Bvh, BvhNode, BvhStats, GpuTriangle, Hit, MAX_DEPTH, Ray, STACK_SIZE, diff_of_products,
+    intersect_triangle, sah_cost, slab,
 };
 
 pub mod emitters;

@@ -28,20 +28,12 @@ pub fn sample_dielectric(wi: Vec3, n: Vec3, eta: f32, u: f32) -> DielectricSampl
     let cos_i = (-wi.dot(n)).min(1.0);
     let f = fresnel_dielectric(cos_i, eta);
     if u < f {
-        return DielectricSample {
-            wo: wi + 2.0 * cos_i * n,
-            weight: 1.0,
-            refracted: false,
-        };
+        return DielectricSample { wo: wi + 2.0 * cos_i * n, weight: 1.0, refracted: false };
     }
     let sin2_t = eta * eta * (1.0 - cos_i * cos_i).max(0.0);
     let cos_t = (1.0 - sin2_t).max(0.0).sqrt();
     let wt = eta * wi + (eta * cos_i - cos_t) * n;
-    DielectricSample {
-        wo: wt.normalize(),
-        weight: eta * eta,
-        refracted: true,
-    }
+    DielectricSample { wo: wt.normalize(), weight: eta * eta, refracted: true }
 }
 
 #[cfg(test)]

@@ -72,9 +72,17 @@ pub struct Guiding<'g> {
 
 impl Guiding<'_> {
     /// Uploads CPU records (tests and tools; the guide builder leaves its records on the GPU).
-    pub fn upload(ctx: &GpuContext, grid: &voxel::VoxelGrid, records: &[record::IrradianceRecord]) -> Result<wgpu::Buffer, TracerError> {
+    pub fn upload(
+        ctx: &GpuContext,
+        grid: &voxel::VoxelGrid,
+        records: &[record::IrradianceRecord],
+    ) -> Result<wgpu::Buffer, TracerError> {
         if records.len() != grid.count() {
-            return Err(TracerError::Settings(format!("{} records for a grid of {} voxels", records.len(), grid.count())));
+            return Err(TracerError::Settings(format!(
+                "{} records for a grid of {} voxels",
+                records.len(),
+                grid.count()
+            )));
         }
         Ok(gpu::storage_buffer(ctx, "irradiance records", records)?)
     }
@@ -188,11 +196,7 @@ impl<'a> Renderer<'a> {
         settings: RenderSettings,
         guiding: Option<&Guiding>,
     ) -> Result<Self, TracerError> {
-        if settings.width == 0
-            || settings.height == 0
-            || settings.width > 16384
-            || settings.height > 16384
-        {
+        if settings.width == 0 || settings.height == 0 || settings.width > 16384 || settings.height > 16384 {
             return Err(TracerError::Settings(format!(
                 "image size {}x{} must be 1..=16384 on each side",
                 settings.width, settings.height
@@ -238,18 +242,9 @@ impl<'a> Renderer<'a> {
                     label: Some("frame"),
                     layout: &pipeline.get_bind_group_layout(1),
                     entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: buf.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: accum.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: counters.as_entire_binding(),
-                        },
+                        wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 1, resource: accum.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 2, resource: counters.as_entire_binding() },
                     ],
                 });
                 tiles.push((buf, bg, [tx, ty]));
@@ -285,12 +280,7 @@ impl<'a> Renderer<'a> {
         let t0 = Instant::now();
         let tile = self.settings.tile.max(8);
         for (buf, _, [tx, ty]) in &self.tiles {
-            let p = FrameParams {
-                frame: self.frame,
-                tile_x: *tx,
-                tile_y: *ty,
-                ..self.base
-            };
+            let p = FrameParams { frame: self.frame, tile_x: *tx, tile_y: *ty, ..self.base };
             ctx.queue.write_buffer(buf, 0, bytemuck::bytes_of(&p));
         }
         ctx.queue.write_buffer(&self.counters, 0, &[0u8; 16]);
@@ -300,14 +290,13 @@ impl<'a> Renderer<'a> {
             let h = tile.min(self.settings.height - ty);
             // `GpuTimer::compute_pass`, not the bare timestamp writes: on lavapipe those read
             // ~0.1 ms once any render pass (the guide's) has run on the device.
-            self.timer
-                .compute_pass(&mut enc, Some("path trace"), i as u32, |pass| {
-                    pass.set_pipeline(&self.pipeline);
-                    pass.set_bind_group(0, &self.scene_bg, &[]);
-                    pass.set_bind_group(1, bg, &[]);
-                    pass.set_bind_group(2, &self.guide_bg, &[]);
-                    pass.dispatch_workgroups(w.div_ceil(8), h.div_ceil(8), 1);
-                });
+            self.timer.compute_pass(&mut enc, Some("path trace"), i as u32, |pass| {
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &self.scene_bg, &[]);
+                pass.set_bind_group(1, bg, &[]);
+                pass.set_bind_group(2, &self.guide_bg, &[]);
+                pass.dispatch_workgroups(w.div_ceil(8), h.div_ceil(8), 1);
+            });
         }
         self.timer.resolve(&mut enc);
         ctx.queue.submit([enc.finish()]);
@@ -318,11 +307,7 @@ impl<'a> Renderer<'a> {
         self.frame += 1;
         self.accumulated += 1;
         let stamps = timings.source == gpu::TimingSource::Timestamps;
-        let gpu_ms = if stamps {
-            timings.passes.iter().flatten().sum()
-        } else {
-            timings.total_ms
-        };
+        let gpu_ms = if stamps { timings.passes.iter().flatten().sum() } else { timings.total_ms };
         Ok(FrameStats {
             gpu_ms,
             gpu_timestamps: stamps,
@@ -335,10 +320,8 @@ impl<'a> Renderer<'a> {
     /// Reads the accumulation back.
     pub fn accumulation(&self) -> Result<Accumulation, GpuError> {
         let raw: Vec<[f32; 4]> = gpu::read_buffer(self.ctx, &self.accum, ..)?;
-        let (sum, sum_sq) = raw
-            .chunks_exact(2)
-            .map(|c| ([c[0][0], c[0][1], c[0][2]], [c[1][0], c[1][1], c[1][2]]))
-            .unzip();
+        let (sum, sum_sq) =
+            raw.chunks_exact(2).map(|c| ([c[0][0], c[0][1], c[0][2]], [c[1][0], c[1][1], c[1][2]])).unzip();
         Ok(Accumulation {
             width: self.settings.width,
             height: self.settings.height,

@@ -6,25 +6,15 @@ use rand_pcg::Pcg64;
 use scene::Triangle;
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
-use tracer::bvh::{
-    BuildOptions, Bvh, BvhNode, GpuTriangle, MAX_DEPTH, Ray, STACK_SIZE, intersect_triangle,
-};
+use tracer::bvh::{BuildOptions, Bvh, BvhNode, GpuTriangle, MAX_DEPTH, Ray, STACK_SIZE, intersect_triangle};
 
 fn tri(a: Vec3, b: Vec3, c: Vec3, material: u32) -> Triangle {
     let n = (b - a).cross(c - a).normalize_or_zero();
-    Triangle {
-        p: [a, b, c],
-        n: [n; 3],
-        material,
-    }
+    Triangle { p: [a, b, c], n: [n; 3], material }
 }
 
 fn rand_vec(rng: &mut Pcg64, lo: f32, hi: f32) -> Vec3 {
-    Vec3::new(
-        rng.random_range(lo..hi),
-        rng.random_range(lo..hi),
-        rng.random_range(lo..hi),
-    )
+    Vec3::new(rng.random_range(lo..hi), rng.random_range(lo..hi), rng.random_range(lo..hi))
 }
 
 fn rand_dir(rng: &mut Pcg64) -> Vec3 {
@@ -87,11 +77,7 @@ fn rand_ray(rng: &mut Pcg64) -> (Vec3, Vec3, f32) {
         2 => rand_dir(rng) * rng.random_range(0.1..10.0),
         _ => rand_dir(rng),
     };
-    let t_max = if rng.random_range(0..4) == 0 {
-        rng.random_range(0.0..3.0)
-    } else {
-        f32::INFINITY
-    };
+    let t_max = if rng.random_range(0..4) == 0 { rng.random_range(0.0..3.0) } else { f32::INFINITY };
     (o, d, t_max)
 }
 
@@ -112,8 +98,7 @@ fn check_against_brute(tris: &[Triangle], bvh: &Bvh, seed: u64, rays: usize) -> 
                     // An exact tie: the other triangle must give the same t.
                     let p = &tris[h.prim as usize].p;
                     let ray = Ray::new(o, d).unwrap();
-                    let other =
-                        intersect_triangle(&ray, p[0], p[1], p[2], f32::INFINITY).map(|x| x.0);
+                    let other = intersect_triangle(&ray, p[0], p[1], p[2], f32::INFINITY).map(|x| x.0);
                     assert_eq!(other, Some(t), "ray {r}: prim {} instead of {prim}", h.prim);
                 } else {
                     assert_eq!((h.u, h.v), (u, v), "ray {r}");
@@ -121,19 +106,11 @@ fn check_against_brute(tris: &[Triangle], bvh: &Bvh, seed: u64, rays: usize) -> 
             }
             (w, g) => panic!("ray {r} o={o} d={d} t_max={t_max}: brute {w:?}, bvh {g:?}"),
         }
-        assert_eq!(
-            bvh.occluded(o, d, t_max),
-            want.is_some(),
-            "ray {r}: occluded"
-        );
+        assert_eq!(bvh.occluded(o, d, t_max), want.is_some(), "ray {r}: occluded");
         if let Some((t, ..)) = want {
             // Nothing strictly before the nearest hit.
             let before = brute(tris, o, d, t);
-            assert_eq!(
-                bvh.occluded(o, d, t),
-                before.is_some(),
-                "ray {r}: occluded before nearest"
-            );
+            assert_eq!(bvh.occluded(o, d, t), before.is_some(), "ray {r}: occluded before nearest");
         }
     }
     hits
@@ -170,11 +147,7 @@ fn check_structure(tris: &[Triangle], bvh: &Bvh, max_leaf: u32) -> u32 {
         let node = &nodes[i];
         if node.is_leaf() {
             max_depth = max_depth.max(depth);
-            assert!(
-                node.count <= max_leaf,
-                "leaf of {} > {max_leaf}",
-                node.count
-            );
+            assert!(node.count <= max_leaf, "leaf of {} > {max_leaf}", node.count);
             for t in node.left_or_first..node.left_or_first + node.count {
                 covered[t as usize] += 1;
                 let [a, b, c] = bvh.triangles()[t as usize].vertices();
@@ -187,24 +160,15 @@ fn check_structure(tris: &[Triangle], bvh: &Bvh, max_leaf: u32) -> u32 {
             }
         } else {
             let l = node.left_or_first as usize;
-            assert!(
-                l > i && l + 1 < nodes.len(),
-                "node {i}: children {l} out of order"
-            );
+            assert!(l > i && l + 1 < nodes.len(), "node {i}: children {l} out of order");
             for c in [l, l + 1] {
-                assert!(
-                    inside(nodes[c].min(), nodes[c].max(), node),
-                    "child {c} not inside {i}"
-                );
+                assert!(inside(nodes[c].min(), nodes[c].max(), node), "child {c} not inside {i}");
                 stack.push((c, depth + 1));
             }
         }
     }
     assert!(visited.iter().all(|&v| v), "unreachable nodes");
-    assert!(
-        covered.iter().all(|&c| c == 1),
-        "leaf ranges do not partition the triangles"
-    );
+    assert!(covered.iter().all(|&c| c == 1), "leaf ranges do not partition the triangles");
     assert_eq!(max_depth, bvh.depth());
     assert!(max_depth <= MAX_DEPTH);
     max_depth
@@ -237,16 +201,7 @@ fn gpu_layouts() {
 
 #[test]
 fn matches_brute_force_on_random_soups() {
-    for (seed, n) in [
-        (1, 1),
-        (2, 2),
-        (3, 3),
-        (4, 5),
-        (5, 17),
-        (6, 100),
-        (7, 1000),
-        (8, 3000),
-    ] {
+    for (seed, n) in [(1, 1), (2, 2), (3, 3), (4, 5), (5, 17), (6, 100), (7, 1000), (8, 3000)] {
         let tris = soup(seed, n);
         let bvh = Bvh::build(&tris);
         check_structure(&tris, &bvh, 4);
@@ -261,11 +216,7 @@ fn matches_brute_force_on_random_soups() {
 fn options_variants_match_brute_force() {
     let tris = soup(11, 1500);
     for (bins, leaf) in [(2, 1), (8, 2), (16, 4), (32, 4), (64, 8), (16, 16)] {
-        let opts = BuildOptions {
-            bins,
-            max_leaf_size: leaf,
-            ..Default::default()
-        };
+        let opts = BuildOptions { bins, max_leaf_size: leaf, ..Default::default() };
         let bvh = Bvh::build_with(&tris, &opts);
         check_structure(&tris, &bvh, leaf);
         check_against_brute(&tris, &bvh, 12, 1000);
@@ -276,13 +227,7 @@ fn options_variants_match_brute_force() {
 fn parallel_build_equals_sequential() {
     let tris = soup(21, 20_000);
     let par = Bvh::build(&tris);
-    let seq = Bvh::build_with(
-        &tris,
-        &BuildOptions {
-            parallel: false,
-            ..Default::default()
-        },
-    );
+    let seq = Bvh::build_with(&tris, &BuildOptions { parallel: false, ..Default::default() });
     assert_eq!(par.nodes(), seq.nodes());
     assert_eq!(par.perm(), seq.perm());
     assert_eq!(par.depth(), seq.depth());
@@ -300,12 +245,7 @@ fn chain(n: usize) -> Vec<Triangle> {
         .map(|i| {
             let x = 2f32.powi(i as i32) * 1e-30;
             let s = x * 0.05;
-            tri(
-                Vec3::new(x, 0.0, 0.0),
-                Vec3::new(x + s, 0.0, 0.0),
-                Vec3::new(x, s, s),
-                0,
-            )
+            tri(Vec3::new(x, 0.0, 0.0), Vec3::new(x + s, 0.0, 0.0), Vec3::new(x, s, s), 0)
         })
         .collect()
 }
@@ -315,31 +255,16 @@ fn depth_bound_holds() {
     let tris = chain(100);
     let free = Bvh::build(&tris);
     let d = check_structure(&tris, &free, 4);
-    assert!(
-        d >= MAX_DEPTH - 4,
-        "the chain should come near the bound, not {d}"
-    );
+    assert!(d >= MAX_DEPTH - 4, "the chain should come near the bound, not {d}");
     check_against_brute(&tris, &free, 31, 500);
     for limit in [6, 10, 20] {
-        let bvh = Bvh::build_with(
-            &tris,
-            &BuildOptions {
-                max_depth: limit,
-                ..Default::default()
-            },
-        );
+        let bvh = Bvh::build_with(&tris, &BuildOptions { max_depth: limit, ..Default::default() });
         let d = check_structure(&tris, &bvh, 4);
         assert!(d <= limit, "depth {d} > {limit}");
         check_against_brute(&tris, &bvh, 32, 500);
     }
     // A limit below what the input needs is raised to the least possible depth.
-    let bvh = Bvh::build_with(
-        &tris,
-        &BuildOptions {
-            max_depth: 1,
-            ..Default::default()
-        },
-    );
+    let bvh = Bvh::build_with(&tris, &BuildOptions { max_depth: 1, ..Default::default() });
     assert_eq!(check_structure(&tris, &bvh, 4), 5); // ceil(log2(100 / 4))
 }
 
@@ -402,10 +327,7 @@ fn icosphere(levels: u32) -> Vec<Triangle> {
         }
         faces = next;
     }
-    faces
-        .iter()
-        .map(|&[a, b, c]| tri(verts[a], verts[b], verts[c], 0))
-        .collect()
+    faces.iter().map(|&[a, b, c]| tri(verts[a], verts[b], verts[c], 0)).collect()
 }
 
 /// The surface of [-1, 1]^3, each face a k x k grid of quads (two triangles each); vertices on
@@ -482,12 +404,8 @@ fn assert_watertight(tris: &[Triangle], origins: &[Vec3], seed: u64) {
 #[test]
 fn watertight_icosphere() {
     let tris = icosphere(3);
-    let origins = [
-        Vec3::ZERO,
-        Vec3::new(0.3, -0.2, 0.1),
-        Vec3::new(-0.61, 0.4, 0.55),
-        Vec3::new(0.0, 0.9, 0.0),
-    ];
+    let origins =
+        [Vec3::ZERO, Vec3::new(0.3, -0.2, 0.1), Vec3::new(-0.61, 0.4, 0.55), Vec3::new(0.0, 0.9, 0.0)];
     assert_watertight(&tris, &origins, 41);
 }
 
@@ -511,10 +429,7 @@ fn rays_at_shared_vertices_and_edges_of_a_plane_hit() {
     // A flat grid in z = 0 (every box is flat in z) hit straight down (d with zero x, y) at
     // every vertex and edge midpoint, and obliquely at the same points.
     let tris = grid_cube(6);
-    let plane: Vec<Triangle> = tris
-        .into_iter()
-        .filter(|t| t.p.iter().all(|p| p.z == 1.0))
-        .collect();
+    let plane: Vec<Triangle> = tris.into_iter().filter(|t| t.p.iter().all(|p| p.z == 1.0)).collect();
     assert_eq!(plane.len(), 72);
     let bvh = Bvh::build(&plane);
     let mut targets = Vec::new();
@@ -537,23 +452,13 @@ fn rays_at_shared_vertices_and_edges_of_a_plane_hit() {
         if p.x.abs() >= 1.0 || p.y.abs() >= 1.0 {
             continue; // the plane's outer border
         }
-        for o in [
-            p + Vec3::Z,
-            p + Vec3::new(0.3, -0.2, 2.0),
-            p - Vec3::Z,
-            p + Vec3::new(0.0, 0.5, 1.0),
-        ] {
+        for o in [p + Vec3::Z, p + Vec3::new(0.3, -0.2, 2.0), p - Vec3::Z, p + Vec3::new(0.0, 0.5, 1.0)] {
             if bvh.intersect(o, p - o, f32::INFINITY).is_none() {
                 misses.push((o, p));
             }
         }
     }
-    assert!(
-        misses.is_empty(),
-        "{} misses, e.g. {:?}",
-        misses.len(),
-        &misses[..misses.len().min(4)]
-    );
+    assert!(misses.is_empty(), "{} misses, e.g. {:?}", misses.len(), &misses[..misses.len().min(4)]);
 }
 
 #[test]
@@ -567,12 +472,7 @@ fn degenerate_triangles_do_not_panic_or_hit() {
         tris.push(tri(q, q + Vec3::X * 0.1, q + Vec3::X * 0.3, 9));
         tris.push(tri(q, q + Vec3::Y, q, 9));
     }
-    tris.push(tri(
-        Vec3::splat(-1.0),
-        Vec3::splat(1.0),
-        Vec3::splat(0.0),
-        9,
-    ));
+    tris.push(tri(Vec3::splat(-1.0), Vec3::splat(1.0), Vec3::splat(0.0), 9));
     // Every triangle at one point: nothing to bin.
     let same: Vec<Triangle> = (0..50).map(|_| tri(p, p, p, 0)).collect();
     for set in [&tris, &same] {
@@ -582,10 +482,7 @@ fn degenerate_triangles_do_not_panic_or_hit() {
         for _ in 0..2000 {
             let (o, d, t_max) = rand_ray(&mut rng);
             if let Some(h) = bvh.intersect(o, d, t_max) {
-                assert_ne!(
-                    set[h.prim as usize].material, 9,
-                    "hit a degenerate triangle"
-                );
+                assert_ne!(set[h.prim as usize].material, 9, "hit a degenerate triangle");
             }
         }
     }
@@ -621,12 +518,7 @@ fn non_finite_input_does_not_panic() {
     let mut bad = soup(62, 100);
     bad.push(tri(Vec3::splat(nan), Vec3::ONE, Vec3::ZERO, 9));
     bad.push(tri(Vec3::new(inf, 0.0, 0.0), Vec3::ONE, Vec3::ZERO, 9));
-    bad.push(tri(
-        Vec3::splat(-inf),
-        Vec3::splat(inf),
-        Vec3::splat(nan),
-        9,
-    ));
+    bad.push(tri(Vec3::splat(-inf), Vec3::splat(inf), Vec3::splat(nan), 9));
     let bvh = Bvh::build(&bad);
     assert_eq!(bvh.perm().len(), bad.len());
     let mut rng = Pcg64::seed_from_u64(63);
@@ -645,11 +537,7 @@ fn empty_input_gives_empty_bvh() {
     assert!(bvh.is_empty());
     assert_eq!(bvh.nodes().len(), 1);
     let root = bvh.nodes()[0];
-    assert_eq!(
-        (root.count, root.left_or_first),
-        (0, 0),
-        "the empty sentinel"
-    );
+    assert_eq!((root.count, root.left_or_first), (0, 0), "the empty sentinel");
     assert!(bvh.triangles().is_empty() && bvh.perm().is_empty());
     assert_eq!(bvh.depth(), 0);
     assert_eq!(bvh.intersect(Vec3::ZERO, Vec3::Z, f32::INFINITY), None);
@@ -659,42 +547,20 @@ fn empty_input_gives_empty_bvh() {
 
 #[test]
 fn single_triangle_hit_details() {
-    let t = tri(
-        Vec3::new(0.0, 0.0, 1.0),
-        Vec3::new(1.0, 0.0, 1.0),
-        Vec3::new(0.0, 1.0, 1.0),
-        3,
-    );
+    let t = tri(Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 0.0, 1.0), Vec3::new(0.0, 1.0, 1.0), 3);
     let bvh = Bvh::build(&[t]);
     assert_eq!(bvh.nodes().len(), 1);
     assert_eq!(bvh.nodes()[0].count, 1);
-    let h = bvh
-        .intersect(Vec3::new(0.25, 0.5, 0.0), Vec3::Z, f32::INFINITY)
-        .unwrap();
+    let h = bvh.intersect(Vec3::new(0.25, 0.5, 0.0), Vec3::Z, f32::INFINITY).unwrap();
     assert_eq!(h.prim, 0);
     assert!((h.t - 1.0).abs() < 1e-6);
-    assert!(
-        (h.u - 0.25).abs() < 1e-6 && (h.v - 0.5).abs() < 1e-6,
-        "{h:?}"
-    );
+    assert!((h.u - 0.25).abs() < 1e-6 && (h.v - 0.5).abs() < 1e-6, "{h:?}");
     // Back side and non-unit direction: t is in multiples of d.
-    let h = bvh
-        .intersect(
-            Vec3::new(0.25, 0.5, 3.0),
-            Vec3::new(0.0, 0.0, -4.0),
-            f32::INFINITY,
-        )
-        .unwrap();
+    let h = bvh.intersect(Vec3::new(0.25, 0.5, 3.0), Vec3::new(0.0, 0.0, -4.0), f32::INFINITY).unwrap();
     assert!((h.t - 0.5).abs() < 1e-6);
     // t_max is exclusive, and hits behind the origin do not count.
-    assert!(
-        bvh.intersect(Vec3::new(0.25, 0.5, 0.0), Vec3::Z, 0.999)
-            .is_none()
-    );
-    assert!(
-        bvh.intersect(Vec3::new(0.25, 0.5, 2.0), Vec3::Z, f32::INFINITY)
-            .is_none()
-    );
+    assert!(bvh.intersect(Vec3::new(0.25, 0.5, 0.0), Vec3::Z, 0.999).is_none());
+    assert!(bvh.intersect(Vec3::new(0.25, 0.5, 2.0), Vec3::Z, f32::INFINITY).is_none());
 }
 
 #[test]

@@ -117,75 +117,20 @@ fn test_structs_match_wgsl() {
     use gpu::layout::shader_struct_layout as l;
     gpu::assert_wgsl_layout!(
         l(SHADER, "TestParams"),
-        TestParams {
-            count,
-            emitter_count,
-            mode,
-            per_config,
-            frame,
-            seed,
-            pad0,
-            pad1
-        }
+        TestParams { count, emitter_count, mode, per_config, frame, seed, pad0, pad1 }
     );
     gpu::assert_wgsl_layout!(l(SHADER, "RayIn"), RayIn { o, t_max, d, pad });
-    gpu::assert_wgsl_layout!(
-        l(SHADER, "HitOut"),
-        HitOut {
-            t,
-            prim,
-            u,
-            v,
-            occluded,
-            pad0,
-            pad1,
-            pad2
-        }
-    );
+    gpu::assert_wgsl_layout!(l(SHADER, "HitOut"), HitOut { t, prim, u, v, occluded, pad0, pad1, pad2 });
     gpu::assert_wgsl_layout!(
         l(SHADER, "EmitterOut"),
-        EmitterOut {
-            p,
-            pdf_area,
-            n,
-            tri,
-            pick,
-            pad0,
-            pad1,
-            pad2
-        }
+        EmitterOut { p, pdf_area, n, tri, pick, pad0, pad1, pad2 }
     );
-    gpu::assert_wgsl_layout!(
-        l(SHADER, "DielIn"),
-        DielIn {
-            wi,
-            eta,
-            n,
-            u,
-            cos_i,
-            pad0,
-            pad1,
-            pad2
-        }
-    );
-    gpu::assert_wgsl_layout!(
-        l(SHADER, "DielOut"),
-        DielOut {
-            wo,
-            weight,
-            refracted,
-            f_wi,
-            f_cos,
-            pad
-        }
-    );
+    gpu::assert_wgsl_layout!(l(SHADER, "DielIn"), DielIn { wi, eta, n, u, cos_i, pad0, pad1, pad2 });
+    gpu::assert_wgsl_layout!(l(SHADER, "DielOut"), DielOut { wo, weight, refracted, f_wi, f_cos, pad });
 }
 
 fn params(count: u32) -> TestParams {
-    TestParams {
-        count,
-        ..Default::default()
-    }
+    TestParams { count, ..Default::default() }
 }
 
 fn uniform(p: &TestParams) -> gpu::wgpu::Buffer {
@@ -238,11 +183,7 @@ fn scene_of(triangles: Vec<Triangle>) -> Scene {
 }
 
 fn rand_vec(rng: &mut Pcg64, lo: Vec3, hi: Vec3) -> Vec3 {
-    Vec3::new(
-        rng.random_range(lo.x..=hi.x),
-        rng.random_range(lo.y..=hi.y),
-        rng.random_range(lo.z..=hi.z),
-    )
+    Vec3::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y), rng.random_range(lo.z..=hi.z))
 }
 
 fn rand_dir(rng: &mut Pcg64) -> Vec3 {
@@ -265,22 +206,12 @@ fn soup(seed: u64, n: usize) -> Vec<Triangle> {
         .map(|_| {
             let c = rand_vec(&mut rng, Vec3::splat(-1.0), Vec3::splat(1.0));
             let s = 0.005 * 100f32.powf(rng.random::<f32>());
-            tri(
-                c + s * rand_dir(&mut rng),
-                c + s * rand_dir(&mut rng),
-                c + s * rand_dir(&mut rng),
-                0,
-            )
+            tri(c + s * rand_dir(&mut rng), c + s * rand_dir(&mut rng), c + s * rand_dir(&mut rng), 0)
         })
         .collect();
     let k = 12;
-    let at = |i: u32, j: u32| {
-        Vec3::new(
-            -0.9 + 1.8 * i as f32 / k as f32,
-            -0.9 + 1.8 * j as f32 / k as f32,
-            0.25,
-        )
-    };
+    let at =
+        |i: u32, j: u32| Vec3::new(-0.9 + 1.8 * i as f32 / k as f32, -0.9 + 1.8 * j as f32 / k as f32, 0.25);
     for i in 0..k {
         for j in 0..k {
             tris.push(tri(at(i, j), at(i + 1, j), at(i + 1, j + 1), 0));
@@ -315,57 +246,32 @@ fn rays_for(tris: &[Triangle], seed: u64, count: usize) -> Vec<RayIn> {
                 d[rng.random_range(0..3)] = if rng.random::<bool>() { 1.0 } else { -1.0 };
                 (d, f32::MAX)
             }
-            4 => (
-                rand_dir(&mut rng),
-                rng.random_range(0.0..2.0) * b.extent().max_element(),
-            ),
+            4 => (rand_dir(&mut rng), rng.random_range(0.0..2.0) * b.extent().max_element()),
             _ => {
                 let t = &tris[rng.random_range(0..tris.len())];
                 let a = rng.random_range(0..3);
                 let target = if kind <= 6 {
                     t.p[a]
                 } else {
-                    let s: f32 = if kind == 7 {
-                        0.5
-                    } else {
-                        rng.random_range(0.0..1.0)
-                    };
+                    let s: f32 = if kind == 7 { 0.5 } else { rng.random_range(0.0..1.0) };
                     t.p[a] + s * (t.p[(a + 1) % 3] - t.p[a])
                 };
                 let d = target - o;
                 if d.length_squared() < 1e-12 {
                     continue;
                 }
-                if kind % 2 == 0 {
-                    (d.normalize(), f32::MAX)
-                } else {
-                    (d, f32::MAX)
-                }
+                if kind % 2 == 0 { (d.normalize(), f32::MAX) } else { (d, f32::MAX) }
             }
         };
-        out.push(RayIn {
-            o: o.to_array(),
-            t_max,
-            d: d.to_array(),
-            pad: 0,
-        });
+        out.push(RayIn { o: o.to_array(), t_max, d: d.to_array(), pad: 0 });
     }
     out
 }
 
 fn trace_gpu(gs: &GpuScene, rays: &[RayIn]) -> Vec<HitOut> {
     let p = params(rays.len() as u32);
-    let (pb, rb, hb) = (
-        uniform(&p),
-        storage("rays", rays),
-        output::<HitOut>("hits", rays.len()),
-    );
-    dispatch(
-        "trace",
-        Some((gs, &[0, 1])),
-        &[(0, &pb), (1, &rb), (2, &hb)],
-        rays.len() as u32,
-    );
+    let (pb, rb, hb) = (uniform(&p), storage("rays", rays), output::<HitOut>("hits", rays.len()));
+    dispatch("trace", Some((gs, &[0, 1])), &[(0, &pb), (1, &rb), (2, &hb)], rays.len() as u32);
     read(&hb, rays.len())
 }
 
@@ -384,11 +290,7 @@ struct DeviceArith {
 fn probe_inputs() -> Vec<[f32; 4]> {
     // (1 + 2^-12)^2 - 1 = 2^-11 + 2^-24 exactly; rounding the product first gives 2^-11.
     let e = 1.0 + 1.0 / 4096.0;
-    let mut v = vec![
-        [e, e, -1.0, 1.0],
-        [e, -e, 1.0, 1.0],
-        [3.0, 1.0 / 3.0, -1.0, 0.0],
-    ];
+    let mut v = vec![[e, e, -1.0, 1.0], [e, -e, 1.0, 1.0], [3.0, 1.0 / 3.0, -1.0, 0.0]];
     let mut rng = Pcg64::seed_from_u64(5);
     // a * b - round(a * b) * 1: the rounding error of a product of two 13-bit mantissas,
     // exact and non-zero for most; rounded twice it is 0.
@@ -414,17 +316,9 @@ fn device_arith() -> DeviceArith {
     *ARITH.get_or_init(|| {
         let inputs = probe_inputs();
         let p = params(inputs.len() as u32);
-        let (pb, ib, ob) = (
-            uniform(&p),
-            storage("probe in", &inputs),
-            output::<[f32; 4]>("probe out", inputs.len()),
-        );
-        dispatch(
-            "fma_probe",
-            None,
-            &[(0, &pb), (11, &ib), (12, &ob)],
-            inputs.len() as u32,
-        );
+        let (pb, ib, ob) =
+            (uniform(&p), storage("probe in", &inputs), output::<[f32; 4]>("probe out", inputs.len()));
+        dispatch("fma_probe", None, &[(0, &pb), (11, &ib), (12, &ob)], inputs.len() as u32);
         let out: Vec<[f32; 4]> = read(&ob, inputs.len());
         let (mut fused, mut unfused, mut contracted, mut plain) = (0, 0, 0, 0);
         for (x, o) in inputs.iter().zip(&out) {
@@ -436,10 +330,7 @@ fn device_arith() -> DeviceArith {
             match o[0].to_bits() {
                 b if b == f.to_bits() => fused += 1,
                 b if b == u.to_bits() => unfused += 1,
-                _ => panic!(
-                    "fma{x:?} = {} is neither fused ({f}) nor unfused ({u})",
-                    o[0]
-                ),
+                _ => panic!("fma{x:?} = {} is neither fused ({f}) nor unfused ({u})", o[0]),
             }
             match o[1].to_bits() {
                 b if b == f.to_bits() => contracted += 1,
@@ -447,18 +338,9 @@ fn device_arith() -> DeviceArith {
                 _ => panic!("{x:?}: a * b + c = {} is neither {f} nor {u}", o[1]),
             }
         }
-        assert!(
-            fused == 0 || unfused == 0,
-            "fma is fused for {fused} inputs and unfused for {unfused}"
-        );
-        assert!(
-            fused + unfused > 0,
-            "no probe input tells fused from unfused"
-        );
-        let arith = DeviceArith {
-            fma_fused: fused > 0,
-            contracts: contracted > 0,
-        };
+        assert!(fused == 0 || unfused == 0, "fma is fused for {fused} inputs and unfused for {unfused}");
+        assert!(fused + unfused > 0, "no probe input tells fused from unfused");
+        let arith = DeviceArith { fma_fused: fused > 0, contracts: contracted > 0 };
         eprintln!(
             "{}: {arith:?} ({fused} fused / {unfused} unfused fma, {contracted} contracted / \
              {plain} plain a * b + c)",
@@ -475,17 +357,9 @@ fn device_fma_semantics_and_diff_of_products() {
     let arith = device_arith();
     let inputs = probe_inputs();
     let p = params(inputs.len() as u32);
-    let (pb, ib, ob) = (
-        uniform(&p),
-        storage("probe in", &inputs),
-        output::<[f32; 4]>("probe out", inputs.len()),
-    );
-    dispatch(
-        "fma_probe",
-        None,
-        &[(0, &pb), (11, &ib), (12, &ob)],
-        inputs.len() as u32,
-    );
+    let (pb, ib, ob) =
+        (uniform(&p), storage("probe in", &inputs), output::<[f32; 4]>("probe out", inputs.len()));
+    dispatch("fma_probe", None, &[(0, &pb), (11, &ib), (12, &ob)], inputs.len() as u32);
     let out: Vec<[f32; 4]> = read(&ob, inputs.len());
     let mut wrong_sign = 0;
     for (x, o) in inputs.iter().zip(&out) {
@@ -510,10 +384,7 @@ fn device_fma_semantics_and_diff_of_products() {
         inputs.len()
     );
     if arith.fma_fused {
-        assert_eq!(
-            wrong_sign, 0,
-            "fused fma, yet diff_of_products has wrong signs"
-        );
+        assert_eq!(wrong_sign, 0, "fused fma, yet diff_of_products has wrong signs");
     }
 }
 
@@ -529,11 +400,7 @@ fn gamma(n: u32) -> f32 {
 /// (lavapipe's compiler folds it to that, so even the sign of a zero result matches).
 fn model_dop(a: f32, b: f32, c: f32, d: f32, fused: bool) -> f32 {
     let cd = c * d;
-    if fused {
-        a.mul_add(b, -cd) + (-c).mul_add(d, cd)
-    } else {
-        a * b - cd
-    }
+    if fused { a.mul_add(b, -cd) + (-c).mul_add(d, cd) } else { a * b - cd }
 }
 
 /// `tracer::bvh::intersect_triangle` step for step, with [`model_dop`].
@@ -640,14 +507,7 @@ fn model_trace(bvh: &Bvh, r: &RayIn, fused: bool) -> HitOut {
     };
     let (t, prim, u, v) = run(false);
     let occluded = run(true).1 != u32::MAX;
-    HitOut {
-        t,
-        prim,
-        u,
-        v,
-        occluded: occluded as u32,
-        ..Default::default()
-    }
+    HitOut { t, prim, u, v, occluded: occluded as u32, ..Default::default() }
 }
 
 fn same_bits(a: &HitOut, b: &HitOut) -> bool {
@@ -685,10 +545,7 @@ fn marginal(o: Vec3, d: Vec3, tri: [Vec3; 3], tol: f64) -> bool {
         None => true,
         Some((_, b)) => {
             let m = b[0].min(b[1]).min(b[2]);
-            let n = (tri[1] - tri[0])
-                .cross(tri[2] - tri[0])
-                .as_dvec3()
-                .normalize_or_zero();
+            let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).as_dvec3().normalize_or_zero();
             m.abs() <= tol || n.dot(d.as_dvec3().normalize()).abs() < 1e-3
         }
     }
@@ -730,10 +587,7 @@ fn compare_traversal(name: &str, bvh: &Bvh, rays: &[RayIn], gpu: &[HitOut]) -> T
         }
         inv
     };
-    let mut s = TraceStats {
-        rays: rays.len(),
-        ..Default::default()
-    };
+    let mut s = TraceStats { rays: rays.len(), ..Default::default() };
     let mut failures = Vec::new();
     let mut model_failures = Vec::new();
     for (i, (r, g)) in rays.iter().zip(gpu).enumerate() {
@@ -787,9 +641,7 @@ fn compare_traversal(name: &str, bvh: &Bvh, rays: &[RayIn], gpu: &[HitOut]) -> T
             s.max_duv = s.max_duv.max(duv);
             // t is a weighted mean of the vertices' sheared z: its rounding error is absolute,
             // a few ulps of the vertices' distance from the origin, not of t itself.
-            let reach = verts(c.prim)
-                .iter()
-                .fold(0.0f32, |m, v| m.max((*v - o).length()));
+            let reach = verts(c.prim).iter().fold(0.0f32, |m, v| m.max((*v - o).length()));
             let t_err = (c.t - g.t).abs() * d.length();
             let t_ok = dt <= 8 || t_err <= 1e-5 * reach;
             let grazing = marginal(o, d, verts(c.prim), 0.0);
@@ -822,10 +674,7 @@ fn compare_traversal(name: &str, bvh: &Bvh, rays: &[RayIn], gpu: &[HitOut]) -> T
         }
         // The any-hit traversal stops at the nearest traversal's first hit: same answer.
         if (g.prim != u32::MAX) != (g.occluded != 0) {
-            failures.push(format!(
-                "ray {i}: nearest hit {} but occluded {}",
-                g.prim, g.occluded
-            ));
+            failures.push(format!("ray {i}: nearest hit {} but occluded {}", g.prim, g.occluded));
         }
     }
     eprintln!("{name}: {s:?}");
@@ -866,10 +715,7 @@ fn traversal_matches_cpu_on_random_soups() {
         }
         let gpu = trace_gpu(&gs, &rays);
         let s = compare_traversal(&format!("soup {n}"), &bvh, &rays, &gpu);
-        assert!(
-            s.hits > rays.len() / 10,
-            "too few hits to test anything: {s:?}"
-        );
+        assert!(s.hits > rays.len() / 10, "too few hits to test anything: {s:?}");
     }
 }
 
@@ -887,12 +733,7 @@ fn traversal_matches_cpu_on_shipped_scenes() {
         for _ in 0..4096 {
             let (x, y) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
             let d = (cam.forward + th * (x * right + y * cam.up)).normalize();
-            rays.push(RayIn {
-                o: cam.position.to_array(),
-                t_max: f32::MAX,
-                d: d.to_array(),
-                pad: 0,
-            });
+            rays.push(RayIn { o: cam.position.to_array(), t_max: f32::MAX, d: d.to_array(), pad: 0 });
         }
         let gpu = trace_gpu(&gs, &rays);
         let s = compare_traversal(name, &bvh, &rays, &gpu);
@@ -907,10 +748,7 @@ fn traversal_matches_cpu_on_shipped_scenes() {
 fn gpu_traversal_is_watertight() {
     let cube = grid_cube(8);
     let sphere = icosphere(3);
-    let plane: Vec<Triangle> = grid_cube(6)
-        .into_iter()
-        .filter(|t| t.p.iter().all(|p| p.z == 1.0))
-        .collect();
+    let plane: Vec<Triangle> = grid_cube(6).into_iter().filter(|t| t.p.iter().all(|p| p.z == 1.0)).collect();
     let cases: [(&str, &Vec<Triangle>, Vec<Vec3>); 2] = [
         (
             "grid cube",
@@ -942,12 +780,7 @@ fn gpu_traversal_is_watertight() {
             for t in tris.iter() {
                 for e in 0..3 {
                     for p in [t.p[e], 0.5 * (t.p[e] + t.p[(e + 1) % 3])] {
-                        rays.push(RayIn {
-                            o: o.to_array(),
-                            t_max: f32::MAX,
-                            d: (p - o).to_array(),
-                            pad: 0,
-                        });
+                        rays.push(RayIn { o: o.to_array(), t_max: f32::MAX, d: (p - o).to_array(), pad: 0 });
                     }
                 }
             }
@@ -985,30 +818,17 @@ fn gpu_traversal_is_watertight() {
                 if p.x.abs() >= 1.0 || p.y.abs() >= 1.0 {
                     continue; // the plane's outer border
                 }
-                for o in [
-                    p + Vec3::Z,
-                    p + Vec3::new(0.3, -0.2, 2.0),
-                    p - Vec3::Z,
-                    p + Vec3::new(0.0, 0.5, 1.0),
-                ] {
-                    rays.push(RayIn {
-                        o: o.to_array(),
-                        t_max: f32::MAX,
-                        d: (p - o).to_array(),
-                        pad: 0,
-                    });
+                for o in
+                    [p + Vec3::Z, p + Vec3::new(0.3, -0.2, 2.0), p - Vec3::Z, p + Vec3::new(0.0, 0.5, 1.0)]
+                {
+                    rays.push(RayIn { o: o.to_array(), t_max: f32::MAX, d: (p - o).to_array(), pad: 0 });
                 }
             }
         }
     }
     let gpu = trace_gpu(&gs, &rays);
     let misses = gpu.iter().filter(|g| g.prim == u32::MAX).count();
-    assert_eq!(
-        misses,
-        0,
-        "plane: {misses} of {} GPU rays at shared vertices / edges miss",
-        rays.len()
-    );
+    assert_eq!(misses, 0, "plane: {misses} of {} GPU rays at shared vertices / edges miss", rays.len());
     compare_traversal("plane", &bvh, &rays, &gpu);
 }
 
@@ -1025,35 +845,22 @@ fn gpu_traversal_ignores_degenerate_triangles() {
         tris.push(tri(q, q + Vec3::Y, q, 9));
     }
     let mut scene = scene_of(tris.clone());
-    scene
-        .materials
-        .extend(std::iter::repeat_n(scene.materials[0].clone(), 9));
+    scene.materials.extend(std::iter::repeat_n(scene.materials[0].clone(), 9));
     let (bvh, _, gs) = upload(&scene);
     let mut rays = rays_for(&tris, 52, 8192);
     // Along the degenerate triangles' line and at their points.
     for i in 0..200 {
         let q = p + Vec3::splat(i as f32 * 0.01);
         for d in [Vec3::X, Vec3::Y, Vec3::ONE.normalize(), -Vec3::Z] {
-            rays.push(RayIn {
-                o: (q - d).to_array(),
-                t_max: f32::MAX,
-                d: d.to_array(),
-                pad: 0,
-            });
+            rays.push(RayIn { o: (q - d).to_array(), t_max: f32::MAX, d: d.to_array(), pad: 0 });
         }
     }
     let gpu = trace_gpu(&gs, &rays);
     for (r, g) in rays.iter().zip(&gpu) {
-        assert!(
-            g.t.is_finite() && g.u.is_finite() && g.v.is_finite(),
-            "{r:?}: {g:?}"
-        );
+        assert!(g.t.is_finite() && g.u.is_finite() && g.v.is_finite(), "{r:?}: {g:?}");
         if g.prim != u32::MAX {
             let input = bvh.perm()[g.prim as usize] as usize;
-            assert_ne!(
-                tris[input].material, 9,
-                "{r:?} hit degenerate triangle {input}"
-            );
+            assert_ne!(tris[input].material, 9, "{r:?} hit degenerate triangle {input}");
         }
     }
     compare_traversal("degenerate", &bvh, &rays, &gpu);
@@ -1075,12 +882,7 @@ fn traversal_of_an_empty_scene_misses() {
         emitter_count: 0,
     };
     let rays: Vec<RayIn> = (0..64)
-        .map(|i| RayIn {
-            o: [0.0, 0.0, i as f32],
-            t_max: f32::MAX,
-            d: [0.0, 0.0, -1.0],
-            pad: 0,
-        })
+        .map(|i| RayIn { o: [0.0, 0.0, i as f32], t_max: f32::MAX, d: [0.0, 0.0, -1.0], pad: 0 })
         .collect();
     let gpu = trace_gpu(&gs, &rays);
     for g in &gpu {
@@ -1104,26 +906,10 @@ fn emitter_scene() -> Scene {
     let mut emitters = Vec::new();
     let shapes = [
         [Vec3::ZERO, Vec3::X, Vec3::Y],
-        [
-            Vec3::ZERO,
-            Vec3::new(3.0, 0.0, 0.0),
-            Vec3::new(1.5, 0.05, 0.1),
-        ],
-        [
-            Vec3::ZERO,
-            Vec3::new(1.0, 0.0, 0.0),
-            Vec3::new(2.5, 0.7, -0.3),
-        ],
-        [
-            Vec3::ZERO,
-            Vec3::new(0.01, 0.0, 0.0),
-            Vec3::new(0.0, 0.01, 0.01),
-        ],
-        [
-            Vec3::ZERO,
-            Vec3::new(4.0, 0.0, 0.0),
-            Vec3::new(0.0, 4.0, 2.0),
-        ],
+        [Vec3::ZERO, Vec3::new(3.0, 0.0, 0.0), Vec3::new(1.5, 0.05, 0.1)],
+        [Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0), Vec3::new(2.5, 0.7, -0.3)],
+        [Vec3::ZERO, Vec3::new(0.01, 0.0, 0.0), Vec3::new(0.0, 0.01, 0.01)],
+        [Vec3::ZERO, Vec3::new(4.0, 0.0, 0.0), Vec3::new(0.0, 4.0, 2.0)],
     ];
     for (k, &power) in POWERS.iter().enumerate() {
         for _ in 0..5 {
@@ -1139,11 +925,7 @@ fn emitter_scene() -> Scene {
         let off = rand_vec(&mut rng, Vec3::splat(-10.0), Vec3::splat(10.0));
         let [a, b, c] = shapes[k % shapes.len()];
         let t = tri(a + off, b + off, c + off, 1 + k as u32);
-        emitters.push(Emitter {
-            triangle: triangles.len() as u32,
-            area: t.area(),
-            power,
-        });
+        emitters.push(Emitter { triangle: triangles.len() as u32, area: t.area(), power });
         triangles.push(t);
     }
     let mut scene = scene_of(triangles);
@@ -1166,18 +948,10 @@ fn emitters_gpu(gs: &GpuScene, p: TestParams, inputs: &[[f32; 4]]) -> Vec<Emitte
     let dummy = [[0.0f32; 4]];
     let (pb, ib, ob) = (
         uniform(&p),
-        storage(
-            "emitter in",
-            if inputs.is_empty() { &dummy } else { inputs },
-        ),
+        storage("emitter in", if inputs.is_empty() { &dummy } else { inputs }),
         output::<EmitterOut>("emitter out", n),
     );
-    dispatch(
-        "emitter_samples",
-        Some((gs, &[1, 4])),
-        &[(0, &pb), (3, &ib), (4, &ob)],
-        n as u32,
-    );
+    dispatch("emitter_samples", Some((gs, &[1, 4])), &[(0, &pb), (3, &ib), (4, &ob)], n as u32);
     read(&ob, n)
 }
 
@@ -1207,43 +981,28 @@ fn check_emitter_sample(
 ) -> Result<usize, String> {
     let pick = tracer::emitters::pick(&data.emitters, (u_pick.x, u_pick.y));
     if g.pick as usize != pick {
-        return Err(format!(
-            "u {u_pick}: GPU picks column {}, Rust {pick}",
-            g.pick
-        ));
+        return Err(format!("u {u_pick}: GPU picks column {}, Rust {pick}", g.pick));
     }
     let e = &data.emitters[pick];
     if g.tri != e.tri {
-        return Err(format!(
-            "column {pick}: GPU triangle {}, table {}",
-            g.tri, e.tri
-        ));
+        return Err(format!("column {pick}: GPU triangle {}, table {}", g.tri, e.tri));
     }
     // SceneData pairs table column k with scene.emitters[k].
     let se = &scene.emitters[pick];
     assert_eq!(bvh.perm()[e.tri as usize], se.triangle);
     let stored = f32::from_bits(data.triangles[e.tri as usize].pad0);
     if g.pdf_area.to_bits() != stored.to_bits() {
-        return Err(format!(
-            "pdf_area {} != stored light_pdf {stored}",
-            g.pdf_area
-        ));
+        return Err(format!("pdf_area {} != stored light_pdf {stored}", g.pdf_area));
     }
     let verts = scene.triangles[se.triangle as usize].p;
-    let area = 0.5
-        * (verts[1] - verts[0])
-            .as_dvec3()
-            .cross((verts[2] - verts[0]).as_dvec3())
-            .length();
+    let area = 0.5 * (verts[1] - verts[0]).as_dvec3().cross((verts[2] - verts[0]).as_dvec3()).length();
     let want = e.pmf as f64 / area;
     if ((g.pdf_area as f64 - want) / want).abs() > 1e-5 {
         return Err(format!("pdf_area {} != pmf / area = {want}", g.pdf_area));
     }
     let b = gpu::sampling::sample_triangle(u_point);
     let p = b.x * verts[0] + b.y * verts[1] + b.z * verts[2];
-    let scale = verts
-        .iter()
-        .fold(1.0f32, |m, v| m.max(v.abs().max_element()));
+    let scale = verts.iter().fold(1.0f32, |m, v| m.max(v.abs().max_element()));
     let dp = (Vec3::from(g.p) - p).abs().max_element();
     if dp > 1e-6 * scale {
         return Err(format!("u_point {u_point}: GPU point {:?}, Rust {p}", g.p));
@@ -1275,11 +1034,7 @@ fn emitter_edge_inputs(data: &SceneData) -> Vec<[f32; 4]> {
     }
     for (k, e) in data.emitters.iter().enumerate() {
         let x = (k as f32 + 0.5) / n as f32;
-        for y in [
-            e.prob,
-            below(e.prob.max(f32::MIN_POSITIVE)),
-            e.prob.min(top),
-        ] {
+        for y in [e.prob, below(e.prob.max(f32::MIN_POSITIVE)), e.prob.min(top)] {
             v.push([x, y, 0.25, 0.75]);
         }
     }
@@ -1322,11 +1077,7 @@ fn emitter_sampling_matches_rust_twin() {
             inputs.len(),
             errors[..errors.len().min(10)].join("\n")
         );
-        eprintln!(
-            "{name}: {} emitters, {} samples agree",
-            data.emitters.len(),
-            inputs.len()
-        );
+        eprintln!("{name}: {} emitters, {} samples agree", data.emitters.len(), inputs.len());
     }
 }
 
@@ -1338,11 +1089,7 @@ fn emitter_sampling_matches_rust_twin() {
 fn emitter_sampling_passes_chi_square() {
     let scene = emitter_scene();
     let (bvh, data, gs) = upload(&scene);
-    let n: u32 = if ctx().info.is_software() {
-        1 << 20
-    } else {
-        1 << 22
-    };
+    let n: u32 = if ctx().info.is_software() { 1 << 20 } else { 1 << 22 };
     let total: f64 = POWERS.iter().map(|&p| p as f64).sum();
     let pmf: Vec<f64> = POWERS.iter().map(|&p| p as f64 / total).collect();
     for seed in [21u32, 0xBEEF] {
@@ -1370,10 +1117,7 @@ fn emitter_sampling_passes_chi_square() {
             worst_off = worst_off.max(off / scale);
             barys.push(b.map(|x| x as f32));
         }
-        assert!(
-            worst_off < 1e-6,
-            "points off their triangle's plane by {worst_off} x their coordinates"
-        );
+        assert!(worst_off < 1e-6, "points off their triangle's plane by {worst_off} x their coordinates");
         let expected: Vec<f64> = pmf.iter().map(|p| p * n as f64).collect();
         let chi = chi_square(&picks, &expected);
         eprintln!(
@@ -1386,10 +1130,7 @@ fn emitter_sampling_passes_chi_square() {
             alpha()
         );
         let (counts, outside) = bin_triangle(barys.iter().copied(), 16);
-        assert!(
-            outside as f64 <= 1e-4 * n as f64,
-            "{outside} points outside their triangle"
-        );
+        assert!(outside as f64 <= 1e-4 * n as f64, "{outside} points outside their triangle");
         let inside = (n as u64 - outside) as f64;
         let expected = vec![inside / counts.len() as f64; counts.len()];
         let chi = chi_square(&counts, &expected);
@@ -1410,38 +1151,19 @@ const ETAS: [f32; 4] = [1.0 / 1.5, 1.5, 1.0 / 1.33, 1.33];
 /// spanned by `n` and a tangent rotated by `phi`.
 fn incident(n: Vec3, theta: f32, phi: f32) -> Vec3 {
     let f = gpu::sampling::onb(n);
-    let local = Vec3::new(
-        theta.sin() * phi.cos(),
-        theta.sin() * phi.sin(),
-        -theta.cos(),
-    );
+    let local = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), -theta.cos());
     (f * local).normalize()
 }
 
 fn diel_in(wi: Vec3, n: Vec3, eta: f32, u: f32, cos_i: f32) -> DielIn {
-    DielIn {
-        wi: wi.to_array(),
-        eta,
-        n: n.to_array(),
-        u,
-        cos_i,
-        ..Default::default()
-    }
+    DielIn { wi: wi.to_array(), eta, n: n.to_array(), u, cos_i, ..Default::default() }
 }
 
 fn dielectric_gpu(inputs: &[DielIn]) -> Vec<DielOut> {
     let p = params(inputs.len() as u32);
-    let (pb, ib, ob) = (
-        uniform(&p),
-        storage("dielectric in", inputs),
-        output::<DielOut>("dielectric out", inputs.len()),
-    );
-    dispatch(
-        "dielectric",
-        None,
-        &[(0, &pb), (5, &ib), (6, &ob)],
-        inputs.len() as u32,
-    );
+    let (pb, ib, ob) =
+        (uniform(&p), storage("dielectric in", inputs), output::<DielOut>("dielectric out", inputs.len()));
+    dispatch("dielectric", None, &[(0, &pb), (5, &ib), (6, &ob)], inputs.len() as u32);
     read(&ob, inputs.len())
 }
 
@@ -1497,12 +1219,7 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
     let mut inputs = Vec::new();
     let mut names = Vec::new();
     // Hard cases, for both sides of each interface.
-    let axes = [
-        Vec3::Z,
-        -Vec3::X,
-        Vec3::new(0.6, 0.0, 0.8),
-        Vec3::new(0.0, -0.28, 0.96),
-    ];
+    let axes = [Vec3::Z, -Vec3::X, Vec3::new(0.6, 0.0, 0.8), Vec3::new(0.0, -0.28, 0.96)];
     for &eta in &ETAS {
         for &n in &axes {
             let t = gpu::sampling::onb(n).x_axis;
@@ -1519,10 +1236,7 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
             push("slightly wrong side", (t + 1e-7 * n).normalize(), -1e-7);
             if eta > 1.0 {
                 let (tir, inside) = critical_cos(eta);
-                for (what, c) in [
-                    ("critical angle (TIR side)", tir),
-                    ("just inside critical", inside),
-                ] {
+                for (what, c) in [("critical angle (TIR side)", tir), ("just inside critical", inside)] {
                     push(what, ((1.0 - c * c).sqrt() * t - c * n).normalize(), c);
                 }
             }
@@ -1544,9 +1258,7 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
         let what = &names[i];
         let (wi, n) = (Vec3::from(x.wi), Vec3::from(x.n));
         assert!(
-            g.wo.iter()
-                .chain([&g.weight, &g.f_wi, &g.f_cos])
-                .all(|v| v.is_finite()),
+            g.wo.iter().chain([&g.weight, &g.f_wi, &g.f_cos]).all(|v| v.is_finite()),
             "{what}: non-finite output {g:?}"
         );
         // Near the critical angle F is steep in cos_i (dF/dcos_i ~ 1/cos_t), so rounding that
@@ -1559,21 +1271,11 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
         // Fresnel on identical cos_i.
         let f = fresnel_dielectric(x.cos_i, x.eta);
         let df = (f - g.f_cos).abs();
-        assert!(
-            df <= tol(x.cos_i),
-            "{what}: F({}, {}) gpu {} rust {f}",
-            x.cos_i,
-            x.eta,
-            g.f_cos
-        );
+        assert!(df <= tol(x.cos_i), "{what}: F({}, {}) gpu {} rust {f}", x.cos_i, x.eta, g.f_cos);
         worst_f = worst_f.max(df);
         let cos_wi = (-wi.dot(n)).min(1.0);
         let f_wi = fresnel_dielectric(cos_wi, x.eta);
-        assert!(
-            (f_wi - g.f_wi).abs() <= tol(cos_wi),
-            "{what}: F(-dot(wi, n)) gpu {} rust {f_wi}",
-            g.f_wi
-        );
+        assert!((f_wi - g.f_wi).abs() <= tol(cos_wi), "{what}: F(-dot(wi, n)) gpu {} rust {f_wi}", g.f_wi);
         if what.starts_with("critical") {
             assert_eq!(g.f_cos, 1.0, "{what}: F at the critical angle");
         }
@@ -1586,10 +1288,7 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
         let r = sample_dielectric(wi, n, x.eta, x.u);
         if (g.refracted != 0) != r.refracted {
             // The coin lands within rounding of F.
-            assert!(
-                (x.u - f_wi).abs() <= tol(cos_wi),
-                "{what}: refracted differs: {g:?} vs {r:?}"
-            );
+            assert!((x.u - f_wi).abs() <= tol(cos_wi), "{what}: refracted differs: {g:?} vs {r:?}");
             flips += 1;
             continue;
         }
@@ -1603,10 +1302,7 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
             r.weight
         );
         let law = law_error(wi, n, x.eta, Vec3::from(g.wo), g.refracted != 0);
-        assert!(
-            law < 1e-5,
-            "{what}: GPU direction breaks the law by {law}: {g:?}"
-        );
+        assert!(law < 1e-5, "{what}: GPU direction breaks the law by {law}: {g:?}");
         worst_law = worst_law.max(law);
     }
     eprintln!(
@@ -1623,48 +1319,24 @@ fn dielectric_matches_rust_twins_and_obeys_the_laws() {
 /// Snell's law. The same counts against Schlick's approximation must fail (power check).
 #[test]
 fn dielectric_choice_frequency_is_fresnel() {
-    let per_config: u32 = if ctx().info.is_software() {
-        1 << 15
-    } else {
-        1 << 18
-    };
-    let angles_deg = [
-        0.0f32, 15.0, 30.0, 40.0, 45.0, 48.0, 55.0, 65.0, 75.0, 85.0, 89.0,
-    ];
+    let per_config: u32 = if ctx().info.is_software() { 1 << 15 } else { 1 << 18 };
+    let angles_deg = [0.0f32, 15.0, 30.0, 40.0, 45.0, 48.0, 55.0, 65.0, 75.0, 85.0, 89.0];
     let mut configs = Vec::new();
     let mut rng = Pcg64::seed_from_u64(44);
     for &eta in &ETAS {
         for &a in &angles_deg {
             let n = rand_dir(&mut rng);
-            let wi = incident(
-                n,
-                a.to_radians(),
-                rng.random_range(0.0..std::f32::consts::TAU),
-            );
+            let wi = incident(n, a.to_radians(), rng.random_range(0.0..std::f32::consts::TAU));
             configs.push(diel_in(wi, n, eta, 0.0, 0.0));
         }
     }
     let count = per_config * configs.len() as u32;
     let mut tir_configs = 0;
     for seed in [3u32, 0x5EED] {
-        let p = TestParams {
-            count,
-            per_config,
-            frame: 9,
-            seed,
-            ..Default::default()
-        };
-        let (pb, cb, ob) = (
-            uniform(&p),
-            storage("configs", &configs),
-            output::<u32>("counts", 2 * configs.len()),
-        );
-        dispatch(
-            "dielectric_chi",
-            None,
-            &[(0, &pb), (7, &cb), (8, &ob)],
-            count,
-        );
+        let p = TestParams { count, per_config, frame: 9, seed, ..Default::default() };
+        let (pb, cb, ob) =
+            (uniform(&p), storage("configs", &configs), output::<u32>("counts", 2 * configs.len()));
+        dispatch("dielectric_chi", None, &[(0, &pb), (7, &cb), (8, &ob)], count);
         let counts: Vec<u32> = read(&ob, 2 * configs.len());
         let mut cells = Vec::new();
         let mut schlick = Vec::new();
@@ -1674,11 +1346,7 @@ fn dielectric_choice_frequency_is_fresnel() {
             let (wi, n) = (Vec3::from(c.wi).as_dvec3(), Vec3::from(c.n).as_dvec3());
             let cos_i = (-wi.dot(n)).min(1.0);
             let f = fresnel_f64(cos_i, c.eta as f64);
-            let what = format!(
-                "eta {} at {:.1} deg",
-                c.eta,
-                cos_i.clamp(-1.0, 1.0).acos().to_degrees()
-            );
+            let what = format!("eta {} at {:.1} deg", c.eta, cos_i.clamp(-1.0, 1.0).acos().to_degrees());
             assert_eq!(bad, 0, "{what}: {bad} sampled directions break the laws");
             if f == 1.0 {
                 tir_configs += 1;
@@ -1694,9 +1362,7 @@ fn dielectric_choice_frequency_is_fresnel() {
             // Schlick with the same eta (r0 from the index ratio; TIR configurations excluded).
             let r0 = ((1.0 - c.eta as f64) / (1.0 + c.eta as f64)).powi(2);
             let cos = if c.eta > 1.0 {
-                (1.0 - (c.eta as f64).powi(2) * (1.0 - cos_i * cos_i))
-                    .max(0.0)
-                    .sqrt()
+                (1.0 - (c.eta as f64).powi(2) * (1.0 - cos_i * cos_i)).max(0.0).sqrt()
             } else {
                 cos_i
             };
@@ -1704,25 +1370,16 @@ fn dielectric_choice_frequency_is_fresnel() {
             schlick.push((reflected, per_config as u64, fs));
         }
         let chi = binomial_chi_square(&cells);
-        eprintln!(
-            "dielectric seed {seed}: {chi:?} over {} configurations ({tir_configs} TIR)",
-            cells.len()
-        );
+        eprintln!("dielectric seed {seed}: {chi:?} over {} configurations ({tir_configs} TIR)", cells.len());
         assert!(
             chi.p_value >= alpha(),
             "reflection frequencies fail chi-square (seed {seed}): {chi:?}, alpha {:e}",
             alpha()
         );
         let wrong = binomial_chi_square(&schlick);
-        assert!(
-            wrong.p_value < 1e-6,
-            "Schlick's approximation should be rejected: {wrong:?}"
-        );
+        assert!(wrong.p_value < 1e-6, "Schlick's approximation should be rejected: {wrong:?}");
     }
-    assert!(
-        tir_configs >= 4,
-        "too few total-internal-reflection configurations"
-    );
+    assert!(tir_configs >= 4, "too few total-internal-reflection configurations");
 }
 
 // ---- offset_ray --------------------------------------------------------------------------
@@ -1735,11 +1392,7 @@ fn offset_model(p: Vec3, n: Vec3) -> Vec3 {
         } else {
             let of = (256.0 * n[i]) as i32;
             let bits = p[i].to_bits() as i32;
-            let moved = if p[i] < 0.0 {
-                bits.wrapping_sub(of)
-            } else {
-                bits.wrapping_add(of)
-            };
+            let moved = if p[i] < 0.0 { bits.wrapping_sub(of) } else { bits.wrapping_add(of) };
             f32::from_bits(moved as u32)
         }
     }))
@@ -1747,22 +1400,7 @@ fn offset_model(p: Vec3, n: Vec3) -> Vec3 {
 
 #[test]
 fn offset_ray_moves_points_to_the_normal_side() {
-    let mags = [
-        0.0f32,
-        1e-38,
-        1e-30,
-        1e-8,
-        0.01,
-        0.031249998,
-        0.03125,
-        0.5,
-        1.0,
-        3.7,
-        1e3,
-        1e6,
-        1e20,
-        1e37,
-    ];
+    let mags = [0.0f32, 1e-38, 1e-30, 1e-8, 0.01, 0.031249998, 0.03125, 0.5, 1.0, 3.7, 1e3, 1e6, 1e20, 1e37];
     let mut rng = Pcg64::seed_from_u64(9);
     let mut pts = Vec::new();
     let normals: Vec<Vec3> = [Vec3::X, -Vec3::Y, Vec3::Z, Vec3::new(1e-3, 0.0, 1.0)]
@@ -1781,22 +1419,12 @@ fn offset_ray_moves_points_to_the_normal_side() {
         }
         pts.push((Vec3::splat(-0.0), n));
     }
-    let inputs: Vec<[f32; 4]> = pts
-        .iter()
-        .flat_map(|(p, n)| [p.extend(0.0).to_array(), n.extend(0.0).to_array()])
-        .collect();
+    let inputs: Vec<[f32; 4]> =
+        pts.iter().flat_map(|(p, n)| [p.extend(0.0).to_array(), n.extend(0.0).to_array()]).collect();
     let p = params(pts.len() as u32);
-    let (pb, ib, ob) = (
-        uniform(&p),
-        storage("offset in", &inputs),
-        output::<[f32; 4]>("offset out", pts.len()),
-    );
-    dispatch(
-        "offset",
-        None,
-        &[(0, &pb), (9, &ib), (10, &ob)],
-        pts.len() as u32,
-    );
+    let (pb, ib, ob) =
+        (uniform(&p), storage("offset in", &inputs), output::<[f32; 4]>("offset out", pts.len()));
+    dispatch("offset", None, &[(0, &pb), (9, &ib), (10, &ob)], pts.len() as u32);
     let out: Vec<[f32; 4]> = read(&ob, pts.len());
     for (&(p, n), o) in pts.iter().zip(&out) {
         let g = Vec3::new(o[0], o[1], o[2]);
@@ -1813,16 +1441,9 @@ fn offset_ray_moves_points_to_the_normal_side() {
             assert!(ok, "offset_ray({p}, {n})[{i}]: gpu {} model {}", g[i], m[i]);
             // Each coordinate moves along n's component (or stays).
             let moved = (g[i] as f64 - p[i] as f64) * n[i].signum() as f64;
-            assert!(
-                moved >= 0.0,
-                "offset_ray({p}, {n})[{i}] moved against n: {}",
-                g[i]
-            );
+            assert!(moved >= 0.0, "offset_ray({p}, {n})[{i}] moved against n: {}", g[i]);
         }
         let along = (g.as_dvec3() - p.as_dvec3()).dot(n.as_dvec3());
-        assert!(
-            along > 0.0,
-            "offset_ray({p}, {n}) = {g} is not on the normal's side"
-        );
+        assert!(along > 0.0, "offset_ray({p}, {n}) = {g} is not on the normal's side");
     }
 }

@@ -14,12 +14,7 @@ fn bvh_node() {
     for shader in ["bvh", "pathtrace"] {
         gpu::assert_wgsl_layout!(
             shader_struct_layout(shader, "BvhNode"),
-            BvhNode {
-                min,
-                left_or_first,
-                max,
-                count
-            }
+            BvhNode { min, left_or_first, max, count }
         );
     }
     assert_eq!(std::mem::align_of::<BvhNode>(), 16);
@@ -48,16 +43,7 @@ fn gpu_material() {
     for shader in ["scene", "pathtrace"] {
         gpu::assert_wgsl_layout!(
             shader_struct_layout(shader, "GpuMaterial"),
-            GpuMaterial {
-                albedo,
-                kind,
-                emission,
-                ior,
-                two_sided,
-                pad0,
-                pad1,
-                pad2
-            }
+            GpuMaterial { albedo, kind, emission, ior, two_sided, pad0, pad1, pad2 }
         );
     }
 }
@@ -67,14 +53,7 @@ fn tri_normals() {
     for shader in ["scene", "pathtrace"] {
         gpu::assert_wgsl_layout!(
             shader_struct_layout(shader, "TriNormals"),
-            TriNormals {
-                n0,
-                pad0,
-                n1,
-                pad1,
-                n2,
-                pad2
-            }
+            TriNormals { n0, pad0, n1, pad1, n2, pad2 }
         );
     }
 }
@@ -84,12 +63,7 @@ fn alias_entry() {
     for shader in ["scene", "emitters", "pathtrace"] {
         gpu::assert_wgsl_layout!(
             shader_struct_layout(shader, "AliasEntry"),
-            AliasEntry {
-                prob,
-                alias_to,
-                tri,
-                pmf
-            }
+            AliasEntry { prob, alias_to, tri, pmf }
         );
     }
 }
@@ -129,22 +103,10 @@ fn frame_params() {
 #[test]
 fn a_wrong_twin_is_caught() {
     let wgsl = shader_struct_layout("bvh", "GpuTriangle").unwrap();
-    let rust = gpu::rust_layout!(GpuTriangle {
-        v0,
-        material,
-        v1,
-        pad0,
-        v2,
-        pad1
-    });
+    let rust = gpu::rust_layout!(GpuTriangle { v0, material, v1, pad0, v2, pad1 });
     let err = gpu::layout::compare(&wgsl, &rust).unwrap_err();
     assert!(err.to_string().contains("light_pdf"), "{err}");
-    let rust = gpu::rust_layout!(BvhNode {
-        min,
-        max,
-        left_or_first,
-        count
-    });
+    let rust = gpu::rust_layout!(BvhNode { min, max, left_or_first, count });
     let wgsl = shader_struct_layout("bvh", "BvhNode").unwrap();
     assert!(gpu::layout::compare(&wgsl, &rust).is_err());
 }
@@ -172,11 +134,9 @@ fn wgsl_const(shader: &str, name: &str) -> Value {
 
 fn assert_f32(shader: &str, name: &str, rust: f32) {
     match wgsl_const(shader, name) {
-        Value::F32(x) => assert_eq!(
-            x.to_bits(),
-            rust.to_bits(),
-            "{shader}.wgsl {name} = {x:e}, Rust {rust:e}"
-        ),
+        Value::F32(x) => {
+            assert_eq!(x.to_bits(), rust.to_bits(), "{shader}.wgsl {name} = {x:e}, Rust {rust:e}")
+        }
         Value::U32(_) => panic!("{name} is a u32 in WGSL"),
     }
 }

@@ -45,14 +45,7 @@ fn quad(o: Vec3, u: Vec3, v: Vec3, m: u32, out: &mut Vec<Triangle>) {
 fn cube(c: Vec3, s: f32, inward: bool, m: u32, out: &mut Vec<Triangle>) {
     let (x, y, z) = (Vec3::X * 2.0 * s, Vec3::Y * 2.0 * s, Vec3::Z * 2.0 * s);
     let lo = c - Vec3::splat(s);
-    let faces = [
-        (lo, z, y),
-        (lo + x, y, z),
-        (lo, x, z),
-        (lo + y, z, x),
-        (lo, y, x),
-        (lo + z, x, y),
-    ];
+    let faces = [(lo, z, y), (lo + x, y, z), (lo, x, z), (lo + y, z, x), (lo, y, x), (lo + z, x, y)];
     for (o, u, v) in faces {
         // Outward winding is (o, u, v) for the -axis faces as listed; flip for inward.
         if inward { quad(o, v, u, m, out) } else { quad(o, u, v, m, out) }
@@ -136,7 +129,10 @@ fn assert_matches(acc: &Accumulation, expected: &[f32], tile: u32, what: &str) {
         };
         let e: Vec<f32> = idx.iter().map(|&i| expected[i]).collect();
         let z = z_scores(&sub, &e);
-        assert!(z.iter().all(|z| z.abs() < bound), "{what}: tile ({tx}, {ty}) off by z = {z:?} (bound {bound:.2})");
+        assert!(
+            z.iter().all(|z| z.abs() < bound),
+            "{what}: tile ({tx}, {ty}) off by z = {z:?} (bound {bound:.2})"
+        );
     }
 }
 
@@ -209,7 +205,14 @@ fn analytic_plane_under_a_square_emitter() {
             let d = cam.forward + nx * right + ny * cam.up;
             let p = eye + d * (-eye.y / d.y);
             let (px, pz) = (p.x as f64, p.z as f64);
-            let e = irradiance_from_rectangle(le as f64, h as f64, -a as f64 - px, a as f64 - px, -a as f64 - pz, a as f64 - pz);
+            let e = irradiance_from_rectangle(
+                le as f64,
+                h as f64,
+                -a as f64 - px,
+                a as f64 - px,
+                -a as f64 - pz,
+                a as f64 - pz,
+            );
             (albedo as f64 / std::f64::consts::PI * e) as f32
         })
         .collect();
@@ -296,22 +299,42 @@ fn hard_cases_give_no_nan_or_inf() {
         material: 0,
     });
     let cases: Vec<(&str, Vec<Triangle>, Camera, u32)> = vec![
-        ("grazing floor", base.clone(), Camera::look_at(Vec3::new(0.0, 1e-4, 5.0), Vec3::new(0.0, 1e-4, -5.0), Vec3::Y, 0.3), 16),
-        ("inside a closed box", {
-            let mut t = base.clone();
-            cube(Vec3::new(0.0, 1.0, 0.0), 0.5, false, 0, &mut t);
-            t
-        }, Camera::look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.0, 1.0, -1.0), Vec3::Y, 1.2), 16),
-        ("inside a glass sphere", {
-            let mut t = base.clone();
-            sphere(Vec3::new(0.0, 1.0, 0.0), 0.6, 2, &mut t);
-            t
-        }, Camera::look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.3, 0.0, -1.0), Vec3::Y, 1.2), 16),
-        ("total internal reflection chains to the maximum depth", {
-            let mut t = base.clone();
-            cube(Vec3::new(0.0, 1.0, 0.0), 0.5, false, 2, &mut t);
-            t
-        }, Camera::look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::new(1.0, 1.05, 0.02), Vec3::Y, 0.2), 64),
+        (
+            "grazing floor",
+            base.clone(),
+            Camera::look_at(Vec3::new(0.0, 1e-4, 5.0), Vec3::new(0.0, 1e-4, -5.0), Vec3::Y, 0.3),
+            16,
+        ),
+        (
+            "inside a closed box",
+            {
+                let mut t = base.clone();
+                cube(Vec3::new(0.0, 1.0, 0.0), 0.5, false, 0, &mut t);
+                t
+            },
+            Camera::look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.0, 1.0, -1.0), Vec3::Y, 1.2),
+            16,
+        ),
+        (
+            "inside a glass sphere",
+            {
+                let mut t = base.clone();
+                sphere(Vec3::new(0.0, 1.0, 0.0), 0.6, 2, &mut t);
+                t
+            },
+            Camera::look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.3, 0.0, -1.0), Vec3::Y, 1.2),
+            16,
+        ),
+        (
+            "total internal reflection chains to the maximum depth",
+            {
+                let mut t = base.clone();
+                cube(Vec3::new(0.0, 1.0, 0.0), 0.5, false, 2, &mut t);
+                t
+            },
+            Camera::look_at(Vec3::new(0.0, 1.0, 0.0), Vec3::new(1.0, 1.05, 0.02), Vec3::Y, 0.2),
+            64,
+        ),
     ];
     for (name, t, cam, depth) in cases {
         let scene = Scene::from_parts(t, mats.clone(), cam, Settings::default());
@@ -322,13 +345,19 @@ fn hard_cases_give_no_nan_or_inf() {
     }
 }
 
-
 // ---- guided rendering: any record, good or bad, converges to the unguided image -----------
 
 use record::{Curve, IrradianceRecord};
 use tracer::Guiding;
 
-fn render_guided(scene: &Scene, settings: RenderSettings, spp: u32, grid: &voxel::VoxelGrid, records: &[IrradianceRecord], alpha: f32) -> Accumulation {
+fn render_guided(
+    scene: &Scene,
+    settings: RenderSettings,
+    spp: u32,
+    grid: &voxel::VoxelGrid,
+    records: &[IrradianceRecord],
+    alpha: f32,
+) -> Accumulation {
     let _g = lock();
     let buf = Guiding::upload(ctx(), grid, records).expect("upload");
     let guiding = Guiding { records: &buf, grid: *grid, alpha, curve: Curve::DEFAULT };
@@ -350,7 +379,10 @@ fn assert_same_mean(a: &Accumulation, b: &Accumulation, tile: u32, what: &str) {
     let z_of = |idx: &[usize]| -> [f64; 3] {
         std::array::from_fn(|c| {
             let d: f64 = idx.iter().map(|&i| (ma[i][c] - mb[i][c]) as f64).sum();
-            let v: f64 = idx.iter().map(|&i| va[i][c] as f64 / a.frames as f64 + vb[i][c] as f64 / b.frames as f64).sum();
+            let v: f64 = idx
+                .iter()
+                .map(|&i| va[i][c] as f64 / a.frames as f64 + vb[i][c] as f64 / b.frames as f64)
+                .sum();
             if v == 0.0 { if d == 0.0 { 0.0 } else { f64::INFINITY } } else { d / v.sqrt() }
         })
     };
@@ -359,9 +391,16 @@ fn assert_same_mean(a: &Accumulation, b: &Accumulation, tile: u32, what: &str) {
     assert!(z.iter().all(|z| z.abs() < bound), "{what}: image means differ by z = {z:?} (bound {bound:.2})");
     for t in 0..tiles {
         let (tx, ty) = (t % tiles_x, t / tiles_x);
-        let idx: Vec<usize> = all.iter().copied().filter(|&i| (i as u32 % a.width) / tile == tx && (i as u32 / a.width) / tile == ty).collect();
+        let idx: Vec<usize> = all
+            .iter()
+            .copied()
+            .filter(|&i| (i as u32 % a.width) / tile == tx && (i as u32 / a.width) / tile == ty)
+            .collect();
         let z = z_of(&idx);
-        assert!(z.iter().all(|z| z.abs() < bound), "{what}: tile ({tx}, {ty}) differs by z = {z:?} (bound {bound:.2})");
+        assert!(
+            z.iter().all(|z| z.abs() < bound),
+            "{what}: tile ({tx}, {ty}) differs by z = {z:?} (bound {bound:.2})"
+        );
     }
 }
 
@@ -396,7 +435,9 @@ fn guided_furnace_is_two_with_any_record() {
     let noisy = records_towards(&grid, Vec3::new(3.0, 1.0, 0.0), 1.0, 11);
     let mut one_bin = IrradianceRecord::EMPTY;
     one_bin.set(37, 15);
-    for (name, recs) in [("uniform", uniform), ("noisy", noisy), ("one saturated bin", vec![one_bin; grid.count()])] {
+    for (name, recs) in
+        [("uniform", uniform), ("noisy", noisy), ("one saturated bin", vec![one_bin; grid.count()])]
+    {
         let acc = render_guided(&s, settings(24, 24, 4096), 192, &grid, &recs, 0.5);
         assert_matches(&acc, &vec![2.0; 24 * 24], 8, &format!("guided furnace, {name} records"));
     }

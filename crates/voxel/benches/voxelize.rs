@@ -13,10 +13,7 @@ fn soup(n: usize, size: f32, seed: u64) -> Vec<([Vec3; 3], bool)> {
     (0..n)
         .map(|i| {
             let c = r();
-            (
-                [c, c + size * (r() - 0.5), c + size * (r() - 0.5)],
-                i % 50 == 0,
-            )
+            ([c, c + size * (r() - 0.5), c + size * (r() - 0.5)], i % 50 == 0)
         })
         .collect()
 }
@@ -28,12 +25,8 @@ fn bench(c: &mut Criterion) {
     let fine = soup(100_000, 0.02, 1);
     let medium = soup(5_000, 0.2, 2);
     let huge = soup(1_000, 2.0, 3);
-    c.bench_function("100k small triangles, 11^3", |b| {
-        b.iter(|| voxelize(&g11, fine.iter().copied()))
-    });
-    c.bench_function("5k medium triangles, 13x18x13", |b| {
-        b.iter(|| voxelize(&g13, medium.iter().copied()))
-    });
+    c.bench_function("100k small triangles, 11^3", |b| b.iter(|| voxelize(&g11, fine.iter().copied())));
+    c.bench_function("5k medium triangles, 13x18x13", |b| b.iter(|| voxelize(&g13, medium.iter().copied())));
     c.bench_function("1k grid-spanning triangles, 13x18x13", |b| {
         b.iter(|| voxelize(&g13, huge.iter().copied()))
     });

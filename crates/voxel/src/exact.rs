@@ -163,10 +163,7 @@ mod tests {
         let plain = a * a - (1.0 + 2f64.powi(-29));
         assert_eq!(plain, 0.0);
         assert_eq!(det2(a, 0.0, a, 0.0, 1.0, 0.0, 1.0 + 2f64.powi(-29), 0.0), 1);
-        assert_eq!(
-            det2(1.0, 0.0, 1.0 + 2f64.powi(-29), 0.0, a, 0.0, a, 0.0),
-            -1
-        );
+        assert_eq!(det2(1.0, 0.0, 1.0 + 2f64.powi(-29), 0.0, a, 0.0, a, 0.0), -1);
         assert_eq!(det2(3.0, 1.0, 5.0, 2.0, 6.0, 3.0, 2.0, 0.0), 0);
     }
 
@@ -182,8 +179,7 @@ mod tests {
         let mut rng = Pcg64::seed_from_u64(7);
         let mut exact_zero = 0;
         for _ in 0..20_000 {
-            let mut pt =
-                || -> [i64; 3] { std::array::from_fn(|_| rng.random_range(-(1 << 23)..(1 << 23))) };
+            let mut pt = || -> [i64; 3] { std::array::from_fn(|_| rng.random_range(-(1 << 23)..(1 << 23))) };
             let (p0, p1, p2) = (pt(), pt(), pt());
             // A point near the plane: an integer combination of the edges plus a small nudge.
             let (a, b) = (rng.random_range(-3i64..=3), rng.random_range(-3i64..=3));
@@ -192,28 +188,17 @@ mod tests {
                 (p0[k] + a * (p1[k] - p0[k]) + b * (p2[k] - p0[k]) + nudge[k])
                     .clamp(-(1 << 24) + 1, (1 << 24) - 1)
             });
-            let d = |u: [i64; 3], v: [i64; 3]| -> [i128; 3] {
-                std::array::from_fn(|k| (u[k] - v[k]) as i128)
-            };
+            let d =
+                |u: [i64; 3], v: [i64; 3]| -> [i128; 3] { std::array::from_fn(|k| (u[k] - v[k]) as i128) };
             let (d1, d2, w) = (d(p1, p0), d(p2, p0), d(q, p0));
-            let n = [
-                d1[1] * d2[2] - d1[2] * d2[1],
-                d1[2] * d2[0] - d1[0] * d2[2],
-                d1[0] * d2[1] - d1[1] * d2[0],
-            ];
+            let n =
+                [d1[1] * d2[2] - d1[2] * d2[1], d1[2] * d2[0] - d1[0] * d2[2], d1[0] * d2[1] - d1[1] * d2[0]];
             let want = sign_i128(n[0] * w[0] + n[1] * w[1] + n[2] * w[2]);
             exact_zero += (want == 0) as i32;
             let f = |u: [i64; 3]| u.map(|c| c as f32 as f64);
-            assert_eq!(
-                orient3d(f(p0), f(p1), f(p2), f(q)),
-                want,
-                "{p0:?} {p1:?} {p2:?} {q:?}"
-            );
+            assert_eq!(orient3d(f(p0), f(p1), f(p2), f(q)), want, "{p0:?} {p1:?} {p2:?} {q:?}");
         }
-        assert!(
-            exact_zero > 100,
-            "the case mix should include exactly coplanar points"
-        );
+        assert!(exact_zero > 100, "the case mix should include exactly coplanar points");
     }
 
     #[test]
@@ -226,14 +211,10 @@ mod tests {
             // c, d chosen so the two products nearly cancel.
             let (c0, c1) = (a0 + v() % 3, a1);
             let (d0, d1) = (b0 + v() % 3, b1);
-            let want = sign_i128(
-                (a0 - a1) as i128 * (b0 - b1) as i128 - (c0 - c1) as i128 * (d0 - d1) as i128,
-            );
+            let want =
+                sign_i128((a0 - a1) as i128 * (b0 - b1) as i128 - (c0 - c1) as i128 * (d0 - d1) as i128);
             let f = |x: i64| x as f64;
-            assert_eq!(
-                det2(f(a0), f(a1), f(b0), f(b1), f(c0), f(c1), f(d0), f(d1)),
-                want
-            );
+            assert_eq!(det2(f(a0), f(a1), f(b0), f(b1), f(c0), f(c1), f(d0), f(d1)), want);
         }
     }
 }

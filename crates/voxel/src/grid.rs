@@ -43,26 +43,17 @@ pub enum GridError {
 impl fmt::Display for GridError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            GridError::ZeroDim { dims } => write!(
-                f,
-                "voxel grid dims {dims:?}: every axis needs at least 1 voxel"
-            ),
+            GridError::ZeroDim { dims } => {
+                write!(f, "voxel grid dims {dims:?}: every axis needs at least 1 voxel")
+            }
             GridError::TooManyVoxels { dims } => {
                 write!(f, "voxel grid dims {dims:?}: more than {} voxels", u32::MAX)
             }
             GridError::NonFiniteBounds { bounds } => {
-                write!(
-                    f,
-                    "voxel grid bounds {:?}..{:?} are not finite",
-                    bounds.min, bounds.max
-                )
+                write!(f, "voxel grid bounds {:?}..{:?} are not finite", bounds.min, bounds.max)
             }
             GridError::EmptyExtent { bounds } => {
-                write!(
-                    f,
-                    "voxel grid bounds {:?}..{:?} have no extent on some axis",
-                    bounds.min, bounds.max
-                )
+                write!(f, "voxel grid bounds {:?}..{:?} have no extent on some axis", bounds.min, bounds.max)
             }
         }
     }
@@ -72,21 +63,14 @@ impl std::error::Error for GridError {}
 
 /// Linear index of voxel `c` in a grid of `dims` (x fastest, then y, then z).
 pub fn linear_index(dims: [u32; 3], c: [u32; 3]) -> usize {
-    debug_assert!(
-        (0..3).all(|k| c[k] < dims[k]),
-        "voxel {c:?} outside dims {dims:?}"
-    );
+    debug_assert!((0..3).all(|k| c[k] < dims[k]), "voxel {c:?} outside dims {dims:?}");
     c[0] as usize + dims[0] as usize * (c[1] as usize + dims[1] as usize * c[2] as usize)
 }
 
 /// Inverse of [`linear_index`].
 pub fn coords(dims: [u32; 3], linear: usize) -> [u32; 3] {
     let (dx, dy) = (dims[0] as usize, dims[1] as usize);
-    [
-        (linear % dx) as u32,
-        (linear / dx % dy) as u32,
-        (linear / (dx * dy)) as u32,
-    ]
+    [(linear % dx) as u32, (linear / dx % dy) as u32, (linear / (dx * dy)) as u32]
 }
 
 impl VoxelGrid {
@@ -152,12 +136,7 @@ impl VoxelGrid {
 
     /// Nominal voxel size, `extent / dims`; individual voxels differ by f32 rounding.
     pub fn voxel_size(&self) -> Vec3 {
-        self.bounds.extent()
-            / Vec3::new(
-                self.dims[0] as f32,
-                self.dims[1] as f32,
-                self.dims[2] as f32,
-            )
+        self.bounds.extent() / Vec3::new(self.dims[0] as f32, self.dims[1] as f32, self.dims[2] as f32)
     }
 
     pub fn count(&self) -> usize {
@@ -187,16 +166,8 @@ impl VoxelGrid {
 
     /// Closed box of voxel `c`; neighbours share their faces exactly.
     pub fn voxel_bounds(&self, c: [u32; 3]) -> Aabb {
-        let lo = Vec3::new(
-            self.plane(0, c[0]),
-            self.plane(1, c[1]),
-            self.plane(2, c[2]),
-        );
-        let hi = Vec3::new(
-            self.plane(0, c[0] + 1),
-            self.plane(1, c[1] + 1),
-            self.plane(2, c[2] + 1),
-        );
+        let lo = Vec3::new(self.plane(0, c[0]), self.plane(1, c[1]), self.plane(2, c[2]));
+        let hi = Vec3::new(self.plane(0, c[0] + 1), self.plane(1, c[1] + 1), self.plane(2, c[2] + 1));
         Aabb::new(lo, hi)
     }
 

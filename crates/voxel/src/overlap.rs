@@ -20,9 +20,7 @@ use crate::exact::{det2, orient3d};
 /// Whether the closed triangle `tri` and the closed box `b` share a point. `false` for
 /// non-finite input and for an empty box (`min > max` on some axis).
 pub fn triangle_box_overlap(tri: &[Vec3; 3], b: &Aabb) -> bool {
-    if !(tri.iter().all(|v| v.is_finite()) && b.min.is_finite() && b.max.is_finite())
-        || b.is_empty()
-    {
+    if !(tri.iter().all(|v| v.is_finite()) && b.min.is_finite() && b.max.is_finite()) || b.is_empty() {
         return false;
     }
     let p: [[f64; 3]; 3] = tri.map(|v| v.to_array().map(f64::from));
@@ -38,18 +36,14 @@ pub fn triangle_box_overlap(tri: &[Vec3; 3], b: &Aabb) -> bool {
         }
     }
     // A vertex inside settles it (and is the common case for small triangles).
-    if p.iter()
-        .any(|v| (0..3).all(|k| lo[k] <= v[k] && v[k] <= hi[k]))
-    {
+    if p.iter().any(|v| (0..3).all(|k| lo[k] <= v[k] && v[k] <= hi[k])) {
         return true;
     }
 
     // Triangle normal n = (p1 - p0) x (p2 - p0): the box must reach the plane.
     let n: [i32; 3] = std::array::from_fn(|k| {
         let (l, m) = ((k + 1) % 3, (k + 2) % 3);
-        det2(
-            p[1][l], p[0][l], p[2][m], p[0][m], p[1][m], p[0][m], p[2][l], p[0][l],
-        )
+        det2(p[1][l], p[0][l], p[2][m], p[0][m], p[1][m], p[0][m], p[2][l], p[0][l])
     });
     if n != [0; 3] {
         // Corners where n . x is smallest and largest.
@@ -72,19 +66,10 @@ pub fn triangle_box_overlap(tri: &[Vec3; 3], b: &Aabb) -> bool {
             }
             // a has components a_k = e_l, a_l = -e_k; pick the box corners extreme along a.
             let (mut cmin, mut cmax) = ([0.0; 2], [0.0; 2]);
-            (cmin[0], cmax[0]) = if el > 0 {
-                (lo[k], hi[k])
-            } else {
-                (hi[k], lo[k])
-            };
-            (cmin[1], cmax[1]) = if ek > 0 {
-                (hi[l], lo[l])
-            } else {
-                (lo[l], hi[l])
-            };
+            (cmin[0], cmax[0]) = if el > 0 { (lo[k], hi[k]) } else { (hi[k], lo[k]) };
+            (cmin[1], cmax[1]) = if ek > 0 { (hi[l], lo[l]) } else { (lo[l], hi[l]) };
             // a . (c - v): pa and pb project alike, so the triangle's range is {pa, pc}.
-            let proj =
-                |c: [f64; 2], v: [f64; 3]| det2(c[0], v[k], pb[l], pa[l], c[1], v[l], pb[k], pa[k]);
+            let proj = |c: [f64; 2], v: [f64; 3]| det2(c[0], v[k], pb[l], pa[l], c[1], v[l], pb[k], pa[k]);
             if proj(cmin, pa) > 0 && proj(cmin, pc) > 0 {
                 return false;
             }
@@ -114,51 +99,27 @@ mod tests {
     fn touching_counts() {
         let b = unit();
         // Lies in the face z = 1.
-        let t = [
-            Vec3::new(0.2, 0.2, 1.0),
-            Vec3::new(0.8, 0.2, 1.0),
-            Vec3::new(0.2, 0.8, 1.0),
-        ];
+        let t = [Vec3::new(0.2, 0.2, 1.0), Vec3::new(0.8, 0.2, 1.0), Vec3::new(0.2, 0.8, 1.0)];
         assert!(triangle_box_overlap(&t, &b));
         // Touches only the corner (1, 1, 1) with a vertex.
-        let t = [
-            Vec3::ONE,
-            Vec3::new(2.0, 1.0, 1.0),
-            Vec3::new(1.0, 2.0, 3.0),
-        ];
+        let t = [Vec3::ONE, Vec3::new(2.0, 1.0, 1.0), Vec3::new(1.0, 2.0, 3.0)];
         assert!(triangle_box_overlap(&t, &b));
         // Its edge crosses the box edge x = 1, y = 1 at z = 0.5, no vertex inside.
-        let t = [
-            Vec3::new(2.0, 0.0, 0.5),
-            Vec3::new(0.0, 2.0, 0.5),
-            Vec3::new(2.0, 2.0, 0.5),
-        ];
+        let t = [Vec3::new(2.0, 0.0, 0.5), Vec3::new(0.0, 2.0, 0.5), Vec3::new(2.0, 2.0, 0.5)];
         assert!(triangle_box_overlap(&t, &b));
         // Nudged away by one f32 ulp it misses.
         let d = f32::from_bits(2.0f32.to_bits() + 1);
-        let t = [
-            Vec3::new(d, 0.0, 0.5),
-            Vec3::new(0.0, d, 0.5),
-            Vec3::new(d, d, 0.5),
-        ];
+        let t = [Vec3::new(d, 0.0, 0.5), Vec3::new(0.0, d, 0.5), Vec3::new(d, d, 0.5)];
         assert!(!triangle_box_overlap(&t, &b));
     }
 
     #[test]
     fn plane_separates_what_bounding_boxes_do_not() {
         // Tilted triangle cutting off the corner (1, 1, 1) at distance: x + y + z = 3.2.
-        let t = [
-            Vec3::new(3.2, 0.0, 0.0),
-            Vec3::new(0.0, 3.2, 0.0),
-            Vec3::new(0.0, 0.0, 3.2),
-        ];
+        let t = [Vec3::new(3.2, 0.0, 0.0), Vec3::new(0.0, 3.2, 0.0), Vec3::new(0.0, 0.0, 3.2)];
         assert!(!triangle_box_overlap(&t, &unit()));
         // x + y + z = 3 passes through the corner exactly.
-        let t = [
-            Vec3::new(3.0, 0.0, 0.0),
-            Vec3::new(0.0, 3.0, 0.0),
-            Vec3::new(0.0, 0.0, 3.0),
-        ];
+        let t = [Vec3::new(3.0, 0.0, 0.0), Vec3::new(0.0, 3.0, 0.0), Vec3::new(0.0, 0.0, 3.0)];
         assert!(triangle_box_overlap(&t, &unit()));
     }
 
@@ -167,36 +128,18 @@ mod tests {
         let b = unit();
         let seg = |a: Vec3, c: Vec3| [a, c, 0.5 * (a + c)];
         // Segment through the box with no endpoint inside.
-        assert!(triangle_box_overlap(
-            &seg(Vec3::new(-1.0, 0.5, 0.5), Vec3::new(2.0, 0.5, 0.5)),
-            &b
-        ));
+        assert!(triangle_box_overlap(&seg(Vec3::new(-1.0, 0.5, 0.5), Vec3::new(2.0, 0.5, 0.5)), &b));
         // Segment passing the edge x = 1, y = 1 exactly, and just beside it.
-        assert!(triangle_box_overlap(
-            &seg(Vec3::new(2.0, 0.0, 0.5), Vec3::new(0.0, 2.0, 0.5)),
-            &b
-        ));
-        assert!(!triangle_box_overlap(
-            &seg(Vec3::new(2.0, 0.25, 0.5), Vec3::new(0.25, 2.0, 0.5)),
-            &b
-        ));
+        assert!(triangle_box_overlap(&seg(Vec3::new(2.0, 0.0, 0.5), Vec3::new(0.0, 2.0, 0.5)), &b));
+        assert!(!triangle_box_overlap(&seg(Vec3::new(2.0, 0.25, 0.5), Vec3::new(0.25, 2.0, 0.5)), &b));
         // Diagonal segment whose bounding box overlaps the box but which misses it.
-        assert!(!triangle_box_overlap(
-            &seg(Vec3::new(0.5, -1.0, 0.5), Vec3::new(2.0, 0.5, 0.5)),
-            &b
-        ));
+        assert!(!triangle_box_overlap(&seg(Vec3::new(0.5, -1.0, 0.5), Vec3::new(2.0, 0.5, 0.5)), &b));
         // Points.
         assert!(triangle_box_overlap(&[Vec3::ONE; 3], &b));
-        assert!(!triangle_box_overlap(
-            &[Vec3::new(1.0, 1.0, 1.0 + 1e-7); 3],
-            &b
-        ));
+        assert!(!triangle_box_overlap(&[Vec3::new(1.0, 1.0, 1.0 + 1e-7); 3], &b));
         // Non-finite and empty.
         let t = [Vec3::ZERO, Vec3::X, Vec3::new(f32::NAN, 0.0, 0.0)];
         assert!(!triangle_box_overlap(&t, &b));
-        assert!(!triangle_box_overlap(
-            &[Vec3::ZERO, Vec3::X, Vec3::Y],
-            &Aabb::EMPTY
-        ));
+        assert!(!triangle_box_overlap(&[Vec3::ZERO, Vec3::X, Vec3::Y], &Aabb::EMPTY));
     }
 }

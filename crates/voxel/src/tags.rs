@@ -49,11 +49,7 @@ pub struct TagLengthError {
 impl fmt::Display for TagLengthError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let want: usize = self.dims.iter().map(|&d| d as usize).product();
-        write!(
-            f,
-            "voxel tags for dims {:?} need {want} entries, got {}",
-            self.dims, self.len
-        )
+        write!(f, "voxel tags for dims {:?} need {want} entries, got {}", self.dims, self.len)
     }
 }
 
@@ -63,18 +59,12 @@ impl VoxelTags {
     /// All voxels empty.
     pub fn new(dims: [u32; 3]) -> Self {
         let n = dims.iter().map(|&d| d as usize).product();
-        VoxelTags {
-            dims,
-            bits: vec![EMPTY; n],
-        }
+        VoxelTags { dims, bits: vec![EMPTY; n] }
     }
 
     pub fn from_bits(dims: [u32; 3], bits: Vec<u32>) -> Result<Self, TagLengthError> {
         if bits.len() != dims.iter().map(|&d| d as usize).product::<usize>() {
-            return Err(TagLengthError {
-                dims,
-                len: bits.len(),
-            });
+            return Err(TagLengthError { dims, len: bits.len() });
         }
         Ok(VoxelTags { dims, bits })
     }
@@ -107,33 +97,19 @@ impl VoxelTags {
 
     /// Every voxel with its bits, in linear order.
     pub fn iter(&self) -> impl Iterator<Item = ([u32; 3], u32)> + '_ {
-        self.bits
-            .iter()
-            .enumerate()
-            .map(|(i, &b)| (crate::coords(self.dims, i), b))
+        self.bits.iter().enumerate().map(|(i, &b)| (crate::coords(self.dims, i), b))
     }
 
     /// Voxels whose bits differ, as `(voxel, self's bits, other's bits)` in linear order.
     /// Panics if the dims differ: that is a set-up bug, not a difference to explain.
     pub fn diff(&self, other: &VoxelTags) -> Vec<([u32; 3], u32, u32)> {
-        assert_eq!(
-            self.dims, other.dims,
-            "diffing voxel tags of different dims"
-        );
-        self.iter()
-            .zip(&other.bits)
-            .filter(|((_, a), b)| a != *b)
-            .map(|((c, a), &b)| (c, a, b))
-            .collect()
+        assert_eq!(self.dims, other.dims, "diffing voxel tags of different dims");
+        self.iter().zip(&other.bits).filter(|((_, a), b)| a != *b).map(|((c, a), &b)| (c, a, b)).collect()
     }
 }
 
 fn matches(bits: u32, flags: u32) -> bool {
-    if flags == EMPTY {
-        bits == EMPTY
-    } else {
-        bits & flags == flags
-    }
+    if flags == EMPTY { bits == EMPTY } else { bits & flags == flags }
 }
 
 #[cfg(test)]
@@ -149,11 +125,7 @@ mod tests {
         a.insert([2, 1, 3], EMITTER);
         a.insert([0, 1, 0], OCCUPIED | LIT);
         assert_eq!(a.get([2, 1, 3]), OCCUPIED | EMITTER);
-        assert_eq!(
-            *a.bits.last().unwrap(),
-            OCCUPIED | EMITTER,
-            "x fastest, z slowest"
-        );
+        assert_eq!(*a.bits.last().unwrap(), OCCUPIED | EMITTER, "x fastest, z slowest");
         assert_eq!(a.bits[3], OCCUPIED | LIT);
         assert_eq!(a.count_with(OCCUPIED), 2);
         assert_eq!(a.count_with(OCCUPIED | EMITTER), 1);
@@ -165,23 +137,14 @@ mod tests {
         assert!(a.diff(&b).is_empty());
         b.set([2, 1, 3], OCCUPIED);
         b.set([1, 0, 2], CAUSTIC);
-        assert_eq!(
-            a.diff(&b),
-            vec![
-                ([1, 0, 2], EMPTY, CAUSTIC),
-                ([2, 1, 3], OCCUPIED | EMITTER, OCCUPIED)
-            ]
-        );
+        assert_eq!(a.diff(&b), vec![([1, 0, 2], EMPTY, CAUSTIC), ([2, 1, 3], OCCUPIED | EMITTER, OCCUPIED)]);
     }
 
     #[test]
     fn from_bits_checks_length() {
         assert!(VoxelTags::from_bits([2, 2, 2], vec![0; 8]).is_ok());
         let e = VoxelTags::from_bits([2, 2, 2], vec![0; 7]).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "voxel tags for dims [2, 2, 2] need 8 entries, got 7"
-        );
+        assert_eq!(e.to_string(), "voxel tags for dims [2, 2, 2] need 8 entries, got 7");
     }
 
     #[test]

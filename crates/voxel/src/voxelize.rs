@@ -13,11 +13,7 @@ use crate::{EMITTER, OCCUPIED, VoxelGrid, VoxelTags, triangle_box_overlap};
 pub fn voxelize(grid: &VoxelGrid, tris: impl IntoIterator<Item = ([Vec3; 3], bool)>) -> VoxelTags {
     let mut tags = VoxelTags::new(grid.dims);
     for (p, emissive) in tris {
-        let flags = if emissive {
-            OCCUPIED | EMITTER
-        } else {
-            OCCUPIED
-        };
+        let flags = if emissive { OCCUPIED | EMITTER } else { OCCUPIED };
         for_each_candidate(grid, &p, |c, overlaps| {
             if tags.get(c) & flags != flags && overlaps() {
                 tags.insert(c, flags);
@@ -29,10 +25,7 @@ pub fn voxelize(grid: &VoxelGrid, tris: impl IntoIterator<Item = ([Vec3; 3], boo
 
 /// [`voxelize`] of every scene triangle, EMITTER where its material emits.
 pub fn voxelize_scene(grid: &VoxelGrid, scene: &Scene) -> VoxelTags {
-    voxelize(
-        grid,
-        scene.triangles.iter().map(|t| (t.p, scene.is_emissive(t))),
-    )
+    voxelize(grid, scene.triangles.iter().map(|t| (t.p, scene.is_emissive(t))))
 }
 
 /// The voxels one triangle overlaps, in linear order; for explaining a GPU/CPU difference.
@@ -48,11 +41,7 @@ pub fn triangle_voxels(grid: &VoxelGrid, tri: &[Vec3; 3]) -> Vec<[u32; 3]> {
 
 /// Calls `visit` for each voxel in the triangle's bounding box, in linear order, with the
 /// (costly) overlap test as a closure so the caller can skip it.
-fn for_each_candidate(
-    grid: &VoxelGrid,
-    p: &[Vec3; 3],
-    mut visit: impl FnMut([u32; 3], &dyn Fn() -> bool),
-) {
+fn for_each_candidate(grid: &VoxelGrid, p: &[Vec3; 3], mut visit: impl FnMut([u32; 3], &dyn Fn() -> bool)) {
     if !p.iter().all(|v| v.is_finite()) {
         return;
     }

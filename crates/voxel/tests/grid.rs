@@ -53,10 +53,7 @@ fn non_cubic_voxels() {
     let g = grid([0.0, 0.0, 0.0], [1.0, 6.0, 0.5], [4, 3, 2]);
     assert_eq!(g.voxel_size(), Vec3::new(0.25, 2.0, 0.25));
     let b = g.voxel_bounds([1, 2, 1]);
-    assert_eq!(
-        b,
-        Aabb::new(Vec3::new(0.25, 4.0, 0.25), Vec3::new(0.5, 6.0, 0.5))
-    );
+    assert_eq!(b, Aabb::new(Vec3::new(0.25, 4.0, 0.25), Vec3::new(0.5, 6.0, 0.5)));
     assert_eq!(g.voxel_center([1, 2, 1]), Vec3::new(0.375, 5.0, 0.375));
     assert_eq!(g.voxel_of(Vec3::new(0.3, 3.9, 0.3)), Some([1, 1, 1]));
 }
@@ -89,10 +86,7 @@ fn voxels_tile_the_bounds_and_voxel_of_agrees_with_voxel_bounds() {
         }
         let c = g.voxel_of(p).unwrap();
         let b = g.voxel_bounds(c);
-        assert!(
-            b.min.cmple(p).all() && p.cmple(b.max).all(),
-            "{p} not in voxel {c:?} = {b:?}"
-        );
+        assert!(b.min.cmple(p).all() && p.cmple(b.max).all(), "{p} not in voxel {c:?} = {b:?}");
         for k in 0..3 {
             // Half-open except the last voxel.
             assert!(p[k] < b.max[k] || c[k] == g.dims[k] - 1);
@@ -103,17 +97,9 @@ fn voxels_tile_the_bounds_and_voxel_of_agrees_with_voxel_bounds() {
 #[test]
 fn voxels_touching_reaches_both_sides_of_a_plane() {
     let g = grid([0.0; 3], [4.0; 3], [4, 4, 4]);
-    let r = |min: [f32; 3], max: [f32; 3]| {
-        g.voxels_touching(&Aabb::new(Vec3::from(min), Vec3::from(max)))
-    };
-    assert_eq!(
-        r([1.0, 0.5, 0.5], [1.0, 0.5, 0.5]),
-        Some(([0, 0, 0], [1, 0, 0]))
-    );
-    assert_eq!(
-        r([0.5, 1.5, 2.5], [2.0, 1.5, 4.0]),
-        Some(([0, 1, 2], [2, 1, 3]))
-    );
+    let r = |min: [f32; 3], max: [f32; 3]| g.voxels_touching(&Aabb::new(Vec3::from(min), Vec3::from(max)));
+    assert_eq!(r([1.0, 0.5, 0.5], [1.0, 0.5, 0.5]), Some(([0, 0, 0], [1, 0, 0])));
+    assert_eq!(r([0.5, 1.5, 2.5], [2.0, 1.5, 4.0]), Some(([0, 1, 2], [2, 1, 3])));
     assert_eq!(r([-5.0; 3], [5.0; 3]), Some(([0; 3], [3; 3])));
     assert_eq!(r([4.0; 3], [5.0; 3]), Some(([3; 3], [3; 3])));
     assert_eq!(r([-1.0; 3], [0.0; 3]), Some(([0; 3], [0; 3])));
@@ -124,44 +110,19 @@ fn voxels_touching_reaches_both_sides_of_a_plane() {
 #[test]
 fn constructor_errors() {
     let b = Aabb::new(Vec3::ZERO, Vec3::ONE);
-    assert_eq!(
-        VoxelGrid::new(b, [4, 0, 4]),
-        Err(GridError::ZeroDim { dims: [4, 0, 4] })
-    );
-    assert!(
-        VoxelGrid::new(b, [4, 0, 4])
-            .unwrap_err()
-            .to_string()
-            .contains("at least 1 voxel")
-    );
+    assert_eq!(VoxelGrid::new(b, [4, 0, 4]), Err(GridError::ZeroDim { dims: [4, 0, 4] }));
+    assert!(VoxelGrid::new(b, [4, 0, 4]).unwrap_err().to_string().contains("at least 1 voxel"));
     assert_eq!(
         VoxelGrid::new(b, [1 << 16, 1 << 16, 2]),
-        Err(GridError::TooManyVoxels {
-            dims: [1 << 16, 1 << 16, 2]
-        })
+        Err(GridError::TooManyVoxels { dims: [1 << 16, 1 << 16, 2] })
     );
     let flat = Aabb::new(Vec3::ZERO, Vec3::new(1.0, 0.0, 1.0));
-    assert!(matches!(
-        VoxelGrid::new(flat, [2, 2, 2]),
-        Err(GridError::EmptyExtent { .. })
-    ));
+    assert!(matches!(VoxelGrid::new(flat, [2, 2, 2]), Err(GridError::EmptyExtent { .. })));
     let nan = Aabb::new(Vec3::ZERO, Vec3::new(1.0, f32::NAN, 1.0));
-    assert!(matches!(
-        VoxelGrid::new(nan, [2, 2, 2]),
-        Err(GridError::NonFiniteBounds { .. })
-    ));
-    assert!(matches!(
-        VoxelGrid::padded(nan, [2, 2, 2]),
-        Err(GridError::NonFiniteBounds { .. })
-    ));
-    assert!(matches!(
-        VoxelGrid::padded(Aabb::EMPTY, [2, 2, 2]),
-        Err(GridError::EmptyExtent { .. })
-    ));
-    assert!(matches!(
-        VoxelGrid::padded(b, [2, 0, 2]),
-        Err(GridError::ZeroDim { .. })
-    ));
+    assert!(matches!(VoxelGrid::new(nan, [2, 2, 2]), Err(GridError::NonFiniteBounds { .. })));
+    assert!(matches!(VoxelGrid::padded(nan, [2, 2, 2]), Err(GridError::NonFiniteBounds { .. })));
+    assert!(matches!(VoxelGrid::padded(Aabb::EMPTY, [2, 2, 2]), Err(GridError::EmptyExtent { .. })));
+    assert!(matches!(VoxelGrid::padded(b, [2, 0, 2]), Err(GridError::ZeroDim { .. })));
 }
 
 #[test]

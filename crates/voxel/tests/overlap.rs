@@ -13,9 +13,7 @@ use voxel::triangle_box_overlap;
 const STEP: f32 = 16.0;
 
 fn lattice_point(rng: &mut Pcg64, lo: i32, hi: i32) -> Vec3 {
-    Vec3::from_array(std::array::from_fn(|_| {
-        rng.random_range(lo..=hi) as f32 / STEP
-    }))
+    Vec3::from_array(std::array::from_fn(|_| rng.random_range(lo..=hi) as f32 / STEP))
 }
 
 /// A random triangle on a coarse lattice: proper, sliver, segment or point, often with
@@ -42,8 +40,7 @@ fn lattice_triangle(rng: &mut Pcg64, b: &Aabb) -> [Vec3; 3] {
 }
 
 fn on_lattice(t: &[Vec3; 3]) -> bool {
-    t.iter()
-        .all(|v| v.to_array().iter().all(|&c| (c * STEP).fract() == 0.0))
+    t.iter().all(|v| v.to_array().iter().all(|&c| (c * STEP).fract() == 0.0))
 }
 
 #[test]
@@ -52,20 +49,14 @@ fn agrees_with_exact_clipping_on_a_lattice() {
     let (mut hits, mut misses, mut touches, mut degenerate) = (0, 0, 0, 0);
     for _ in 0..60_000 {
         let a = lattice_point(&mut rng, 0, 64);
-        let d = Vec3::from_array(std::array::from_fn(|_| {
-            rng.random_range(1..=24) as f32 / STEP
-        }));
+        let d = Vec3::from_array(std::array::from_fn(|_| rng.random_range(1..=24) as f32 / STEP));
         let b = Aabb::new(a, a + d);
         let t = lattice_triangle(&mut rng, &b);
         if !on_lattice(&t) {
             continue;
         }
         let want = overlap_exact(&t, &b);
-        assert_eq!(
-            triangle_box_overlap(&t, &b),
-            want,
-            "triangle {t:?} box {b:?}"
-        );
+        assert_eq!(triangle_box_overlap(&t, &b), want, "triangle {t:?} box {b:?}");
         if (hits + misses) % 16 == 0 {
             // The slow exact reference (used where f64 clipping is unsure) agrees too.
             assert_eq!(overlap_big(&t, &b), want, "triangle {t:?} box {b:?}");
@@ -80,10 +71,7 @@ fn agrees_with_exact_clipping_on_a_lattice() {
         }
         degenerate += ((t[1] - t[0]).cross(t[2] - t[0]) == Vec3::ZERO) as i32;
     }
-    assert!(
-        hits > 10_000 && misses > 10_000,
-        "hits {hits} misses {misses}"
-    );
+    assert!(hits > 10_000 && misses > 10_000, "hits {hits} misses {misses}");
     assert!(touches > 2_000, "touching cases {touches}");
     assert!(degenerate > 5_000, "degenerate cases {degenerate}");
 }
@@ -95,10 +83,7 @@ fn agrees_with_clipping_on_random_floats() {
     for i in 0..60_000 {
         let v = |rng: &mut Pcg64| Vec3::new(rng.random(), rng.random(), rng.random()) * 3.0 - 1.0;
         let a = v(&mut rng);
-        let b = Aabb::new(
-            a,
-            a + 0.05 + 1.2 * Vec3::new(rng.random(), rng.random(), rng.random()),
-        );
+        let b = Aabb::new(a, a + 0.05 + 1.2 * Vec3::new(rng.random(), rng.random(), rng.random()));
         let mut t = [v(&mut rng), v(&mut rng), v(&mut rng)];
         if i % 4 == 0 {
             // Small triangles next to the box, often just touching it.
@@ -110,29 +95,15 @@ fn agrees_with_clipping_on_random_floats() {
             let k = rng.random_range(0..3);
             let m = t.iter().map(|p| p[k]).fold(f32::INFINITY, f32::min);
             let w = b.extent()[k];
-            let b2 = Aabb {
-                min: b.min.with_elem(k, m - w),
-                max: b.max.with_elem(k, m),
-            };
+            let b2 = Aabb { min: b.min.with_elem(k, m - w), max: b.max.with_elem(k, m) };
             let want = overlap_reference(&t, &b2);
-            assert_eq!(
-                triangle_box_overlap(&t, &b2),
-                want,
-                "triangle {t:?} box {b2:?}"
-            );
+            assert_eq!(triangle_box_overlap(&t, &b2), want, "triangle {t:?} box {b2:?}");
         }
         let want = overlap_reference(&t, &b);
-        assert_eq!(
-            triangle_box_overlap(&t, &b),
-            want,
-            "triangle {t:?} box {b:?}"
-        );
+        assert_eq!(triangle_box_overlap(&t, &b), want, "triangle {t:?} box {b:?}");
         if want { hits += 1 } else { misses += 1 }
     }
-    assert!(
-        hits > 5_000 && misses > 5_000,
-        "hits {hits} misses {misses}"
-    );
+    assert!(hits > 5_000 && misses > 5_000, "hits {hits} misses {misses}");
     // Touching cases (vertex on a box face) are decided by exact clipping.
     let exact = EXACT_FALLBACKS.load(Relaxed);
     assert!(exact > 500, "{exact} cases needed exact clipping");

@@ -23,10 +23,7 @@ fn one(grid: &VoxelGrid, t: [Vec3; 3]) -> VoxelTags {
 }
 
 fn tagged(tags: &VoxelTags) -> BTreeSet<[u32; 3]> {
-    tags.iter()
-        .filter(|&(_, b)| b != 0)
-        .map(|(c, _)| c)
-        .collect()
+    tags.iter().filter(|&(_, b)| b != 0).map(|(c, _)| c).collect()
 }
 
 /// Every voxel of `xs` x `ys` x `zs`.
@@ -43,15 +40,8 @@ fn boxes(xs: &[u32], ys: &[u32], zs: &[u32]) -> BTreeSet<[u32; 3]> {
 }
 
 /// Brute force over every voxel with an independent overlap test.
-fn reference(
-    grid: &VoxelGrid,
-    t: &[Vec3; 3],
-    overlap: fn(&[Vec3; 3], &Aabb) -> bool,
-) -> BTreeSet<[u32; 3]> {
-    (0..grid.count())
-        .map(|i| grid.coords(i))
-        .filter(|&c| overlap(t, &grid.voxel_bounds(c)))
-        .collect()
+fn reference(grid: &VoxelGrid, t: &[Vec3; 3], overlap: fn(&[Vec3; 3], &Aabb) -> bool) -> BTreeSet<[u32; 3]> {
+    (0..grid.count()).map(|i| grid.coords(i)).filter(|&c| overlap(t, &grid.voxel_bounds(c))).collect()
 }
 
 #[test]
@@ -84,21 +74,13 @@ fn small_triangles() {
     // A plane can meet at most 7 of the 8 open octants around a point, so a small triangle
     // crossing x = 2, y = 2 and z = 2 near the corner (2, 2, 2) tags 7 voxels: this one lies
     // in x + y + z = 6.25 and misses voxel (1, 1, 1) ...
-    let t = [
-        v(2.75, 1.75, 1.75),
-        v(1.75, 2.75, 1.75),
-        v(1.75, 1.75, 2.75),
-    ];
+    let t = [v(2.75, 1.75, 1.75), v(1.75, 2.75, 1.75), v(1.75, 1.75, 2.75)];
     let mut want = boxes(&[1, 2], &[1, 2], &[1, 2]);
     want.remove(&[1, 1, 1]);
     assert_eq!(tagged(&one(&g, t)), want);
     // ... and only one through the corner itself (x + y + z = 6, the corner is its centroid)
     // tags all 8, voxel (1, 1, 1) by that single point.
-    let t = [
-        v(2.75, 1.625, 1.625),
-        v(1.625, 2.75, 1.625),
-        v(1.625, 1.625, 2.75),
-    ];
+    let t = [v(2.75, 1.625, 1.625), v(1.625, 2.75, 1.625), v(1.625, 1.625, 2.75)];
     assert_eq!(tagged(&one(&g, t)), boxes(&[1, 2], &[1, 2], &[1, 2]));
     // Shifted by one f32 ulp below the corner, voxel (2, 2, 2) is lost instead.
     let d = 1.625 - f32::EPSILON;
@@ -112,25 +94,14 @@ fn small_triangles() {
 fn triangle_spanning_the_grid_matches_clipping() {
     // Non-cubic, with integer planes so the exact reference applies.
     let g = VoxelGrid::new(Aabb::new(Vec3::ZERO, v(13.0, 18.0, 13.0)), [13, 18, 13]).unwrap();
-    let t = [
-        v(0.0625, 0.125, 0.5),
-        v(12.9375, 17.5, 6.25),
-        v(3.0, 16.8125, 12.875),
-    ];
+    let t = [v(0.0625, 0.125, 0.5), v(12.9375, 17.5, 6.25), v(3.0, 16.8125, 12.875)];
     let got = tagged(&one(&g, t));
     assert!(got.len() > 200, "{} voxels", got.len());
     assert_eq!(got, reference(&g, &t, overlap_exact));
-    assert_eq!(
-        triangle_voxels(&g, &t).into_iter().collect::<BTreeSet<_>>(),
-        got
-    );
+    assert_eq!(triangle_voxels(&g, &t).into_iter().collect::<BTreeSet<_>>(), got);
 
     // Planes that are not exact in f32, against f64 clipping.
-    let g = VoxelGrid::padded(
-        Aabb::new(v(-1.3, 0.2, -0.7), v(2.1, 3.3, 1.9)),
-        [11, 11, 11],
-    )
-    .unwrap();
+    let g = VoxelGrid::padded(Aabb::new(v(-1.3, 0.2, -0.7), v(2.1, 3.3, 1.9)), [11, 11, 11]).unwrap();
     let t = [v(-1.3, 0.2, -0.7), v(2.1, 1.9, 0.4), v(0.3, 3.3, 1.9)];
     assert_eq!(tagged(&one(&g, t)), reference(&g, &t, overlap_reference));
 }
@@ -147,46 +118,15 @@ fn degenerate_triangles_tag_what_the_segment_or_point_touches() {
     assert_eq!(got, reference(&g, &t, overlap_exact));
     assert!(got.contains(&[0, 0, 0]) && got.contains(&[3, 1, 1]) && !got.contains(&[3, 0, 0]));
     // Points: inside, on a face, on a line, at an interior corner, at the grid's max corner.
-    assert_eq!(
-        tagged(&one(&g, [v(2.5, 1.5, 3.5); 3])),
-        boxes(&[2], &[1], &[3])
-    );
-    assert_eq!(
-        tagged(&one(&g, [v(2.0, 1.5, 3.5); 3])),
-        boxes(&[1, 2], &[1], &[3])
-    );
-    assert_eq!(
-        tagged(&one(&g, [v(2.0, 1.5, 3.0); 3])),
-        boxes(&[1, 2], &[1], &[2, 3])
-    );
-    assert_eq!(
-        tagged(&one(&g, [v(2.0, 2.0, 2.0); 3])),
-        boxes(&[1, 2], &[1, 2], &[1, 2])
-    );
-    assert_eq!(
-        tagged(&one(&g, [v(4.0, 4.0, 4.0); 3])),
-        boxes(&[3], &[3], &[3])
-    );
+    assert_eq!(tagged(&one(&g, [v(2.5, 1.5, 3.5); 3])), boxes(&[2], &[1], &[3]));
+    assert_eq!(tagged(&one(&g, [v(2.0, 1.5, 3.5); 3])), boxes(&[1, 2], &[1], &[3]));
+    assert_eq!(tagged(&one(&g, [v(2.0, 1.5, 3.0); 3])), boxes(&[1, 2], &[1], &[2, 3]));
+    assert_eq!(tagged(&one(&g, [v(2.0, 2.0, 2.0); 3])), boxes(&[1, 2], &[1, 2], &[1, 2]));
+    assert_eq!(tagged(&one(&g, [v(4.0, 4.0, 4.0); 3])), boxes(&[3], &[3], &[3]));
     // Outside the grid and non-finite: nothing, no panic.
     assert!(tagged(&one(&g, [v(4.5, 1.0, 1.0); 3])).is_empty());
-    assert!(
-        tagged(&one(
-            &g,
-            [v(0.5, 0.5, 0.5), v(1.0, f32::NAN, 1.0), v(2.0, 2.0, 2.0)]
-        ))
-        .is_empty()
-    );
-    assert!(
-        tagged(&one(
-            &g,
-            [
-                v(0.5, 0.5, 0.5),
-                v(1.0, f32::INFINITY, 1.0),
-                v(2.0, 2.0, 2.0)
-            ]
-        ))
-        .is_empty()
-    );
+    assert!(tagged(&one(&g, [v(0.5, 0.5, 0.5), v(1.0, f32::NAN, 1.0), v(2.0, 2.0, 2.0)])).is_empty());
+    assert!(tagged(&one(&g, [v(0.5, 0.5, 0.5), v(1.0, f32::INFINITY, 1.0), v(2.0, 2.0, 2.0)])).is_empty());
 }
 
 #[test]
@@ -213,11 +153,7 @@ fn voxelize_scene_uses_materials_and_the_scene_grid() {
         two_sided_emission: false,
         ior: 1.5,
     };
-    let tri = |p: [Vec3; 3], material| Triangle {
-        p,
-        n: [Vec3::Z; 3],
-        material,
-    };
+    let tri = |p: [Vec3; 3], material| Triangle { p, n: [Vec3::Z; 3], material };
     let floor = tri([v(0.0, 0.0, 0.0), v(3.5, 0.0, 0.0), v(0.0, 3.5, 0.0)], 0);
     let lamp = tri([v(3.25, 3.25, 4.0), v(4.0, 3.25, 4.0), v(4.0, 4.0, 4.0)], 1);
     let scene = Scene {
@@ -226,10 +162,7 @@ fn voxelize_scene_uses_materials_and_the_scene_grid() {
         emitters: vec![],
         camera: Camera::look_at(v(2.0, 2.0, 10.0), Vec3::splat(2.0), Vec3::Y, 1.0),
         bounds: Aabb::new(Vec3::ZERO, Vec3::splat(4.0)),
-        settings: Settings {
-            voxel_dims: [4, 4, 4],
-            ..Settings::default()
-        },
+        settings: Settings { voxel_dims: [4, 4, 4], ..Settings::default() },
         warnings: vec![],
     };
     let g = VoxelGrid::for_scene(&scene).unwrap();
@@ -247,8 +180,7 @@ fn voxelize_scene_uses_materials_and_the_scene_grid() {
 fn random_triangle(rng: &mut Pcg64, g: &VoxelGrid) -> [Vec3; 3] {
     let b = g.bounds;
     let point = |rng: &mut Pcg64| {
-        b.min - 0.1 * b.extent()
-            + Vec3::from_array(std::array::from_fn(|_| rng.random())) * 1.2 * b.extent()
+        b.min - 0.1 * b.extent() + Vec3::from_array(std::array::from_fn(|_| rng.random())) * 1.2 * b.extent()
     };
     let mut t = [point(rng), point(rng), point(rng)];
     match rng.random_range(0..8) {
@@ -284,11 +216,7 @@ fn random_triangle(rng: &mut Pcg64, g: &VoxelGrid) -> [Vec3; 3] {
 fn property_sampled_points_are_tagged_and_nothing_else() {
     let mut rng = Pcg64::seed_from_u64(3);
     let grids = [
-        VoxelGrid::padded(
-            Aabb::new(v(-0.3, 0.0, -2.0), v(5.1, 7.9, 3.3)),
-            [13, 18, 13],
-        )
-        .unwrap(),
+        VoxelGrid::padded(Aabb::new(v(-0.3, 0.0, -2.0), v(5.1, 7.9, 3.3)), [13, 18, 13]).unwrap(),
         VoxelGrid::new(Aabb::new(Vec3::ZERO, Vec3::splat(11.0)), [11, 11, 11]).unwrap(),
     ];
     let mut total = 0;
@@ -306,9 +234,8 @@ fn property_sampled_points_are_tagged_and_nothing_else() {
             if u + w > 1.0 {
                 (u, w) = (1.0 - u, 1.0 - w);
             }
-            samples.push(std::array::from_fn(|k| {
-                p[0][k] + u * (p[1][k] - p[0][k]) + w * (p[2][k] - p[0][k])
-            }));
+            samples
+                .push(std::array::from_fn(|k| p[0][k] + u * (p[1][k] - p[0][k]) + w * (p[2][k] - p[0][k])));
         }
         for s in &samples {
             // Per axis, the voxels whose closed extent holds the coordinate (two on a plane).
@@ -318,11 +245,7 @@ fn property_sampled_points_are_tagged_and_nothing_else() {
                     .collect()
             });
             for c in boxes(&holding[0], &holding[1], &holding[2]) {
-                assert_ne!(
-                    tags.get(c),
-                    0,
-                    "triangle {t:?}: sample {s:?} is in voxel {c:?}"
-                );
+                assert_ne!(tags.get(c), 0, "triangle {t:?}: sample {s:?} is in voxel {c:?}");
             }
         }
         let got = tagged(&tags);

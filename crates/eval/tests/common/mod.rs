@@ -78,9 +78,7 @@ pub fn meta() -> RunMeta {
 
 /// A fresh, empty folder for one test, under cargo's per-target temporary folder.
 pub fn test_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("eval-tests")
-        .join(name);
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("eval-tests").join(name);
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d

@@ -29,8 +29,7 @@ use voxel::{VoxelGrid, VoxelTags};
 use super::cone::{self, ConePipelines, DEFAULT_CONES_PER_BIN, MAX_CONES_PER_BIN};
 use super::inject::{self, COUNTERS, DEFAULT_MAX_CAUSTIC_BOUNCES, EmitterTri, InjectPipelines};
 use super::rsm::{
-    self, DEFAULT_MAX_RSM, DEFAULT_RESOLUTION, EmitterGroup, RsmAtlas, RsmFace, RsmPipeline,
-    RsmView,
+    self, DEFAULT_MAX_RSM, DEFAULT_RESOLUTION, EmitterGroup, RsmAtlas, RsmFace, RsmPipeline, RsmView,
 };
 use super::volume::{self, LevelInfo, MAX_LEVELS, VolumeCell, VolumePipelines};
 use super::voxelize::{GpuTags, GpuVoxelizer, VoxelizeSettings};
@@ -59,12 +58,7 @@ impl<'a> SceneBuffers<'a> {
         normals: &'a wgpu::Buffer,
         materials: &'a wgpu::Buffer,
     ) -> Self {
-        SceneBuffers {
-            nodes,
-            triangles,
-            normals,
-            materials,
-        }
+        SceneBuffers { nodes, triangles, normals, materials }
     }
 
     /// Triangles in the buffer (its size over 48 bytes; an empty scene's 4-byte placeholder
@@ -139,31 +133,19 @@ impl GuideSettings {
     pub fn validate(&self) -> Result<(), GpuError> {
         let bad = |m: String| Err(GpuError::InvalidSetting(m));
         if !(8..=4096).contains(&self.rsm_resolution) || !self.rsm_resolution.is_multiple_of(2) {
-            return bad(format!(
-                "rsm_resolution {} must be even and in 8..=4096",
-                self.rsm_resolution
-            ));
+            return bad(format!("rsm_resolution {} must be even and in 8..=4096", self.rsm_resolution));
         }
         if self.max_rsm > 64 {
             return bad(format!("max_rsm {} is above 64", self.max_rsm));
         }
         if !(1..=MAX_CONES_PER_BIN).contains(&self.cones_per_bin) {
-            return bad(format!(
-                "cones_per_bin {} is outside 1..={MAX_CONES_PER_BIN}",
-                self.cones_per_bin
-            ));
+            return bad(format!("cones_per_bin {} is outside 1..={MAX_CONES_PER_BIN}", self.cones_per_bin));
         }
         if !(1..=MAX_LEVELS as u32).contains(&self.max_mip_levels) {
-            return bad(format!(
-                "max_mip_levels {} is outside 1..={MAX_LEVELS}",
-                self.max_mip_levels
-            ));
+            return bad(format!("max_mip_levels {} is outside 1..={MAX_LEVELS}", self.max_mip_levels));
         }
         if self.max_caustic_bounces > 64 {
-            return bad(format!(
-                "max_caustic_bounces {} is above 64",
-                self.max_caustic_bounces
-            ));
+            return bad(format!("max_caustic_bounces {} is above 64", self.max_caustic_bounces));
         }
         Ok(())
     }
@@ -211,10 +193,7 @@ impl Guide {
     }
 
     /// The records as [`IrradianceRecord`]s (blocking).
-    pub fn read_irradiance_records(
-        &self,
-        ctx: &GpuContext,
-    ) -> Result<Vec<IrradianceRecord>, GpuError> {
+    pub fn read_irradiance_records(&self, ctx: &GpuContext) -> Result<Vec<IrradianceRecord>, GpuError> {
         read_buffer(ctx, &self.records, 0..self.grid.count() as u64 * 64)
     }
 
@@ -223,16 +202,9 @@ impl Guide {
     }
 
     /// Level `level` of the radiance volume.
-    pub fn read_volume_level(
-        &self,
-        ctx: &GpuContext,
-        level: usize,
-    ) -> Result<Vec<VolumeCell>, GpuError> {
+    pub fn read_volume_level(&self, ctx: &GpuContext, level: usize) -> Result<Vec<VolumeCell>, GpuError> {
         let l = self.levels.get(level).ok_or_else(|| {
-            GpuError::Readback(format!(
-                "mip level {level} of {} does not exist",
-                self.levels.len()
-            ))
+            GpuError::Readback(format!("mip level {level} of {} does not exist", self.levels.len()))
         })?;
         let start = l.offset as u64 * 64;
         read_buffer(ctx, &self.volume, start..start + l.count() as u64 * 64)
@@ -241,15 +213,8 @@ impl Guide {
     /// The flux volume in watts: per voxel, the channels +x, -x, +y, -y, +z, -z.
     pub fn read_flux(&self, ctx: &GpuContext) -> Result<Vec<[f32; 6]>, GpuError> {
         let raw: Vec<[u32; 6]> = read_buffer(ctx, &self.flux, 0..self.grid.count() as u64 * 24)?;
-        let inv = if self.flux_scale > 0.0 {
-            1.0 / self.flux_scale
-        } else {
-            0.0
-        };
-        Ok(raw
-            .iter()
-            .map(|c| c.map(|u| (u as f64 * inv as f64) as f32))
-            .collect())
+        let inv = if self.flux_scale > 0.0 { 1.0 / self.flux_scale } else { 0.0 };
+        Ok(raw.iter().map(|c| c.map(|u| (u as f64 * inv as f64) as f32)).collect())
     }
 
     pub fn read_counters(&self, ctx: &GpuContext) -> Result<[u32; COUNTERS], GpuError> {
@@ -285,11 +250,10 @@ fn scene_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
         },
         count: None,
     };
-    ctx.device
-        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("guide scene"),
-            entries: &[entry(0), entry(1), entry(2), entry(3)],
-        })
+    ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("guide scene"),
+        entries: &[entry(0), entry(1), entry(2), entry(3)],
+    })
 }
 
 /// Workgroup grid for `groups` workgroups: x up to 65535, then rows.
@@ -303,10 +267,7 @@ fn grid2d(groups: u64) -> (u32, u32) {
 
 fn entries<'a>(list: &[(u32, wgpu::BindingResource<'a>)]) -> Vec<wgpu::BindGroupEntry<'a>> {
     list.iter()
-        .map(|(binding, resource)| wgpu::BindGroupEntry {
-            binding: *binding,
-            resource: resource.clone(),
-        })
+        .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
         .collect()
 }
 
@@ -373,10 +334,7 @@ impl GuideBuilder {
         if triangle_count > rsm::MAX_TRIANGLES {
             return Err(GpuError::Unsupported {
                 what: format!("reflective shadow maps of {triangle_count} triangles"),
-                why: format!(
-                    "triangle indices are stored as f32, exact up to {}",
-                    rsm::MAX_TRIANGLES
-                ),
+                why: format!("triangle indices are stored as f32, exact up to {}", rsm::MAX_TRIANGLES),
                 adapter: ctx.info.name.clone(),
             });
         }
@@ -406,8 +364,7 @@ impl GuideBuilder {
         let mut face_bytes = vec![0u8; stride as usize * faces.len().max(1)];
         for (i, f) in faces.iter().enumerate() {
             let o = i * stride as usize;
-            face_bytes[o..o + std::mem::size_of::<RsmFace>()]
-                .copy_from_slice(bytemuck::bytes_of(f));
+            face_bytes[o..o + std::mem::size_of::<RsmFace>()].copy_from_slice(bytemuck::bytes_of(f));
         }
         let atlas = RsmAtlas::new(ctx, n, views.len() as u32)?;
 
@@ -415,12 +372,11 @@ impl GuideBuilder {
         let levels = volume::mip_levels(grid.dims, s.max_mip_levels as usize);
         let face_uniform = ctx.with_validation(|| {
             use wgpu::util::DeviceExt;
-            ctx.device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("rsm faces"),
-                    contents: &face_bytes,
-                    usage: wgpu::BufferUsages::UNIFORM,
-                })
+            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("rsm faces"),
+                contents: &face_bytes,
+                usage: wgpu::BufferUsages::UNIFORM,
+            })
         })?;
         let eyes: Vec<[f32; 4]> = if views.is_empty() {
             vec![[0.0; 4]]
@@ -428,11 +384,8 @@ impl GuideBuilder {
             views.iter().map(|v| v.eye.extend(0.0).to_array()).collect()
         };
         let eye_buf = storage_buffer(ctx, "rsm eyes", &eyes)?;
-        let emitter_data = if emitter_tris.is_empty() {
-            vec![EmitterTri::zeroed()]
-        } else {
-            emitter_tris.clone()
-        };
+        let emitter_data =
+            if emitter_tris.is_empty() { vec![EmitterTri::zeroed()] } else { emitter_tris.clone() };
         let emitter_buf = storage_buffer(ctx, "emitter triangles", &emitter_data)?;
         let flux = storage_buffer_zeroed(ctx, "flux volume", voxel_count * 24)?;
         let counters = storage_buffer_zeroed(ctx, "guide counters", COUNTERS as u64 * 4)?;
@@ -440,11 +393,7 @@ impl GuideBuilder {
         let volume_buf = storage_buffer_zeroed(ctx, "radiance volume", cells * 64)?;
         let records = storage_buffer_zeroed(ctx, "irradiance records", voxel_count * 64)?;
         let bin_radiance = if s.keep_radiance {
-            Some(storage_buffer_zeroed(
-                ctx,
-                "bin radiance",
-                voxel_count * 512,
-            )?)
+            Some(storage_buffer_zeroed(ctx, "bin radiance", voxel_count * 512)?)
         } else {
             None
         };
@@ -463,11 +412,7 @@ impl GuideBuilder {
             views.len() as u32,
         );
         let inject_uniform = uniform_buffer(ctx, "inject params", &inject_params);
-        let inv_flux_scale = if flux_scale > 0.0 {
-            1.0 / flux_scale
-        } else {
-            0.0
-        };
+        let inv_flux_scale = if flux_scale > 0.0 { 1.0 / flux_scale } else { 0.0 };
         let vol_uniforms: Vec<wgpu::Buffer> = volume::params(grid, &levels, inv_flux_scale)
             .iter()
             .map(|p| uniform_buffer(ctx, "volume params", p))
@@ -479,20 +424,14 @@ impl GuideBuilder {
         // Opacity: dielectric surfaces let the guide see through them (glass and water pass
         // ~96% of the light; refraction's bending is ignored), so in a scene with dielectrics
         // the volume's opacity comes from a voxelization of the other triangles only.
-        let has_dielectric = scene
-            .materials
-            .iter()
-            .any(|m| m.kind == MaterialKind::Dielectric);
+        let has_dielectric = scene.materials.iter().any(|m| m.kind == MaterialKind::Dielectric);
         let opacity_start = std::time::Instant::now();
         let opaque = if has_dielectric {
             let solid = scene
                 .triangles
                 .iter()
                 .filter(|t| scene.materials[t.material as usize].kind != MaterialKind::Dielectric);
-            Some(
-                self.voxelizer
-                    .run(ctx, grid, solid.map(|t| (t.p, scene.is_emissive(t))))?,
-            )
+            Some(self.voxelizer.run(ctx, grid, solid.map(|t| (t.p, scene.is_emissive(t))))?)
         } else {
             None
         };
@@ -579,22 +518,10 @@ impl GuideBuilder {
                     (4, cone_buf.as_entire_binding()),
                     (5, range_buf.as_entire_binding()),
                     (6, records.as_entire_binding()),
-                    (
-                        7,
-                        bin_radiance
-                            .as_ref()
-                            .unwrap_or(&bin_placeholder)
-                            .as_entire_binding(),
-                    ),
+                    (7, bin_radiance.as_ref().unwrap_or(&bin_placeholder).as_entire_binding()),
                 ]),
             });
-            BindGroups {
-                scene,
-                faces,
-                inject,
-                volume,
-                cone,
-            }
+            BindGroups { scene, faces, inject, volume, cone }
         })?;
         let bg = &groups_gpu;
 
@@ -658,11 +585,7 @@ impl GuideBuilder {
                 }
                 i => {
                     let l = i - 3;
-                    pass.set_pipeline(if l == 0 {
-                        &self.volume.init
-                    } else {
-                        &self.volume.mip
-                    });
+                    pass.set_pipeline(if l == 0 { &self.volume.init } else { &self.volume.mip });
                     pass.set_bind_group(0, &bg.volume[l], &[]);
                     let (x, y) = grid2d((levels[l].count() as u64).div_ceil(64));
                     pass.dispatch_workgroups(x, y, 1);
@@ -683,9 +606,7 @@ impl GuideBuilder {
             for (i, slot) in per_pass.iter_mut().enumerate() {
                 let mut enc = ctx
                     .device
-                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                        label: Some(name_of(i)),
-                    });
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(name_of(i)) });
                 ctx.with_validation(|| record(&mut enc, i, None))?;
                 let t = std::time::Instant::now();
                 ctx.submit_and_wait(enc)?;
@@ -694,11 +615,8 @@ impl GuideBuilder {
             (TimingSource::WallClock, start.elapsed().as_secs_f64() * 1e3)
         } else {
             let timer = GpuTimer::new(ctx, pass_count as u32);
-            let mut enc = ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("guide"),
-                });
+            let mut enc =
+                ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("guide") });
             ctx.with_validation(|| {
                 for i in 0..pass_count {
                     record(&mut enc, i, Some(&timer));

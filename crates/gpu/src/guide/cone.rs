@@ -186,54 +186,41 @@ impl ConePipelines {
         let buf = |binding, ty| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
+            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
             count: None,
         };
         let ro = wgpu::BufferBindingType::Storage { read_only: true };
         let rw = wgpu::BufferBindingType::Storage { read_only: false };
         ctx.with_validation(|| {
-            let layout = ctx
-                .device
-                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("cone"),
-                    entries: &[
-                        buf(0, wgpu::BufferBindingType::Uniform),
-                        buf(1, wgpu::BufferBindingType::Uniform),
-                        buf(2, ro),
-                        buf(3, ro),
-                        buf(4, ro),
-                        buf(5, ro),
-                        buf(6, rw),
-                        buf(7, rw),
-                    ],
-                });
-            let pl = ctx
-                .device
-                .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some("cone"),
-                    bind_group_layouts: &[Some(&layout)],
-                    immediate_size: 0,
-                });
+            let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("cone"),
+                entries: &[
+                    buf(0, wgpu::BufferBindingType::Uniform),
+                    buf(1, wgpu::BufferBindingType::Uniform),
+                    buf(2, ro),
+                    buf(3, ro),
+                    buf(4, ro),
+                    buf(5, ro),
+                    buf(6, rw),
+                    buf(7, rw),
+                ],
+            });
+            let pl = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("cone"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
             let make = |entry: &str| {
-                ctx.device
-                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                        label: Some(entry),
-                        layout: Some(&pl),
-                        module: &module,
-                        entry_point: Some(entry),
-                        compilation_options: Default::default(),
-                        cache: None,
-                    })
+                ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&pl),
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
             };
-            ConePipelines {
-                trace: make(TRACE_ENTRY),
-                pack: make(PACK_ENTRY),
-                layout,
-            }
+            ConePipelines { trace: make(TRACE_ENTRY), pack: make(PACK_ENTRY), layout }
         })
     }
 }

@@ -203,47 +203,42 @@ impl InjectPipelines {
         let inject = shader::module(ctx, SHADER)?;
         let caustics = shader::module(ctx, CAUSTICS_SHADER)?;
         ctx.with_validation(|| {
-            let layout = ctx
-                .device
-                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("inject"),
-                    entries: &[
-                        wgpu::BindGroupLayoutEntry {
-                            binding: 0,
-                            visibility: wgpu::ShaderStages::COMPUTE,
-                            ty: wgpu::BindingType::Buffer {
-                                ty: wgpu::BufferBindingType::Uniform,
-                                has_dynamic_offset: false,
-                                min_binding_size: None,
-                            },
-                            count: None,
+            let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("inject"),
+                entries: &[
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 0,
+                        visibility: wgpu::ShaderStages::COMPUTE,
+                        ty: wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Uniform,
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
                         },
-                        texture(1, wgpu::TextureSampleType::Float { filterable: false }),
-                        texture(2, wgpu::TextureSampleType::Uint),
-                        storage(3, false),
-                        storage(4, false),
-                        storage(5, true),
-                        storage(6, true),
-                        storage(7, false),
-                    ],
-                });
-            let pl = ctx
-                .device
-                .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some("inject"),
-                    bind_group_layouts: &[Some(scene_layout), Some(&layout)],
-                    immediate_size: 0,
-                });
+                        count: None,
+                    },
+                    texture(1, wgpu::TextureSampleType::Float { filterable: false }),
+                    texture(2, wgpu::TextureSampleType::Uint),
+                    storage(3, false),
+                    storage(4, false),
+                    storage(5, true),
+                    storage(6, true),
+                    storage(7, false),
+                ],
+            });
+            let pl = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("inject"),
+                bind_group_layouts: &[Some(scene_layout), Some(&layout)],
+                immediate_size: 0,
+            });
             let make = |module: &wgpu::ShaderModule, entry: &str| {
-                ctx.device
-                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                        label: Some(entry),
-                        layout: Some(&pl),
-                        module,
-                        entry_point: Some(entry),
-                        compilation_options: Default::default(),
-                        cache: None,
-                    })
+                ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&pl),
+                    module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
             };
             InjectPipelines {
                 emitters: make(&inject, EMITTERS_ENTRY),

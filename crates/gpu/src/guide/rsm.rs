@@ -144,11 +144,7 @@ impl EmitterGroup {
 /// Groups the scene's emissive triangles (see the module docs), most powerful first.
 /// Triangles with zero area or a non-finite vertex are left out (they emit nothing).
 pub fn emitter_groups(scene: &Scene) -> Vec<EmitterGroup> {
-    let extent = if scene.bounds.is_empty() {
-        1.0
-    } else {
-        scene.bounds.extent().max_element().max(1e-6)
-    };
+    let extent = if scene.bounds.is_empty() { 1.0 } else { scene.bounds.extent().max_element().max(1e-6) };
     let plane_tol = 1e-4 * extent;
     struct Tri {
         index: u32,
@@ -189,10 +185,7 @@ pub fn emitter_groups(scene: &Scene) -> Vec<EmitterGroup> {
     let mut by_vertex: HashMap<[u32; 3], Vec<usize>> = HashMap::new();
     for (i, t) in tris.iter().enumerate() {
         for p in scene.triangles[t.index as usize].p {
-            by_vertex
-                .entry([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
-                .or_default()
-                .push(i);
+            by_vertex.entry([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).or_default().push(i);
         }
     }
     let mut keys: Vec<&[u32; 3]> = by_vertex.keys().collect();
@@ -360,10 +353,7 @@ pub fn pack_normal(n: Vec3) -> u32 {
     let l1 = (n.x.abs() + n.y.abs() + n.z.abs()).max(1e-30);
     let mut p = glam::Vec2::new(n.x, n.y) / l1;
     if n.z < 0.0 {
-        let s = glam::Vec2::new(
-            if p.x >= 0.0 { 1.0 } else { -1.0 },
-            if p.y >= 0.0 { 1.0 } else { -1.0 },
-        );
+        let s = glam::Vec2::new(if p.x >= 0.0 { 1.0 } else { -1.0 }, if p.y >= 0.0 { 1.0 } else { -1.0 });
         p = (glam::Vec2::ONE - glam::Vec2::new(p.y.abs(), p.x.abs())) * s;
     }
     let q = ((p * 0.5 + 0.5).clamp(glam::Vec2::ZERO, glam::Vec2::ONE) * 32767.0).round();
@@ -376,10 +366,7 @@ pub fn unpack_normal(bits: u32) -> Vec3 {
     let p = q * 2.0 - 1.0;
     let mut n = Vec3::new(p.x, p.y, 1.0 - p.x.abs() - p.y.abs());
     if n.z < 0.0 {
-        let s = glam::Vec2::new(
-            if n.x >= 0.0 { 1.0 } else { -1.0 },
-            if n.y >= 0.0 { 1.0 } else { -1.0 },
-        );
+        let s = glam::Vec2::new(if n.x >= 0.0 { 1.0 } else { -1.0 }, if n.y >= 0.0 { 1.0 } else { -1.0 });
         let xy = (glam::Vec2::ONE - glam::Vec2::new(n.y.abs(), n.x.abs())) * s;
         n = Vec3::new(xy.x, xy.y, n.z);
     }
@@ -403,78 +390,67 @@ impl RsmPipeline {
         }
         let module = shader::module(ctx, SHADER)?;
         ctx.with_validation(|| {
-            let face_layout =
-                ctx.device
-                    .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                        label: Some("rsm face"),
-                        entries: &[wgpu::BindGroupLayoutEntry {
-                            binding: 0,
-                            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                            ty: wgpu::BindingType::Buffer {
-                                ty: wgpu::BufferBindingType::Uniform,
-                                has_dynamic_offset: true,
-                                min_binding_size: wgpu::BufferSize::new(
-                                    std::mem::size_of::<RsmFace>() as u64,
-                                ),
-                            },
-                            count: None,
-                        }],
-                    });
-            let layout = ctx
-                .device
-                .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some("rsm"),
-                    bind_group_layouts: &[Some(scene_layout), Some(&face_layout)],
-                    immediate_size: 0,
-                });
-            let pipeline = ctx
-                .device
-                .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some("rsm"),
-                    layout: Some(&layout),
-                    vertex: wgpu::VertexState {
-                        module: &module,
-                        entry_point: Some(VERTEX_ENTRY),
-                        compilation_options: Default::default(),
-                        buffers: &[],
+            let face_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("rsm face"),
+                entries: &[wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: true,
+                        min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<RsmFace>() as u64),
                     },
-                    primitive: wgpu::PrimitiveState {
-                        topology: wgpu::PrimitiveTopology::TriangleList,
-                        cull_mode: None,
-                        ..Default::default()
-                    },
-                    depth_stencil: Some(wgpu::DepthStencilState {
-                        format: DEPTH_FORMAT,
-                        depth_write_enabled: Some(true),
-                        depth_compare: Some(wgpu::CompareFunction::Greater),
-                        stencil: Default::default(),
-                        bias: Default::default(),
-                    }),
-                    multisample: wgpu::MultisampleState::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &module,
-                        entry_point: Some(FRAGMENT_ENTRY),
-                        compilation_options: Default::default(),
-                        targets: &[
-                            Some(wgpu::ColorTargetState {
-                                format: POS_FORMAT,
-                                blend: None,
-                                write_mask: wgpu::ColorWrites::ALL,
-                            }),
-                            Some(wgpu::ColorTargetState {
-                                format: DATA_FORMAT,
-                                blend: None,
-                                write_mask: wgpu::ColorWrites::ALL,
-                            }),
-                        ],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                });
-            RsmPipeline {
-                pipeline,
-                face_layout,
-            }
+                    count: None,
+                }],
+            });
+            let layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("rsm"),
+                bind_group_layouts: &[Some(scene_layout), Some(&face_layout)],
+                immediate_size: 0,
+            });
+            let pipeline = ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("rsm"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(VERTEX_ENTRY),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Greater),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(FRAGMENT_ENTRY),
+                    compilation_options: Default::default(),
+                    targets: &[
+                        Some(wgpu::ColorTargetState {
+                            format: POS_FORMAT,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        }),
+                        Some(wgpu::ColorTargetState {
+                            format: DATA_FORMAT,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        }),
+                    ],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+            RsmPipeline { pipeline, face_layout }
         })
     }
 }
@@ -507,11 +483,7 @@ impl RsmAtlas {
         let tex = |label, format, usage| {
             ctx.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
-                size: wgpu::Extent3d {
-                    width: size[0],
-                    height: size[1],
-                    depth_or_array_layers: 1,
-                },
+                size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -522,21 +494,9 @@ impl RsmAtlas {
         };
         let color = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
         ctx.with_validation(|| RsmAtlas {
-            pos: tex(
-                "rsm position",
-                POS_FORMAT,
-                color | wgpu::TextureUsages::COPY_SRC,
-            ),
-            data: tex(
-                "rsm data",
-                DATA_FORMAT,
-                color | wgpu::TextureUsages::COPY_SRC,
-            ),
-            depth: tex(
-                "rsm depth",
-                DEPTH_FORMAT,
-                wgpu::TextureUsages::RENDER_ATTACHMENT,
-            ),
+            pos: tex("rsm position", POS_FORMAT, color | wgpu::TextureUsages::COPY_SRC),
+            data: tex("rsm data", DATA_FORMAT, color | wgpu::TextureUsages::COPY_SRC),
+            depth: tex("rsm depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT),
             size,
             resolution,
             views,
@@ -569,12 +529,7 @@ pub fn encode(
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: 0.0,
-                        g: 0.0,
-                        b: 0.0,
-                        a: -1.0,
-                    }),
+                    load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: -1.0 }),
                     store: wgpu::StoreOp::Store,
                 },
             }),

@@ -86,19 +86,14 @@ pub fn mip_levels(dims: [u32; 3], max_levels: usize) -> Vec<LevelInfo> {
     while d.iter().any(|&x| x > 1) && out.len() < max_levels.clamp(1, MAX_LEVELS) {
         let last = out[out.len() - 1];
         d = d.map(|x| x.div_ceil(2));
-        out.push(LevelInfo {
-            dims: d,
-            offset: last.offset + last.count(),
-        });
+        out.push(LevelInfo { dims: d, offset: last.offset + last.count() });
     }
     out
 }
 
 /// Total cells of a chain.
 pub fn total_cells(levels: &[LevelInfo]) -> u64 {
-    levels
-        .last()
-        .map_or(0, |l| l.offset as u64 + l.count() as u64)
+    levels.last().map_or(0, |l| l.offset as u64 + l.count() as u64)
 }
 
 /// Uniforms: level 0 from the flux volume, then one per mip level.
@@ -164,49 +159,36 @@ impl VolumePipelines {
         let buf = |binding, ty| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
+            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
             count: None,
         };
         let ro = wgpu::BufferBindingType::Storage { read_only: true };
         ctx.with_validation(|| {
-            let layout = ctx
-                .device
-                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("volume"),
-                    entries: &[
-                        buf(0, wgpu::BufferBindingType::Uniform),
-                        buf(1, ro),
-                        buf(2, ro),
-                        buf(3, wgpu::BufferBindingType::Storage { read_only: false }),
-                    ],
-                });
-            let pl = ctx
-                .device
-                .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some("volume"),
-                    bind_group_layouts: &[Some(&layout)],
-                    immediate_size: 0,
-                });
+            let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("volume"),
+                entries: &[
+                    buf(0, wgpu::BufferBindingType::Uniform),
+                    buf(1, ro),
+                    buf(2, ro),
+                    buf(3, wgpu::BufferBindingType::Storage { read_only: false }),
+                ],
+            });
+            let pl = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("volume"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
             let make = |entry: &str| {
-                ctx.device
-                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                        label: Some(entry),
-                        layout: Some(&pl),
-                        module: &module,
-                        entry_point: Some(entry),
-                        compilation_options: Default::default(),
-                        cache: None,
-                    })
+                ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&pl),
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
             };
-            VolumePipelines {
-                init: make(INIT_ENTRY),
-                mip: make(MIP_ENTRY),
-                layout,
-            }
+            VolumePipelines { init: make(INIT_ENTRY), mip: make(MIP_ENTRY), layout }
         })
     }
 }

@@ -108,9 +108,7 @@ impl VoxTriangle {
 /// Packs triangles for [`GpuVoxelizer::run_packed`], dropping those with a
 /// non-finite coordinate (the oracle skips them too); returns them and how
 /// many were dropped.
-pub fn pack_triangles(
-    triangles: impl IntoIterator<Item = ([Vec3; 3], bool)>,
-) -> (Vec<VoxTriangle>, usize) {
+pub fn pack_triangles(triangles: impl IntoIterator<Item = ([Vec3; 3], bool)>) -> (Vec<VoxTriangle>, usize) {
     let mut out = Vec::new();
     let mut skipped = 0;
     for (p, emissive) in triangles {
@@ -164,16 +162,9 @@ impl Precision {
 
 /// The embedded shader `name` (one that imports `tri_box`) composed with the
 /// triangle/box test in `precision` (`Auto` counts as F32 here).
-pub fn compose_with_precision(
-    name: &str,
-    precision: Precision,
-) -> Result<shader::Composed, ShaderError> {
+pub fn compose_with_precision(name: &str, precision: Precision) -> Result<shader::Composed, ShaderError> {
     let mut composed = shader::compose_from(shader::sources(), name)?;
-    let count = composed
-        .source
-        .lines()
-        .filter(|l| l.trim() == TRI_BOX_F32_LINE)
-        .count();
+    let count = composed.source.lines().filter(|l| l.trim() == TRI_BOX_F32_LINE).count();
     if count != 1 {
         return Err(ShaderError::Reflection {
             shader: composed.name.clone(),
@@ -186,13 +177,7 @@ pub fn compose_with_precision(
         composed.source = composed
             .source
             .lines()
-            .map(|l| {
-                if l.trim() == TRI_BOX_F32_LINE {
-                    TRI_BOX_F64_LINE
-                } else {
-                    l
-                }
-            })
+            .map(|l| if l.trim() == TRI_BOX_F32_LINE { TRI_BOX_F64_LINE } else { l })
             .collect::<Vec<_>>()
             .join("\n")
             + "\n";
@@ -213,10 +198,7 @@ pub struct VoxelizeSettings {
 
 impl Default for VoxelizeSettings {
     fn default() -> Self {
-        VoxelizeSettings {
-            supersample: DEFAULT_SUPERSAMPLE,
-            precision: Precision::Auto,
-        }
+        VoxelizeSettings { supersample: DEFAULT_SUPERSAMPLE, precision: Precision::Auto }
     }
 }
 
@@ -293,14 +275,8 @@ impl GpuVoxelizer {
             )));
         }
         for (flag, what) in [
-            (
-                wgpu::DownlevelFlags::VERTEX_STORAGE,
-                "storage buffers in vertex shaders",
-            ),
-            (
-                wgpu::DownlevelFlags::FRAGMENT_WRITABLE_STORAGE,
-                "writable storage buffers in fragment shaders",
-            ),
+            (wgpu::DownlevelFlags::VERTEX_STORAGE, "storage buffers in vertex shaders"),
+            (wgpu::DownlevelFlags::FRAGMENT_WRITABLE_STORAGE, "writable storage buffers in fragment shaders"),
         ] {
             if !ctx.downlevel.contains(flag) {
                 return Err(GpuError::Unsupported {
@@ -311,49 +287,42 @@ impl GpuVoxelizer {
             }
         }
         let precision = settings.precision.resolve(ctx)?;
-        let module =
-            shader::module_from_composed(ctx, &compose_with_precision(SHADER, precision)?)?;
+        let module = shader::module_from_composed(ctx, &compose_with_precision(SHADER, precision)?)?;
         let pipeline = ctx.with_validation(|| {
-            ctx.device
-                .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some("voxelize"),
-                    layout: None,
-                    vertex: wgpu::VertexState {
-                        module: &module,
-                        entry_point: Some(VERTEX_ENTRY),
-                        compilation_options: Default::default(),
-                        buffers: &[],
-                    },
-                    primitive: wgpu::PrimitiveState {
-                        topology: wgpu::PrimitiveTopology::TriangleList,
-                        cull_mode: None,
-                        ..Default::default()
-                    },
-                    depth_stencil: None,
-                    multisample: wgpu::MultisampleState::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &module,
-                        entry_point: Some(FRAGMENT_ENTRY),
-                        compilation_options: Default::default(),
-                        // wgpu needs an attachment to size a render pass; this one is
-                        // never written.
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format: TARGET_FORMAT,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::empty(),
-                        })],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
+            ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("voxelize"),
+                layout: None,
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(VERTEX_ENTRY),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(FRAGMENT_ENTRY),
+                    compilation_options: Default::default(),
+                    // wgpu needs an attachment to size a render pass; this one is
+                    // never written.
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: TARGET_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::empty(),
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
         })?;
         let layout = pipeline.get_bind_group_layout(0);
-        Ok(GpuVoxelizer {
-            pipeline,
-            layout,
-            settings,
-            precision,
-        })
+        Ok(GpuVoxelizer { pipeline, layout, settings, precision })
     }
 
     pub fn settings(&self) -> VoxelizeSettings {
@@ -377,11 +346,7 @@ impl GpuVoxelizer {
         grid: &VoxelGrid,
         scene: &Scene,
     ) -> Result<(GpuTags, VoxelizeStats), GpuError> {
-        self.run(
-            ctx,
-            grid,
-            scene.triangles.iter().map(|t| (t.p, scene.is_emissive(t))),
-        )
+        self.run(ctx, grid, scene.triangles.iter().map(|t| (t.p, scene.is_emissive(t))))
     }
 
     /// Voxelizes `(triangle, emissive)` pairs into fresh tags: the GPU twin
@@ -419,13 +384,8 @@ impl GpuVoxelizer {
         let max_side = ctx.limits.max_texture_dimension_2d as u64;
         if side > max_side {
             return Err(GpuError::Unsupported {
-                what: format!(
-                    "voxelizing dims {:?} at supersample {s} ({side} x {side} pixels)",
-                    grid.dims
-                ),
-                why: format!(
-                    "max_texture_dimension_2d is {max_side}; lower the supersampling or the dims"
-                ),
+                what: format!("voxelizing dims {:?} at supersample {s} ({side} x {side} pixels)", grid.dims),
+                why: format!("max_texture_dimension_2d is {max_side}; lower the supersampling or the dims"),
                 adapter: ctx.info.name.clone(),
             });
         }
@@ -463,11 +423,7 @@ impl GpuVoxelizer {
 
         // A binding needs at least one element.
         let placeholder = [VoxTriangle::zeroed()];
-        let tri_data = if tris.is_empty() {
-            &placeholder[..]
-        } else {
-            tris
-        };
+        let tri_data = if tris.is_empty() { &placeholder[..] } else { tris };
         let tri_buf = storage_buffer(ctx, "voxelize triangles", tri_data)?;
         let plane_buf = storage_buffer(ctx, "voxelize planes", &planes)?;
         let uniform = uniform_buffer(ctx, "voxelize params", &params);
@@ -476,11 +432,7 @@ impl GpuVoxelizer {
         let encoder = ctx.with_validation(|| {
             let target = ctx.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("voxelize target (never written)"),
-                size: wgpu::Extent3d {
-                    width: side,
-                    height: side,
-                    depth_or_array_layers: 1,
-                },
+                size: wgpu::Extent3d { width: side, height: side, depth_or_array_layers: 1 },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -493,18 +445,9 @@ impl GpuVoxelizer {
                 label: Some("voxelize"),
                 layout: &self.layout,
                 entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: uniform.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: tri_buf.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: plane_buf.as_entire_binding(),
-                    },
+                    wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: tri_buf.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 2, resource: plane_buf.as_entire_binding() },
                     wgpu::BindGroupEntry {
                         binding: 3,
                         resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
@@ -517,9 +460,7 @@ impl GpuVoxelizer {
             });
             let mut encoder = ctx
                 .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("voxelize"),
-                });
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("voxelize") });
             encoder.clear_buffer(&tags.buffer, 0, None);
             {
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

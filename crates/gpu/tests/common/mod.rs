@@ -16,9 +16,7 @@ pub fn ctx() -> &'static GpuContext {
         let _ = env_logger::builder().is_test(true).try_init();
         match GpuContext::new() {
             Ok(c) => c,
-            Err(e) => panic!(
-                "GPU tests need an adapter (lavapipe is required in CI; they do not skip): {e}"
-            ),
+            Err(e) => panic!("GPU tests need an adapter (lavapipe is required in CI; they do not skip): {e}"),
         }
     })
 }

@@ -88,12 +88,7 @@ pub fn chi_square(observed: &[u64], expected: &[f64]) -> ChiSquare {
     } else {
         statrs::function::gamma::gamma_ur(dof as f64 / 2.0, statistic / 2.0)
     };
-    ChiSquare {
-        statistic,
-        dof,
-        p_value,
-        cells: pooled.len(),
-    }
+    ChiSquare { statistic, dof, p_value, cells: pooled.len() }
 }
 
 /// Šidák-corrected per-test level for `tests` tests at overall `alpha`.
@@ -129,9 +124,7 @@ pub fn bin_of_cell(cell: usize) -> u32 {
 /// Expected counts of `n` guide samples per fine cell: the pdf is constant
 /// over each bin, so a cell gets exactly `n * P(bin) / 16`.
 pub fn expected_cells(guide: &Guide, n: u64) -> Vec<f64> {
-    (0..CELLS)
-        .map(|c| n as f64 * guide.bin_probability(bin_of_cell(c)) as f64 / 16.0)
-        .collect()
+    (0..CELLS).map(|c| n as f64 * guide.bin_probability(bin_of_cell(c)) as f64 / 16.0).collect()
 }
 
 /// Counts directions per fine cell.

@@ -13,10 +13,7 @@ const WALL_N: u32 = 17;
 pub fn cornell_wall() -> GltfBuilder {
     let mut b = GltfBuilder::new();
     let diffuse = |b: &mut GltfBuilder, name: &str, albedo: Vec3| {
-        b.material(&MaterialDesc::Diffuse {
-            name: name.into(),
-            albedo,
-        })
+        b.material(&MaterialDesc::Diffuse { name: name.into(), albedo })
     };
     let white = diffuse(&mut b, "white", Vec3::splat(0.75));
     let red = diffuse(&mut b, "red", Vec3::new(0.63, 0.065, 0.05));
@@ -43,18 +40,8 @@ pub fn cornell_wall() -> GltfBuilder {
     }
 
     // The centre wall: 2 cm thick, floor to ceiling, from the back wall to z = 0.3.
-    let wall = MeshData::cuboid(
-        Vec3::new(-0.01, 0.0, -1.0),
-        Vec3::new(0.01, 2.0, 0.3),
-        WALL_N,
-    );
-    b.mesh(
-        "centre wall",
-        &wall.positions,
-        Some(&wall.normals),
-        &wall.indices,
-        white,
-    );
+    let wall = MeshData::cuboid(Vec3::new(-0.01, 0.0, -1.0), Vec3::new(0.01, 2.0, 0.3), WALL_N);
+    b.mesh("centre wall", &wall.positions, Some(&wall.normals), &wall.indices, white);
 
     // 0.4 x 0.4 emitter just below the ceiling over the right half, facing down.
     let e = MeshData::quad(Vec3::new(0.3, 1.999, -0.5), Vec3::X * 0.4, Vec3::Z * 0.4, 1);
@@ -63,33 +50,13 @@ pub fn cornell_wall() -> GltfBuilder {
     // A tall block in the dark left half, a sphere in the lit right half.
     let block = MeshData::cuboid(Vec3::new(-0.25, 0.0, -0.25), Vec3::new(0.25, 1.1, 0.25), 1)
         .transformed(Mat3::from_rotation_y(0.35), Vec3::new(-0.5, 0.0, -0.35));
-    b.mesh(
-        "block",
-        &block.positions,
-        Some(&block.normals),
-        &block.indices,
-        white,
-    );
+    b.mesh("block", &block.positions, Some(&block.normals), &block.indices, white);
     let sphere = MeshData::sphere(Vec3::new(0.5, 0.35, 0.25), 0.35, 36, 18);
-    b.mesh(
-        "sphere",
-        &sphere.positions,
-        Some(&sphere.normals),
-        &sphere.indices,
-        white,
-    );
+    b.mesh("sphere", &sphere.positions, Some(&sphere.normals), &sphere.indices, white);
 
-    let cam = Camera::look_at(
-        Vec3::new(0.0, 1.0, 3.7),
-        Vec3::new(0.0, 1.0, 0.0),
-        Vec3::Y,
-        40f32.to_radians(),
-    );
+    let cam =
+        Camera::look_at(Vec3::new(0.0, 1.0, 3.7), Vec3::new(0.0, 1.0, 0.0), Vec3::Y, 40f32.to_radians());
     b.camera("camera", &cam, 1.0);
-    b.settings(&Settings {
-        voxel_dims: [13, 18, 13],
-        max_depth: 66,
-        reference_spp: 4096,
-    });
+    b.settings(&Settings { voxel_dims: [13, 18, 13], max_depth: 66, reference_spp: 4096 });
     b
 }

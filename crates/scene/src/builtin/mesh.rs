@@ -72,11 +72,7 @@ impl MeshData {
             let theta = PI * j as f32 / rings as f32;
             for i in 0..=segments {
                 let phi = 2.0 * PI * i as f32 / segments as f32;
-                let n = Vec3::new(
-                    theta.sin() * phi.cos(),
-                    theta.cos(),
-                    -theta.sin() * phi.sin(),
-                );
+                let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
                 m.positions.push(center + radius * n);
                 m.normals.push(n);
             }
@@ -151,11 +147,8 @@ impl MeshData {
             f = f
                 .iter()
                 .flat_map(|&[a, b, c]| {
-                    let (ab, bc, ca) = (
-                        midpoint(a, b, &mut v),
-                        midpoint(b, c, &mut v),
-                        midpoint(c, a, &mut v),
-                    );
+                    let (ab, bc, ca) =
+                        (midpoint(a, b, &mut v), midpoint(b, c, &mut v), midpoint(c, a, &mut v));
                     [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
                 })
                 .collect();
@@ -175,13 +168,9 @@ impl MeshData {
     }
 
     pub fn transformed(mut self, rot: Mat3, offset: Vec3) -> MeshData {
-        self.positions
-            .iter_mut()
-            .for_each(|p| *p = rot * *p + offset);
+        self.positions.iter_mut().for_each(|p| *p = rot * *p + offset);
         let nm = rot.inverse().transpose();
-        self.normals
-            .iter_mut()
-            .for_each(|n| *n = (nm * *n).normalize());
+        self.normals.iter_mut().for_each(|n| *n = (nm * *n).normalize());
         self
     }
 }

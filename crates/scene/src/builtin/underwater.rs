@@ -20,40 +20,22 @@ fn seabed_height(x: f32, z: f32) -> f32 {
 
 /// (amplitude, wave vector x, wave vector z, phase): a sum of sines, gentle enough that the
 /// surface never folds, steep enough to focus light into caustics a few metres below.
-const WAVES: [(f32, f32, f32, f32); 4] = [
-    (0.08, 1.3, 0.4, 0.0),
-    (0.06, -0.5, 1.7, 1.1),
-    (0.035, 2.9, -1.6, 2.3),
-    (0.02, -3.7, -3.1, 0.7),
-];
+const WAVES: [(f32, f32, f32, f32); 4] =
+    [(0.08, 1.3, 0.4, 0.0), (0.06, -0.5, 1.7, 1.1), (0.035, 2.9, -1.6, 2.3), (0.02, -3.7, -3.1, 0.7)];
 
 fn water(x: f32, z: f32) -> (f32, f32, f32) {
-    WAVES
-        .iter()
-        .fold((WATER_LEVEL, 0.0, 0.0), |(h, dx, dz), &(a, kx, kz, ph)| {
-            let arg = kx * x + kz * z + ph;
-            (
-                h + a * arg.sin(),
-                dx + a * kx * arg.cos(),
-                dz + a * kz * arg.cos(),
-            )
-        })
+    WAVES.iter().fold((WATER_LEVEL, 0.0, 0.0), |(h, dx, dz), &(a, kx, kz, ph)| {
+        let arg = kx * x + kz * z + ph;
+        (h + a * arg.sin(), dx + a * kx * arg.cos(), dz + a * kz * arg.cos())
+    })
 }
 
 pub fn underwater() -> GltfBuilder {
     let mut b = GltfBuilder::new();
-    let sand = b.material(&MaterialDesc::Diffuse {
-        name: "sand".into(),
-        albedo: Vec3::new(0.76, 0.7, 0.52),
-    });
-    let rock = b.material(&MaterialDesc::Diffuse {
-        name: "rock".into(),
-        albedo: Vec3::new(0.36, 0.34, 0.31),
-    });
-    let glass = b.material(&MaterialDesc::Dielectric {
-        name: "water".into(),
-        ior: 1.33,
-    });
+    let sand = b.material(&MaterialDesc::Diffuse { name: "sand".into(), albedo: Vec3::new(0.76, 0.7, 0.52) });
+    let rock =
+        b.material(&MaterialDesc::Diffuse { name: "rock".into(), albedo: Vec3::new(0.36, 0.34, 0.31) });
+    let glass = b.material(&MaterialDesc::Dielectric { name: "water".into(), ior: 1.33 });
     let light = b.material(&MaterialDesc::Emitter {
         name: "sun".into(),
         color: Vec3::new(1.0, 0.95, 0.85),
@@ -74,24 +56,11 @@ pub fn underwater() -> GltfBuilder {
         let e = 1e-3;
         let dx = (seabed_height(x + e, z) - seabed_height(x - e, z)) / (2.0 * e);
         let dz = (seabed_height(x, z + e) - seabed_height(x, z - e)) / (2.0 * e);
-        (
-            Vec3::new(x, seabed_height(x, z), z),
-            Vec3::new(-dx, 1.0, -dz).normalize(),
-        )
+        (Vec3::new(x, seabed_height(x, z), z), Vec3::new(-dx, 1.0, -dz).normalize())
     });
-    b.mesh(
-        "seabed",
-        &seabed.positions,
-        Some(&seabed.normals),
-        &seabed.indices,
-        sand,
-    );
+    b.mesh("seabed", &seabed.positions, Some(&seabed.normals), &seabed.indices, sand);
 
-    let rocks = [
-        (-1.6, -1.0, 0.7, 0.3),
-        (1.9, 0.6, 0.55, 1.7),
-        (0.3, -2.6, 0.9, 4.1),
-    ];
+    let rocks = [(-1.6, -1.0, 0.7, 0.3), (1.9, 0.6, 0.55, 1.7), (0.3, -2.6, 0.9, 4.1)];
     for (k, &(x, z, r, spin)) in rocks.iter().enumerate() {
         let seed = 1000 * (k as u32 + 1);
         let m = MeshData::icosphere(2, |d| {
@@ -107,13 +76,7 @@ pub fn underwater() -> GltfBuilder {
             Mat3::from_rotation_y(spin) * squash,
             Vec3::new(x, seabed_height(x, z) + 0.1 * r, z),
         );
-        b.mesh(
-            &format!("rock {}", k + 1),
-            &m.positions,
-            Some(&m.normals),
-            &m.indices,
-            rock,
-        );
+        b.mesh(&format!("rock {}", k + 1), &m.positions, Some(&m.normals), &m.indices, rock);
     }
 
     let surface = MeshData::grid(WATER_N, WATER_N, |s, t| {
@@ -121,13 +84,7 @@ pub fn underwater() -> GltfBuilder {
         let (h, dx, dz) = water(x, z);
         (Vec3::new(x, h, z), Vec3::new(-dx, 1.0, -dz).normalize())
     });
-    b.mesh(
-        "water surface",
-        &surface.positions,
-        Some(&surface.normals),
-        &surface.indices,
-        glass,
-    );
+    b.mesh("water surface", &surface.positions, Some(&surface.normals), &surface.indices, glass);
 
     // A small bright sun (sharp caustics) and a dim sky above it (the light that reaches the
     // seabed diffusely through the water); both face down.
@@ -136,17 +93,9 @@ pub fn underwater() -> GltfBuilder {
     let s = MeshData::quad(Vec3::new(-HALF, 10.5, -HALF), Vec3::X * 2.0 * HALF, Vec3::Z * 2.0 * HALF, 1);
     b.mesh("sky", &s.positions, Some(&s.normals), &s.indices, sky);
 
-    let cam = Camera::look_at(
-        Vec3::new(0.0, 1.3, 4.3),
-        Vec3::new(0.0, -0.6, -1.5),
-        Vec3::Y,
-        55f32.to_radians(),
-    );
+    let cam =
+        Camera::look_at(Vec3::new(0.0, 1.3, 4.3), Vec3::new(0.0, -0.6, -1.5), Vec3::Y, 55f32.to_radians());
     b.camera("camera", &cam, 1.0);
-    b.settings(&Settings {
-        voxel_dims: [11, 11, 11],
-        max_depth: 66,
-        reference_spp: 4096,
-    });
+    b.settings(&Settings { voxel_dims: [11, 11, 11], max_depth: 66, reference_spp: 4096 });
     b
 }

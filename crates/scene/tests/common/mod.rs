@@ -19,10 +19,7 @@ pub fn floor_quad() -> (Vec<Vec3>, Vec<u32>) {
 /// A floor, a light above it facing down, a camera: the smallest valid scene.
 pub fn minimal(with_light: bool, with_camera: bool) -> GltfBuilder {
     let mut b = GltfBuilder::new();
-    let white = b.material(&MaterialDesc::Diffuse {
-        name: "white".into(),
-        albedo: Vec3::splat(0.5),
-    });
+    let white = b.material(&MaterialDesc::Diffuse { name: "white".into(), albedo: Vec3::splat(0.5) });
     let (p, i) = floor_quad();
     b.mesh("floor", &p, None, &i, white);
     if with_light {
@@ -37,21 +34,13 @@ pub fn minimal(with_light: bool, with_camera: bool) -> GltfBuilder {
         b.mesh("lamp", &lp, None, &[0, 2, 1, 0, 3, 2], light);
     }
     if with_camera {
-        b.camera(
-            "cam",
-            &Camera::look_at(Vec3::new(0.0, 1.0, 3.0), Vec3::ZERO, Vec3::Y, 0.8),
-            1.0,
-        );
+        b.camera("cam", &Camera::look_at(Vec3::new(0.0, 1.0, 3.0), Vec3::ZERO, Vec3::Y, 0.8), 1.0);
     }
     b
 }
 
 pub fn load_glb(b: &GltfBuilder) -> Result<Scene, scene::LoadError> {
-    scene::load_bytes(
-        &b.to_glb(),
-        &PathBuf::from("test.glb"),
-        &LoadOptions::default(),
-    )
+    scene::load_bytes(&b.to_glb(), &PathBuf::from("test.glb"), &LoadOptions::default())
 }
 
 pub fn problem(r: Result<Scene, scene::LoadError>) -> (Problem, String) {

@@ -60,10 +60,7 @@ struct PrimRef {
 
 impl PrimRef {
     fn new(min: Vec3, max: Vec3, idx: u32) -> Self {
-        PrimRef {
-            min: min.extend(f32::from_bits(idx)),
-            max: max.extend(0.0),
-        }
+        PrimRef { min: min.extend(f32::from_bits(idx)), max: max.extend(0.0) }
     }
     #[inline(always)]
     fn min(&self) -> Vec3A {
@@ -91,10 +88,7 @@ struct Bounds {
 }
 
 impl Bounds {
-    const EMPTY: Bounds = Bounds {
-        min: Vec3A::splat(f32::INFINITY),
-        max: Vec3A::splat(f32::NEG_INFINITY),
-    };
+    const EMPTY: Bounds = Bounds { min: Vec3A::splat(f32::INFINITY), max: Vec3A::splat(f32::NEG_INFINITY) };
     #[inline(always)]
     fn grow(&mut self, min: Vec3A, max: Vec3A) {
         self.min = self.min.min(min);
@@ -106,10 +100,7 @@ impl Bounds {
     }
     #[inline(always)]
     fn union(self, o: Bounds) -> Bounds {
-        Bounds {
-            min: self.min.min(o.min),
-            max: self.max.max(o.max),
-        }
+        Bounds { min: self.min.min(o.min), max: self.max.max(o.max) }
     }
     #[inline(always)]
     fn half_area(&self) -> f32 {
@@ -125,10 +116,7 @@ struct Bin {
 }
 
 impl Bin {
-    const EMPTY: Bin = Bin {
-        bounds: Bounds::EMPTY,
-        count: 0,
-    };
+    const EMPTY: Bin = Bin { bounds: Bounds::EMPTY, count: 0 };
 }
 
 /// What the recursion needs besides the primitives.
@@ -162,10 +150,7 @@ pub(super) fn build(triangles: &[Triangle], opts: &BuildOptions) -> Bvh {
     }
     assert!(n < (1usize << 31), "at most 2^31 triangles");
     let max_leaf = opts.max_leaf_size.max(1);
-    let max_depth = opts
-        .max_depth
-        .min(MAX_DEPTH)
-        .max(levels_needed(n, max_leaf));
+    let max_depth = opts.max_depth.min(MAX_DEPTH).max(levels_needed(n, max_leaf));
     assert!(
         max_depth <= MAX_DEPTH,
         "{n} triangles cannot fit in depth {MAX_DEPTH} with leaves of {max_leaf}"
@@ -206,38 +191,19 @@ pub(super) fn build(triangles: &[Triangle], opts: &BuildOptions) -> Bvh {
     };
     let mut nodes = Vec::with_capacity(2 * n.div_ceil(max_leaf as usize).max(1));
     nodes.push(BvhNode::default());
-    let task = Task {
-        first: 0,
-        bounds,
-        cbounds,
-        depth: 0,
-    };
+    let task = Task { first: 0, bounds, cbounds, depth: 0 };
     let depth = build_rec(&ctx, &mut prims, task, &mut nodes, 0, &mut Scratch::new());
     nodes.shrink_to_fit();
 
     let perm: Vec<u32> = prims.iter().map(|p| p.idx()).collect();
-    let tris = perm
-        .iter()
-        .map(|&i| GpuTriangle::new(&triangles[i as usize]))
-        .collect();
-    Bvh {
-        nodes,
-        triangles: tris,
-        perm,
-        depth,
-        pad,
-    }
+    let tris = perm.iter().map(|&i| GpuTriangle::new(&triangles[i as usize])).collect();
+    Bvh { nodes, triangles: tris, perm, depth, pad }
 }
 
 fn make_node(ctx: &Ctx, b: &Bounds, left_or_first: u32, count: u32) -> BvhNode {
     let min = b.min - ctx.pad;
     let max = b.max + ctx.pad;
-    BvhNode {
-        min: min.to_array(),
-        left_or_first,
-        max: max.to_array(),
-        count,
-    }
+    BvhNode { min: min.to_array(), left_or_first, max: max.to_array(), count }
 }
 
 /// A subtree to build: its primitives' global offset, box, centroid box and depth.
@@ -295,10 +261,7 @@ fn build_rec(
         },
         None => median_split(prims, &task.cbounds),
     };
-    let (lcb, rcb) = (
-        centroid_bounds(&prims[..mid]),
-        centroid_bounds(&prims[mid..]),
-    );
+    let (lcb, rcb) = (centroid_bounds(&prims[..mid]), centroid_bounds(&prims[mid..]));
 
     let l = out.len();
     out.push(BvhNode::default());
@@ -306,18 +269,8 @@ fn build_rec(
     out[at] = make_node(ctx, &task.bounds, l as u32, 0);
     let (lp, rp) = prims.split_at_mut(mid);
     let depth = task.depth + 1;
-    let lt = Task {
-        first: task.first,
-        bounds: lb,
-        cbounds: lcb,
-        depth,
-    };
-    let rt = Task {
-        first: task.first + mid as u32,
-        bounds: rb,
-        cbounds: rcb,
-        depth,
-    };
+    let lt = Task { first: task.first, bounds: lb, cbounds: lcb, depth };
+    let rt = Task { first: task.first + mid as u32, bounds: rb, cbounds: rcb, depth };
     if ctx.parallel && n >= PARALLEL_MIN {
         let sub = |prims: &mut [PrimRef], t: Task| {
             let mut v = Vec::with_capacity(2 * prims.len().div_ceil(ctx.max_leaf as usize));
@@ -329,10 +282,7 @@ fn build_rec(
         // Each subtree's local node i >= 1 moves to `base + i - 1`.
         let relocate = |node: BvhNode, base: usize| -> BvhNode {
             if node.count == 0 {
-                BvhNode {
-                    left_or_first: node.left_or_first - 1 + base as u32,
-                    ..node
-                }
+                BvhNode { left_or_first: node.left_or_first - 1 + base as u32, ..node }
             } else {
                 node
             }
@@ -377,10 +327,7 @@ struct Scratch {
 
 impl Scratch {
     fn new() -> Box<Scratch> {
-        let zero = PrimRef {
-            min: Vec4::ZERO,
-            max: Vec4::ZERO,
-        };
+        let zero = PrimRef { min: Vec4::ZERO, max: Vec4::ZERO };
         Box::new(Scratch {
             bins: [[Bin::EMPTY; MAX_BINS]; 3],
             right_bounds: [Bounds::EMPTY; MAX_BINS],
@@ -406,11 +353,7 @@ fn bin_of(c: f32, cmin: f32, scale: f32, bins: usize) -> usize {
 }
 
 fn find_split(ctx: &Ctx, prims: &[PrimRef], cb: &Bounds, scratch: &mut Scratch) -> Option<Split> {
-    if prims.len() <= SWEEP_MAX {
-        sweep_split(prims, scratch)
-    } else {
-        binned_split(ctx, prims, cb, scratch)
-    }
+    if prims.len() <= SWEEP_MAX { sweep_split(prims, scratch) } else { binned_split(ctx, prims, cb, scratch) }
 }
 
 fn binned_split(ctx: &Ctx, prims: &[PrimRef], cb: &Bounds, scratch: &mut Scratch) -> Option<Split> {
@@ -419,9 +362,7 @@ fn binned_split(ctx: &Ctx, prims: &[PrimRef], cb: &Bounds, scratch: &mut Scratch
     if scale == Vec3A::ZERO {
         return None;
     }
-    let Scratch {
-        bins, right_bounds, ..
-    } = scratch;
+    let Scratch { bins, right_bounds, .. } = scratch;
     for axis in bins.iter_mut() {
         axis[..nb].fill(Bin::EMPTY);
     }
@@ -454,8 +395,8 @@ fn binned_split(ctx: &Ctx, prims: &[PrimRef], cb: &Bounds, scratch: &mut Scratch
             if left_count == 0 || right_count == 0 {
                 continue;
             }
-            let cost = left.half_area() * left_count as f32
-                + right_bounds[i].half_area() * right_count as f32;
+            let cost =
+                left.half_area() * left_count as f32 + right_bounds[i].half_area() * right_count as f32;
             if best.as_ref().is_none_or(|b| cost < b.cost) {
                 best = Some(Split {
                     axis: a,
@@ -519,13 +460,7 @@ fn sweep_split(prims: &[PrimRef], scratch: &mut Scratch) -> Option<Split> {
 }
 
 /// Reorders `prims` so that the split's left side comes first; returns its size.
-fn apply_split(
-    ctx: &Ctx,
-    prims: &mut [PrimRef],
-    cb: &Bounds,
-    s: &Split,
-    scratch: &mut Scratch,
-) -> usize {
+fn apply_split(ctx: &Ctx, prims: &mut [PrimRef], cb: &Bounds, s: &Split, scratch: &mut Scratch) -> usize {
     if s.swept {
         let n = prims.len();
         let order = &scratch.order[s.axis][..n];
@@ -571,9 +506,7 @@ fn median_split(prims: &mut [PrimRef], cb: &Bounds) -> (usize, Bounds, Bounds) {
         2
     };
     let mid = prims.len().div_ceil(2);
-    prims.select_nth_unstable_by(mid - 1, |a, b| {
-        a.centroid2()[axis].total_cmp(&b.centroid2()[axis])
-    });
+    prims.select_nth_unstable_by(mid - 1, |a, b| a.centroid2()[axis].total_cmp(&b.centroid2()[axis]));
     let bounds = |ps: &[PrimRef]| {
         let mut b = Bounds::EMPTY;
         for p in ps {

@@ -44,11 +44,7 @@ impl Ray {
             return None;
         }
         let safe = |x: f32| {
-            if x.abs() < DIR_EPS {
-                DIR_EPS.copysign(x)
-            } else {
-                x
-            }
+            if x.abs() < DIR_EPS { DIR_EPS.copysign(x) } else { x }
         };
         let inv_d = Vec3::new(1.0 / safe(d.x), 1.0 / safe(d.y), 1.0 / safe(d.z));
         let a = d.abs();
@@ -66,13 +62,7 @@ impl Ray {
             std::mem::swap(&mut kx, &mut ky);
         }
         let s = Vec3::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
-        Some(Ray {
-            o,
-            d,
-            inv_d,
-            k: [kx, ky, kz],
-            s,
-        })
+        Some(Ray { o, d, inv_d, k: [kx, ky, kz], s })
     }
 }
 
@@ -109,13 +99,7 @@ pub fn slab(ray: &Ray, node: &BvhNode, t_max: f32) -> f32 {
 ///
 /// Returns `(t, u, v)` for a hit with `0 < t < t_max`, barycentrics as in [`Hit`].
 #[inline]
-pub fn intersect_triangle(
-    ray: &Ray,
-    v0: Vec3,
-    v1: Vec3,
-    v2: Vec3,
-    t_max: f32,
-) -> Option<(f32, f32, f32)> {
+pub fn intersect_triangle(ray: &Ray, v0: Vec3, v1: Vec3, v2: Vec3, t_max: f32) -> Option<(f32, f32, f32)> {
     let [kx, ky, kz] = ray.k;
     let a = v0 - ray.o;
     let b = v1 - ray.o;
@@ -239,12 +223,7 @@ impl Bvh {
             best = Some((i, u, v));
             false
         });
-        best.map(|(i, u, v)| Hit {
-            t: closest,
-            prim: self.perm[i as usize],
-            u,
-            v,
-        })
+        best.map(|(i, u, v)| Hit { t: closest, prim: self.perm[i as usize], u, v })
     }
 
     /// Whether anything is hit with `0 < t < t_max`: [`Bvh::intersect`]'s traversal that stops

@@ -33,8 +33,7 @@ pub fn scenes_dir() -> PathBuf {
 /// `scenes/{name}.glb`.
 pub fn shipped(name: &str) -> scene::Scene {
     let path = scenes_dir().join(format!("{name}.glb"));
-    scene::load(&path, &scene::LoadOptions::default())
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    scene::load(&path, &scene::LoadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 pub const SHADER: &str = "test_tracer";
@@ -73,10 +72,7 @@ pub fn dispatch(
     };
     let entries: Vec<wgpu::BindGroupEntry> = group1
         .iter()
-        .map(|&(binding, buf)| wgpu::BindGroupEntry {
-            binding,
-            resource: buf.as_entire_binding(),
-        })
+        .map(|&(binding, buf)| wgpu::BindGroupEntry { binding, resource: buf.as_entire_binding() })
         .collect();
     let g1 = c
         .with_validation(|| {
@@ -90,22 +86,16 @@ pub fn dispatch(
     let groups = invocations.div_ceil(64);
     let mut enc = c.device.create_command_encoder(&Default::default());
     {
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some(entry),
-            timestamp_writes: None,
-        });
+        let mut pass = enc
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(entry), timestamp_writes: None });
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &g0, &[]);
         pass.set_bind_group(1, &g1, &[]);
         // The kernels index by gid.x only: one row of at most 65535 workgroups.
-        assert!(
-            groups <= 65535,
-            "{entry}: {invocations} invocations is too many"
-        );
+        assert!(groups <= 65535, "{entry}: {invocations} invocations is too many");
         pass.dispatch_workgroups(groups, 1, 1);
     }
-    c.submit_and_wait(enc)
-        .unwrap_or_else(|e| panic!("{entry}: {e}"));
+    c.submit_and_wait(enc).unwrap_or_else(|e| panic!("{entry}: {e}"));
 }
 
 /// Difference of two f32 in units in the last place (0 for equal bits, also for +0 / -0;
@@ -148,11 +138,7 @@ pub fn binomial_chi_square(cells: &[(u64, u64, f64)]) -> ChiSquare {
 /// A triangle with its geometric normal as the shading normals.
 pub fn tri(a: Vec3, b: Vec3, c: Vec3, material: u32) -> Triangle {
     let n = (b - a).cross(c - a).normalize_or_zero();
-    Triangle {
-        p: [a, b, c],
-        n: [n; 3],
-        material,
-    }
+    Triangle { p: [a, b, c], n: [n; 3], material }
 }
 
 // Closed meshes for watertightness (as in tests/bvh.rs).
@@ -216,10 +202,7 @@ pub fn icosphere(levels: u32) -> Vec<Triangle> {
         }
         faces = next;
     }
-    faces
-        .iter()
-        .map(|&[a, b, c]| tri(verts[a], verts[b], verts[c], 0))
-        .collect()
+    faces.iter().map(|&[a, b, c]| tri(verts[a], verts[b], verts[c], 0)).collect()
 }
 
 /// The surface of [-1, 1]^3, each face a k x k grid of quads (two triangles each); vertices on

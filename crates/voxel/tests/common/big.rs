@@ -17,9 +17,7 @@ fn trim(mut m: Vec<u32>) -> Vec<u32> {
 }
 
 fn mag_cmp(a: &[u32], b: &[u32]) -> Ordering {
-    a.len()
-        .cmp(&b.len())
-        .then_with(|| a.iter().rev().cmp(b.iter().rev()))
+    a.len().cmp(&b.len()).then_with(|| a.iter().rev().cmp(b.iter().rev()))
 }
 
 fn mag_add(a: &[u32], b: &[u32]) -> Vec<u32> {
@@ -63,18 +61,12 @@ fn mag_mul(a: &[u32], b: &[u32]) -> Vec<u32> {
 
 impl Big {
     pub fn zero() -> Big {
-        Big {
-            neg: false,
-            mag: vec![],
-        }
+        Big { neg: false, mag: vec![] }
     }
 
     pub fn from_i64(v: i64) -> Big {
         let m = v.unsigned_abs();
-        Big {
-            neg: v < 0,
-            mag: trim(vec![m as u32, (m >> 32) as u32]),
-        }
+        Big { neg: v < 0, mag: trim(vec![m as u32, (m >> 32) as u32]) }
     }
 
     /// `v * 2^shift`, which must be an integer.
@@ -86,10 +78,7 @@ impl Big {
         let wide = m.unsigned_abs() << (k % 32);
         mag.push(wide as u32);
         mag.push((wide >> 32) as u32);
-        Big {
-            neg: m < 0,
-            mag: trim(mag),
-        }
+        Big { neg: m < 0, mag: trim(mag) }
     }
 
     pub fn signum(&self) -> i32 {
@@ -103,44 +92,26 @@ impl Big {
     }
 
     pub fn abs(&self) -> Big {
-        Big {
-            neg: false,
-            mag: self.mag.clone(),
-        }
+        Big { neg: false, mag: self.mag.clone() }
     }
 
     pub fn neg(&self) -> Big {
-        Big {
-            neg: !self.neg && !self.mag.is_empty(),
-            mag: self.mag.clone(),
-        }
+        Big { neg: !self.neg && !self.mag.is_empty(), mag: self.mag.clone() }
     }
 
     pub fn mul(&self, o: &Big) -> Big {
         let mag = mag_mul(&self.mag, &o.mag);
-        Big {
-            neg: self.neg != o.neg && !mag.is_empty(),
-            mag,
-        }
+        Big { neg: self.neg != o.neg && !mag.is_empty(), mag }
     }
 
     pub fn add(&self, o: &Big) -> Big {
         if self.neg == o.neg {
-            return Big {
-                neg: self.neg,
-                mag: mag_add(&self.mag, &o.mag),
-            };
+            return Big { neg: self.neg, mag: mag_add(&self.mag, &o.mag) };
         }
         match mag_cmp(&self.mag, &o.mag) {
             Ordering::Equal => Big::zero(),
-            Ordering::Greater => Big {
-                neg: self.neg,
-                mag: mag_sub(&self.mag, &o.mag),
-            },
-            Ordering::Less => Big {
-                neg: o.neg,
-                mag: mag_sub(&o.mag, &self.mag),
-            },
+            Ordering::Greater => Big { neg: self.neg, mag: mag_sub(&self.mag, &o.mag) },
+            Ordering::Less => Big { neg: o.neg, mag: mag_sub(&o.mag, &self.mag) },
         }
     }
 
@@ -155,11 +126,7 @@ pub fn decompose(v: f32) -> (i64, i32) {
     let bits = v.to_bits();
     let exp = ((bits >> 23) & 0xff) as i32;
     let frac = (bits & 0x7f_ffff) as i64;
-    let (mut m, mut e) = if exp == 0 {
-        (frac, -149)
-    } else {
-        (frac | 1 << 23, exp - 150)
-    };
+    let (mut m, mut e) = if exp == 0 { (frac, -149) } else { (frac | 1 << 23, exp - 150) };
     if m == 0 {
         return (0, 0);
     }
@@ -177,10 +144,7 @@ fn big_arithmetic() {
     assert_eq!(a.add(&a.neg()).signum(), 0);
     assert_eq!(a.mul(&a).signum(), 1);
     assert_eq!(Big::from_f32(-1.5, 1), Big::from_i64(-3));
-    assert_eq!(
-        Big::from_f32(3.0, 40).mul(&Big::from_f32(0.25, 2)),
-        Big::from_f32(0.75, 42)
-    );
+    assert_eq!(Big::from_f32(3.0, 40).mul(&Big::from_f32(0.25, 2)), Big::from_f32(0.75, 42));
     let big = Big::from_i64(i64::MAX).mul(&Big::from_i64(i64::MAX));
     assert_eq!(big.sub(&big.add(&Big::from_i64(1))), Big::from_i64(-1));
 }

@@ -18,10 +18,7 @@ pub const LATTICE: f32 = 256.0;
 /// `v * LATTICE` as an integer; panics unless `v` is on the lattice.
 pub fn lattice(v: f32) -> i128 {
     let s = v * LATTICE;
-    assert!(
-        s == s.round() && s.abs() < 1e6,
-        "{v} is not a multiple of 1/{LATTICE}"
-    );
+    assert!(s == s.round() && s.abs() < 1e6, "{v} is not a multiple of 1/{LATTICE}");
     s as i128
 }
 
@@ -37,8 +34,7 @@ fn gcd(mut a: i128, mut b: i128) -> i128 {
 type HPoint = [i128; 4];
 
 fn mul(a: i128, b: i128) -> i128 {
-    a.checked_mul(b)
-        .expect("reference clipping overflowed i128")
+    a.checked_mul(b).expect("reference clipping overflowed i128")
 }
 
 fn reduce(p: HPoint) -> HPoint {
@@ -67,10 +63,7 @@ fn clip_exact(poly: &[HPoint], axis: usize, k: i128, sign: i128) -> Vec<HPoint> 
 
 /// Exact closed triangle / closed box overlap for lattice coordinates.
 pub fn overlap_exact(tri: &[Vec3; 3], b: &Aabb) -> bool {
-    let mut poly: Vec<HPoint> = tri
-        .iter()
-        .map(|v| [lattice(v.x), lattice(v.y), lattice(v.z), 1])
-        .collect();
+    let mut poly: Vec<HPoint> = tri.iter().map(|v| [lattice(v.x), lattice(v.y), lattice(v.z), 1]).collect();
     for axis in 0..3 {
         poly = clip_exact(&poly, axis, lattice(b.min[axis]), 1);
         poly = clip_exact(&poly, axis, lattice(b.max[axis]), -1);
@@ -138,21 +131,13 @@ fn clip_big(poly: &[BigPoint], axis: usize, k: &Big, sign: i32) -> Vec<BigPoint>
 
 /// Exact closed triangle / closed box overlap for any finite f32 input.
 pub fn overlap_big(tri: &[Vec3; 3], b: &Aabb) -> bool {
-    let all = tri
-        .iter()
-        .chain([&b.min, &b.max])
-        .flat_map(|v| v.to_array());
+    let all = tri.iter().chain([&b.min, &b.max]).flat_map(|v| v.to_array());
     let shift = all.map(|c| -decompose(c).1).max().unwrap().max(0);
     let one = Big::from_i64(1);
     let mut poly: Vec<BigPoint> = tri
         .iter()
         .map(|v| {
-            [
-                Big::from_f32(v.x, shift),
-                Big::from_f32(v.y, shift),
-                Big::from_f32(v.z, shift),
-                one.clone(),
-            ]
+            [Big::from_f32(v.x, shift), Big::from_f32(v.y, shift), Big::from_f32(v.z, shift), one.clone()]
         })
         .collect();
     for axis in 0..3 {
@@ -173,11 +158,8 @@ pub static EXACT_FALLBACKS: std::sync::atomic::AtomicUsize = std::sync::atomic::
 pub fn overlap_reference(tri: &[Vec3; 3], b: &Aabb) -> bool {
     let lo = b.min.to_array().map(f64::from);
     let hi = b.max.to_array().map(f64::from);
-    let scale = tri
-        .iter()
-        .chain([&b.min, &b.max])
-        .map(|v| v.abs().max_element())
-        .fold(1.0f32, f32::max) as f64;
+    let scale =
+        tri.iter().chain([&b.min, &b.max]).map(|v| v.abs().max_element()).fold(1.0f32, f32::max) as f64;
     let delta = 1e-9 * scale;
     let f = overlap_f64(tri, lo, hi);
     let sure = if f {
