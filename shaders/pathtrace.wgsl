@@ -51,6 +51,8 @@ const FLAG_GUIDED: u32 = 2u;
 
 // One record per voxel of the guide's grid (x fastest); a single empty record when unguided.
 @group(2) @binding(0) var<storage, read> records: array<IrradianceRecord>;
+// Per voxel the records' masked totals for the six axis masks (record_totals.wgsl), 8 apart.
+@group(2) @binding(1) var<storage, read> record_totals: array<f32>;
 
 var<workgroup> wg_rays: atomic<u32>;
 var<workgroup> wg_bad: atomic<u32>;
@@ -155,8 +157,11 @@ fn trace_path(pixel: vec2u) -> PathResult {
             if ((params.flags & FLAG_GUIDED) != 0u) {
                 let vi = voxel_index(s.p);
                 if (vi >= 0) {
+                    // The mask of ns' dominant axis (exact: sampling and pdf share it), whose
+                    // total was computed once per voxel.
                     rec = records[vi];
-                    g = record_prepare(rec, ns, params.curve);
+                    let axis = record_axis_of(ns);
+                    g = RecordGuide(record_axis_mask(axis), record_totals[8u * u32(vi) + axis], params.curve);
                     a = record_effective_alpha(params.alpha, g);
                 }
             }

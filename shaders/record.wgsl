@@ -381,6 +381,44 @@ fn record_mask_has(mask: vec4u, bin: u32) -> bool {
 // Mask and total weight of a record for shading normal n.
 fn record_prepare(rec: IrradianceRecord, n: vec3f, curve: u32) -> RecordGuide {
     let mask = record_hemisphere_mask(n);
+    return RecordGuide(mask, record_masked_total(rec, mask, curve), curve);
+}
+
+// The dominant axis of n with its sign: 0..6 = +X, -X, +Y, -Y, +Z, -Z (Rust twin:
+// record::axis_of). The path tracer masks with this axis' half-space, whose mask cuts no bin,
+// so each voxel's six masked totals are computed once (record_totals.wgsl).
+fn record_axis_of(n: vec3f) -> u32 {
+    let a = abs(n);
+    var k = 2u;
+    if (a.x >= a.y && a.x >= a.z) {
+        k = 0u;
+    } else if (a.y >= a.z) {
+        k = 1u;
+    }
+    return 2u * k + select(0u, 1u, n[k] < 0.0);
+}
+
+fn record_axis_normal(axis: u32) -> vec3f {
+    var v = vec3f(0.0);
+    v[axis / 2u] = select(1.0, -1.0, (axis & 1u) == 1u);
+    return v;
+}
+
+// record_hemisphere_mask of an axis normal, as constants (Rust twin: record::axis_mask).
+fn record_axis_mask(axis: u32) -> vec4u {
+    switch axis {
+        case 0u: { return vec4u(0xF00FF00Fu); }
+        case 1u: { return vec4u(0x0FF00FF0u); }
+        case 2u: { return vec4u(0xFFFFFFFFu, 0xFFFFFFFFu, 0u, 0u); }
+        case 3u: { return vec4u(0u, 0u, 0xFFFFFFFFu, 0xFFFFFFFFu); }
+        case 4u: { return vec4u(0x00FF00FFu); }
+        default: { return vec4u(0xFF00FF00u); }
+    }
+}
+
+// Sum of the masked weights, bins in ascending order: the same order record_sample's scan
+// adds them in, so a total computed here equals the scan's running sum bit for bit.
+fn record_masked_total(rec: IrradianceRecord, mask: vec4u, curve: u32) -> f32 {
     var words = rec.words;
     var total = 0.0;
     for (var w = 0u; w < 16u; w++) {
@@ -391,7 +429,7 @@ fn record_prepare(rec: IrradianceRecord, n: vec3f, curve: u32) -> RecordGuide {
             total += select(0.0, record_weight((word >> (4u * j)) & 15u, curve), keep);
         }
     }
-    return RecordGuide(mask, total, curve);
+    return total;
 }
 
 // Masked weight of one bin.

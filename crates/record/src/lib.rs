@@ -28,7 +28,7 @@ pub use bins::{
     AZIMUTH_BINS, BIN_COUNT, BIN_SOLID_ANGLE, POLAR_BINS, bin_bounds, bin_center, bin_solid_angle,
     dir_to_bin, sample_in_bin,
 };
-pub use mask::{BinMask, hemisphere_mask};
+pub use mask::{BinMask, axis_mask, axis_normal, axis_of, hemisphere_mask};
 pub use pack::{IrradianceRecord, MAX_LEVEL};
 pub use quantize::{Curve, dequantize, quantize, quantize_bins};
 pub use sample::{Guide, GuideSample, effective_alpha, mixture_pdf, pdf_guide, sample_guide};

@@ -99,9 +99,57 @@ pub fn hemisphere_mask(n: Vec3) -> BinMask {
     mask
 }
 
+/// The axis whose half-space the tracer masks with: the dominant component of the shading
+/// normal and its sign, as 0..6 = +X, -X, +Y, -Y, +Z, -Z (ties go to the lower axis). Any
+/// deterministic choice keeps the guide's pdf exact, because sampling and pdf use the same
+/// mask; the axis masks cut no bin (bin edges lie on the axis planes), so a voxel's masked
+/// totals can be computed once per axis instead of once per path vertex.
+pub fn axis_of(n: Vec3) -> u32 {
+    let a = n.abs();
+    let k = if a.x >= a.y && a.x >= a.z {
+        0
+    } else if a.y >= a.z {
+        1
+    } else {
+        2
+    };
+    2 * k + u32::from(n[k as usize] < 0.0)
+}
+
+/// The unit normal of axis `axis` (see [`axis_of`]).
+pub fn axis_normal(axis: u32) -> Vec3 {
+    let mut v = Vec3::ZERO;
+    v[(axis / 2) as usize] = if axis % 2 == 0 { 1.0 } else { -1.0 };
+    v
+}
+
+/// [`hemisphere_mask`] of an axis normal, as constants: rows 0..4 or 4..8 for +-Y, sector
+/// halves for +-X and +-Z (each 32-bit word holds two rows of 16 sectors).
+pub fn axis_mask(axis: u32) -> BinMask {
+    let rows = |w: u32| BinMask([w; 4]);
+    match axis {
+        0 => rows(0xF00F_F00F),
+        1 => rows(0x0FF0_0FF0),
+        2 => BinMask([u32::MAX, u32::MAX, 0, 0]),
+        3 => BinMask([0, 0, u32::MAX, u32::MAX]),
+        4 => rows(0x00FF_00FF),
+        _ => rows(0xFF00_FF00),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn axis_masks_are_the_hemisphere_masks_of_the_axes() {
+        for a in 0..6 {
+            assert_eq!(axis_mask(a), hemisphere_mask(axis_normal(a)), "axis {a}");
+            assert_eq!(axis_of(axis_normal(a)), a);
+        }
+        assert_eq!(axis_of(Vec3::new(0.5, -0.7, 0.5)), 3);
+        assert_eq!(axis_of(Vec3::new(0.6, 0.6, 0.1)), 0, "ties go to the lower axis");
+    }
 
     #[test]
     fn axis_normals_keep_exactly_the_upper_half() {

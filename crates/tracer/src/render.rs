@@ -362,16 +362,27 @@ impl<'a> Renderer<'a> {
     }
 }
 
+/// WGSL `TotalsParams` of shaders/record_totals.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct TotalsParams {
+    pub voxel_count: u32,
+    pub curve: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+}
+
 /// Group 2 and the guide fields of the frame parameters; an unguided renderer binds one empty
-/// record and clears the guided flag.
+/// record and clears the guided flag. With guiding, each voxel's six axis-masked totals are
+/// computed here once (shaders/record_totals.wgsl), so a path vertex needs one load for them.
 fn guide_binding(
     ctx: &GpuContext,
     pipeline: &wgpu::ComputePipeline,
     mut base: FrameParams,
     guiding: Option<&Guiding>,
 ) -> Result<(wgpu::BindGroup, FrameParams), TracerError> {
-    let dummy;
-    let records = match guiding {
+    let (dummy, totals);
+    let (records, totals) = match guiding {
         Some(g) => {
             if !(0.0..=1.0).contains(&g.alpha) {
                 return Err(TracerError::Settings(format!("alpha must be in [0, 1], got {}", g.alpha)));
@@ -382,18 +393,56 @@ fn guide_binding(
             base.grid_dims = g.grid.dims;
             base.alpha = g.alpha;
             base.curve = g.curve.id();
-            g.records
+            totals = record_totals(ctx, g)?;
+            (g.records, &totals)
         }
         None => {
             base.flags &= !FLAG_GUIDED;
-            dummy = gpu::storage_buffer_zeroed(ctx, "no records", 64)?;
-            &dummy
+            dummy = [
+                gpu::storage_buffer_zeroed(ctx, "no records", 64)?,
+                gpu::storage_buffer_zeroed(ctx, "no record totals", 32)?,
+            ];
+            (&dummy[0], &dummy[1])
         }
     };
     let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("guide"),
         layout: &pipeline.get_bind_group_layout(2),
-        entries: &[wgpu::BindGroupEntry { binding: 0, resource: records.as_entire_binding() }],
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: records.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: totals.as_entire_binding() },
+        ],
     });
     Ok((bg, base))
+}
+
+/// Runs shaders/record_totals.wgsl over the guide's records: 8 f32 per voxel.
+fn record_totals(ctx: &GpuContext, g: &Guiding) -> Result<wgpu::Buffer, TracerError> {
+    let count = g.grid.count() as u32;
+    let totals = gpu::storage_buffer_zeroed(ctx, "record totals", count as u64 * 32)?;
+    let params = gpu::uniform_buffer(
+        ctx,
+        "totals params",
+        &TotalsParams { voxel_count: count, curve: g.curve.id(), ..Default::default() },
+    );
+    let pipeline = gpu::shader::compute_pipeline(ctx, "record_totals", "main")?;
+    let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("record totals"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: g.records.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 2, resource: totals.as_entire_binding() },
+        ],
+    });
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bg, &[]);
+        let groups = count.div_ceil(64);
+        pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
+    }
+    ctx.queue.submit([enc.finish()]);
+    Ok(totals)
 }
