@@ -4,7 +4,6 @@ use glam::Vec3;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use scene::Triangle;
-use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
 use tracer::bvh::{BuildOptions, Bvh, BvhNode, GpuTriangle, MAX_DEPTH, Ray, STACK_SIZE, intersect_triangle};
 
@@ -268,66 +267,14 @@ fn depth_bound_holds() {
     assert_eq!(check_structure(&tris, &bvh, 4), 5); // ceil(log2(100 / 4))
 }
 
-/// An icosphere of radius 1 with `levels` subdivisions; shared vertices are bitwise equal.
+/// An icosphere of radius 1 with `levels` subdivisions (the scene crate's generator); shared
+/// vertices are bitwise equal.
 fn icosphere(levels: u32) -> Vec<Triangle> {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let mut verts: Vec<Vec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
-    .collect();
-    let mut faces: Vec<[usize; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..levels {
-        let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
-        let mut midpoint = |a: usize, b: usize, verts: &mut Vec<Vec3>| {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                verts.push(((verts[a] + verts[b]) * 0.5).normalize());
-                verts.len() - 1
-            })
-        };
-        let mut next = Vec::with_capacity(faces.len() * 4);
-        for [a, b, c] in faces {
-            let ab = midpoint(a, b, &mut verts);
-            let bc = midpoint(b, c, &mut verts);
-            let ca = midpoint(c, a, &mut verts);
-            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        faces = next;
-    }
-    faces.iter().map(|&[a, b, c]| tri(verts[a], verts[b], verts[c], 0)).collect()
+    let m = scene::builtin::MeshData::icosphere(levels, |_| 1.0);
+    m.indices
+        .chunks_exact(3)
+        .map(|t| tri(m.positions[t[0] as usize], m.positions[t[1] as usize], m.positions[t[2] as usize], 0))
+        .collect()
 }
 
 /// The surface of [-1, 1]^3, each face a k x k grid of quads (two triangles each); vertices on

@@ -31,70 +31,9 @@ pub fn ctx() -> &'static GpuContext {
     })
 }
 
-#[derive(Debug, Clone, Copy)]
-pub struct ChiSquare {
-    pub statistic: f64,
-    pub dof: usize,
-    pub p_value: f64,
-    pub cells: usize,
-}
-
-/// Pearson's chi-square of `observed` against `expected` (same total).
-/// Cells are pooled in order of increasing expectation until each pooled cell
-/// expects at least 5; a hit in a cell expecting 0 gives p = 0.
-pub fn chi_square(observed: &[u64], expected: &[f64]) -> ChiSquare {
-    assert_eq!(observed.len(), expected.len());
-    let mut cells: Vec<(f64, f64)> = Vec::new();
-    let mut zero_expected_hits = 0u64;
-    for (&o, &e) in observed.iter().zip(expected) {
-        if e <= 0.0 {
-            zero_expected_hits += o;
-        } else {
-            cells.push((e, o as f64));
-        }
-    }
-    if zero_expected_hits > 0 {
-        return ChiSquare {
-            statistic: f64::INFINITY,
-            dof: cells.len().saturating_sub(1),
-            p_value: 0.0,
-            cells: cells.len(),
-        };
-    }
-    cells.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut pooled: Vec<(f64, f64)> = Vec::new();
-    let mut acc = (0.0, 0.0);
-    for (e, o) in cells {
-        acc.0 += e;
-        acc.1 += o;
-        if acc.0 >= 5.0 {
-            pooled.push(acc);
-            acc = (0.0, 0.0);
-        }
-    }
-    if acc.0 > 0.0 {
-        match pooled.last_mut() {
-            Some(last) => {
-                last.0 += acc.0;
-                last.1 += acc.1;
-            }
-            None => pooled.push(acc),
-        }
-    }
-    let statistic: f64 = pooled.iter().map(|&(e, o)| (o - e) * (o - e) / e).sum();
-    let dof = pooled.len().saturating_sub(1);
-    let p_value = if dof == 0 || statistic <= 0.0 {
-        1.0
-    } else {
-        statrs::function::gamma::gamma_ur(dof as f64 / 2.0, statistic / 2.0)
-    };
-    ChiSquare { statistic, dof, p_value, cells: pooled.len() }
-}
-
-/// Šidák-corrected per-test level for `tests` tests at overall `alpha`.
-pub fn sidak(alpha: f64, tests: usize) -> f64 {
-    1.0 - (1.0 - alpha).powf(1.0 / tests as f64)
-}
+// The chi-square test and the Šidák correction are the ones every sampler test uses.
+#[allow(unused_imports)]
+pub use gpu::stats::{chi_square, sidak};
 
 /// Fine cells: 64 azimuth x 32 polar, uniform in phi and cos(theta) (so
 /// equal solid angle, 4 x 4 per record bin).
