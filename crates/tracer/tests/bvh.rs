@@ -5,12 +5,10 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use scene::Triangle;
 use std::mem::{offset_of, size_of};
-use tracer::bvh::{BuildOptions, Bvh, BvhNode, GpuTriangle, MAX_DEPTH, Ray, STACK_SIZE, intersect_triangle};
+mod common;
 
-fn tri(a: Vec3, b: Vec3, c: Vec3, material: u32) -> Triangle {
-    let n = (b - a).cross(c - a).normalize_or_zero();
-    Triangle { p: [a, b, c], n: [n; 3], material }
-}
+use common::{grid_cube, icosphere, tri};
+use tracer::bvh::{BuildOptions, Bvh, BvhNode, GpuTriangle, MAX_DEPTH, Ray, STACK_SIZE, intersect_triangle};
 
 fn rand_vec(rng: &mut Pcg64, lo: f32, hi: f32) -> Vec3 {
     Vec3::new(rng.random_range(lo..hi), rng.random_range(lo..hi), rng.random_range(lo..hi))
@@ -265,48 +263,6 @@ fn depth_bound_holds() {
     // A limit below what the input needs is raised to the least possible depth.
     let bvh = Bvh::build_with(&tris, &BuildOptions { max_depth: 1, ..Default::default() });
     assert_eq!(check_structure(&tris, &bvh, 4), 5); // ceil(log2(100 / 4))
-}
-
-/// An icosphere of radius 1 with `levels` subdivisions (the scene crate's generator); shared
-/// vertices are bitwise equal.
-fn icosphere(levels: u32) -> Vec<Triangle> {
-    let m = scene::builtin::MeshData::icosphere(levels, |_| 1.0);
-    m.indices
-        .chunks_exact(3)
-        .map(|t| tri(m.positions[t[0] as usize], m.positions[t[1] as usize], m.positions[t[2] as usize], 0))
-        .collect()
-}
-
-/// The surface of [-1, 1]^3, each face a k x k grid of quads (two triangles each); vertices on
-/// shared cube edges are computed by the same formula and so are bitwise equal.
-fn grid_cube(k: u32) -> Vec<Triangle> {
-    let a = |i: u32| -1.0 + 2.0 * i as f32 / k as f32;
-    let mut tris = Vec::new();
-    for axis in 0..3 {
-        for side in [-1.0f32, 1.0] {
-            let p = |i: u32, j: u32| {
-                let mut v = Vec3::ZERO;
-                v[axis] = side;
-                v[(axis + 1) % 3] = a(i);
-                v[(axis + 2) % 3] = a(j);
-                v
-            };
-            for i in 0..k {
-                for j in 0..k {
-                    let (p00, p10, p01, p11) = (p(i, j), p(i + 1, j), p(i, j + 1), p(i + 1, j + 1));
-                    // Alternate the diagonal so that vertices have fans of 4 and 8 triangles.
-                    if (i + j) % 2 == 0 {
-                        tris.push(tri(p00, p10, p11, 0));
-                        tris.push(tri(p00, p11, p01, 0));
-                    } else {
-                        tris.push(tri(p00, p10, p01, 0));
-                        tris.push(tri(p10, p11, p01, 0));
-                    }
-                }
-            }
-        }
-    }
-    tris
 }
 
 /// Shoots from `origins` at every vertex, every edge midpoint and random directions of a closed

@@ -12,6 +12,7 @@ use gpu::{GpuContext, wgpu};
 use scene::Triangle;
 use tracer::gpu_scene::GpuScene;
 
+#[allow(unused_imports)]
 pub use gpu::stats::{ChiSquare, bin_triangle, chi_square, chi_square_sf, sidak};
 
 /// The GPU context of this test binary. lavapipe is required in CI, so a missing adapter
