@@ -183,12 +183,7 @@ pub struct ConePipelines {
 impl ConePipelines {
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
         let module = shader::module(ctx, SHADER)?;
-        let buf = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
-            count: None,
-        };
+        let buf = super::buffer_entry;
         let ro = wgpu::BufferBindingType::Storage { read_only: true };
         let rw = wgpu::BufferBindingType::Storage { read_only: false };
         ctx.with_validation(|| {

@@ -15,3 +15,13 @@ pub mod cone;
 pub mod inject;
 pub mod rsm;
 pub mod volume;
+
+/// A compute-stage buffer binding of the guide passes' explicit bind group layouts.
+pub(crate) fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    }
+}

@@ -156,12 +156,7 @@ pub struct VolumePipelines {
 impl VolumePipelines {
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
         let module = shader::module(ctx, SHADER)?;
-        let buf = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
-            count: None,
-        };
+        let buf = super::buffer_entry;
         let ro = wgpu::BufferBindingType::Storage { read_only: true };
         ctx.with_validation(|| {
             let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
