@@ -102,6 +102,16 @@ pub struct ReferenceArgs {
     pub chunk: u32,
     #[arg(long, default_value = "results/reference")]
     pub dir: PathBuf,
+    /// The estimator: unguided, or guided by the VCT records (unbiased too, and less noisy
+    /// where the light comes through a dielectric).
+    #[arg(long, value_enum, default_value_t = GuideMode::Off)]
+    pub guide: GuideMode,
+    /// Probability of sampling the guide (with --guide vct).
+    #[arg(long, default_value_t = 0.5)]
+    pub alpha: f32,
+    /// Emitters' own radiance in the guide (with --guide vct).
+    #[arg(long, value_enum, default_value_t = crate::guide::EmitterPolicy::Auto)]
+    pub guide_emitters: crate::guide::EmitterPolicy,
 }
 
 #[derive(Args, Clone)]

@@ -80,6 +80,29 @@ impl Builder {
     }
 }
 
+/// Builds the guide for `renderer`'s scene and hands it to the renderer when `mode` asks for
+/// one; the returned guide owns the records the renderer reads.
+pub fn attach(
+    ctx: &GpuContext,
+    scene: &scene::Scene,
+    renderer: &mut tracer::Renderer,
+    mode: crate::cli::GuideMode,
+    alpha: f32,
+    policy: EmitterPolicy,
+) -> Result<Option<Built>> {
+    if mode == crate::cli::GuideMode::Off {
+        return Ok(None);
+    }
+    let b = Builder::new(ctx, policy)?.build(ctx, scene, renderer, scene.settings.voxel_dims)?;
+    eprintln!(
+        "guide: {:.1} ms ({})",
+        b.ms,
+        b.guide.timings.iter().map(|(n, ms)| format!("{n} {ms:.1}")).collect::<Vec<_>>().join(", ")
+    );
+    renderer.set_guiding(Some(&guiding(&b, alpha)))?;
+    Ok(Some(b))
+}
+
 /// The tracer's view of a built guide.
 pub fn guiding(b: &Built, alpha: f32) -> tracer::Guiding<'_> {
     tracer::Guiding { records: &b.guide.records, grid: b.guide.grid, alpha, curve: b.guide.settings.curve }

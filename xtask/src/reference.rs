@@ -17,9 +17,22 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
     let ckpt = reference::checkpoint_path(&exr);
     let ctx = gpu::GpuContext::new()?;
     eprintln!("adapter: {}", ctx.info);
+    let guided = args.guide == crate::cli::GuideMode::Vct;
+    let guide = guided.then(|| {
+        let emitters = args.guide_emitters.resolve(&scene);
+        format!("vct alpha={} emitters={}", args.alpha, if emitters { "on" } else { "off" })
+    });
 
     let (mut meta, mut acc) = match reference::resume(&ckpt, &scene_bytes, w, h, args.seed as u64)? {
         Some((m, a)) => {
+            if m.guide != guide {
+                anyhow::bail!(
+                    "{} was rendered {}, not {}; resume it with the same --guide options or delete it",
+                    ckpt.display(),
+                    m.guide.as_deref().unwrap_or("unguided"),
+                    guide.as_deref().unwrap_or("unguided")
+                );
+            }
             eprintln!("resuming {} at {} of {} spp", ckpt.display(), m.spp_done, spp);
             (ReferenceMeta { spp_target: spp, ..m }, a)
         }
@@ -34,8 +47,10 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
                 seed: args.seed as u64,
                 renderer_revision: crate::revision(),
                 adapter: ctx.info.to_string(),
-                mode: eval::Mode::Unguided,
+                mode: if guided { eval::Mode::Guided } else { eval::Mode::Unguided },
                 seconds: 0.0,
+                guide: guide.clone(),
+                noise_floor: None,
             },
             Accumulation::new(w, h),
         ),
@@ -44,6 +59,7 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
     let mut settings = tracer::RenderSettings::new(w, h, scene.settings.max_depth);
     settings.seed = args.seed;
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
+    let _guide = crate::guide::attach(&ctx, &scene, &mut r, args.guide, args.alpha, args.guide_emitters)?;
     let bar = crate::progress(spp, "spp");
     bar.set_position(meta.spp_done);
     while meta.spp_done < spp {
@@ -61,15 +77,19 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
         reference::write_checkpoint(&ckpt, &meta, &acc).context("writing the checkpoint")?;
     }
     bar.finish_and_clear();
+    meta.noise_floor = acc.noise_floor();
     reference::write_reference(&exr, &acc.mean(), &meta)?;
     eval::write_png_preview(&exr.with_extension("png"), &acc.mean(), 0.0)?;
     let _ = std::fs::remove_file(&ckpt);
     println!(
-        "{}: {} spp at {w}x{h} in {:.1} s; mean variance of the pixel means {:.3e}",
+        "{}: {} spp at {w}x{h} ({}) in {:.1} s; noise floor: MSE {:.3e}, relMSE {:.3e}, sRGB MSE {:.3e}",
         exr.display(),
         meta.spp_done,
+        meta.guide.as_deref().unwrap_or("unguided"),
         meta.seconds,
-        acc.mean_variance_of_mean()
+        meta.noise_floor.map_or(f64::NAN, |f| f.mse),
+        meta.noise_floor.map_or(f64::NAN, |f| f.relmse),
+        meta.noise_floor.map_or(f64::NAN, |f| f.mse_srgb),
     );
     Ok(ExitCode::SUCCESS)
 }

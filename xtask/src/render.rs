@@ -14,24 +14,7 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     let mut settings = tracer::RenderSettings::new(w, h, args.max_depth.unwrap_or(scene.settings.max_depth));
     settings.seed = args.seed;
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
-    let built = match args.guide {
-        crate::cli::GuideMode::Off => None,
-        crate::cli::GuideMode::Vct => {
-            let b = crate::guide::Builder::new(&ctx, args.guide_emitters)?.build(
-                &ctx,
-                &scene,
-                &r,
-                scene.settings.voxel_dims,
-            )?;
-            eprintln!(
-                "guide: {:.1} ms ({})",
-                b.ms,
-                b.guide.timings.iter().map(|(n, ms)| format!("{n} {ms:.1}")).collect::<Vec<_>>().join(", ")
-            );
-            r.set_guiding(Some(&crate::guide::guiding(&b, args.alpha)))?;
-            Some(b)
-        }
-    };
+    let built = crate::guide::attach(&ctx, &scene, &mut r, args.guide, args.alpha, args.guide_emitters)?;
 
     let bar = crate::progress(args.spp as u64, "spp");
     let t0 = Instant::now();

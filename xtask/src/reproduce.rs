@@ -33,6 +33,9 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
                 seed: 1_000_000,
                 chunk: 32,
                 dir: ref_dir.clone(),
+                guide: crate::cli::GuideMode::Off,
+                alpha: args.alpha,
+                guide_emitters: args.guide_emitters,
             };
             crate::reference::run(&r)?;
         }
@@ -53,7 +56,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
         let name = stem(path);
         let dir = out.join(&name);
         std::fs::create_dir_all(&dir)?;
-        ref_noise.push((name.clone(), meta.spp_done));
+        ref_noise.push((name.clone(), meta.spp_done, meta.guide.clone(), meta.noise_floor));
         let mut images = Vec::new();
         for mode in Mode::ALL {
             let mut rows = Vec::new();
@@ -115,8 +118,13 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     bar.finish_and_clear();
 
     let mut extra = std::collections::BTreeMap::new();
-    for (name, spp) in &ref_noise {
+    let mut reference_floor = std::collections::BTreeMap::new();
+    for (name, spp, guide, floor) in &ref_noise {
         extra.insert(format!("reference_spp.{name}"), spp.to_string());
+        extra.insert(format!("reference_mode.{name}"), guide.clone().unwrap_or_else(|| "unguided".into()));
+        if let Some(f) = floor {
+            reference_floor.insert(name.clone(), *f);
+        }
     }
     extra.insert("alpha".into(), args.alpha.to_string());
     extra.insert("guide_emitters".into(), format!("{:?}", args.guide_emitters).to_lowercase());
@@ -130,6 +138,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
         seeds: seeds.clone(),
         spp_per_frame: 1,
         extra,
+        reference_floor,
     };
     let summary = eval::Summary::from_rows(meta, &all_rows)?;
     summary.write_json(&out.join("summary.json"))?;
@@ -151,10 +160,12 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     };
     eval::report::write_report(&report_path, &summary, &links)?;
     for s in &summary.scenes {
+        let r3 = |r: Option<f64>| r.map_or("-".into(), |r| format!("{r:.3}"));
         println!(
-            "{}: efficiency ratio (GPU time) {}",
+            "{}: efficiency ratio (GPU time) {}, reference-floor-corrected {}",
             s.scene,
-            s.efficiency_ratio_gpu.map_or("-".into(), |r| format!("{r:.3}"))
+            r3(s.efficiency_ratio_gpu),
+            r3(s.efficiency_ratio_gpu_corrected)
         );
     }
     println!("wrote {}", report_path.display());

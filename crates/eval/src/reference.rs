@@ -40,6 +40,28 @@ pub struct ReferenceMeta {
     pub mode: Mode,
     /// Render time so far, seconds.
     pub seconds: f64,
+    /// How the guided estimator was set up (`vct alpha=0.5 emitters=on`); absent when unguided.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub guide: Option<String>,
+    /// The part of each error metric that is the reference's own noise ([`NoiseFloor`]);
+    /// written when the reference is finished.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_floor: Option<NoiseFloor>,
+}
+
+/// What a reference's own noise adds to each error metric measured against it.
+///
+/// A run's image `x` and the reference `r` are independent estimates of the same image, so
+/// `E[(x - r)^2] = E[(x - mu)^2] + Var(r)`: the measured MSE is the true MSE plus the variance of
+/// the reference's pixel means, which the reference estimates from its own sums of squares.
+/// Subtracting the floor gives an unbiased MSE however few samples the reference has; the
+/// relMSE and sRGB floors are first-order (the reference is also in relMSE's denominator, and
+/// the sRGB curve is linearised at the reference's value).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NoiseFloor {
+    pub mse: f64,
+    pub relmse: f64,
+    pub mse_srgb: f64,
 }
 
 impl ReferenceMeta {
@@ -262,17 +284,40 @@ impl Accumulation {
     /// Mean over pixels and channels of the estimated variance of the per-pixel mean: the
     /// expected MSE of this reference against the converged image (its own noise floor).
     pub fn mean_variance_of_mean(&self) -> f64 {
+        self.noise_floor().map_or(f64::NAN, |f| f.mse)
+    }
+
+    /// The noise floor of each metric against this accumulation's mean ([`NoiseFloor`]), from
+    /// the unbiased per-pixel sample variance; `None` below 2 spp.
+    pub fn noise_floor(&self) -> Option<NoiseFloor> {
         if self.spp < 2 {
-            return f64::NAN;
+            return None;
         }
         let n = self.spp as f64;
-        let total: f64 = self
-            .sum
-            .iter()
-            .zip(&self.sum_sq)
-            .flat_map(|(s, q)| (0..3).map(move |c| ((q[c] - s[c] * s[c] / n) / (n - 1.0)).max(0.0) / n))
-            .sum();
-        total / (3 * self.sum.len()) as f64
+        let (mut mse, mut rel, mut srgb) = (0.0, 0.0, 0.0);
+        for (s, q) in self.sum.iter().zip(&self.sum_sq) {
+            for c in 0..3 {
+                let mean = s[c] / n;
+                let v = ((q[c] - s[c] * mean) / (n - 1.0)).max(0.0) / n;
+                mse += v;
+                rel += v / (mean * mean + 0.01);
+                let d = srgb_slope(mean);
+                srgb += d * d * v;
+            }
+        }
+        let k = 1.0 / (3 * self.sum.len()) as f64;
+        Some(NoiseFloor { mse: mse * k, relmse: rel * k, mse_srgb: srgb * k })
+    }
+}
+
+/// Slope of the clamped sRGB curve ([`crate::image::srgb_encode`]) at `x`: 0 where it clamps.
+fn srgb_slope(x: f64) -> f64 {
+    if !(0.0..1.0).contains(&x) {
+        0.0
+    } else if x <= 0.003_130_8 {
+        12.92
+    } else {
+        1.055 / 2.4 * x.powf(1.0 / 2.4 - 1.0)
     }
 }
 

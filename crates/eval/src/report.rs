@@ -200,9 +200,16 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
     let _ = writeln!(out, "## Guided against unguided\n");
     let _ = writeln!(
         out,
-        "| Scene | Efficiency ratio (GPU time) | per-seed ratio (mean ± std, min..max) | Efficiency ratio (wall time) | MSE ratio g/u (ours) | MSE ratio g/u (poster) | FPS ratio g/u (ours) | FPS ratio g/u (poster) | Guide build total [ms] |"
+        "The reference is itself a Monte Carlo estimate: its noise adds its pixel-mean variance (the *floor*) to every \
+         measured MSE and pulls both ratios towards 1. The *floor-corrected* columns subtract it from both modes' linear \
+         MSE, which makes them unbiased (see `eval::reference::NoiseFloor`); the floor is given as a share of the final \
+         unguided MSE.\n"
     );
-    let _ = writeln!(out, "|{}", "---|".repeat(9));
+    let _ = writeln!(
+        out,
+        "| Scene | Efficiency ratio (GPU time) | per-seed ratio (mean ± std, min..max) | Efficiency ratio (wall time) | MSE ratio g/u (ours) | MSE ratio g/u (poster) | FPS ratio g/u (ours) | FPS ratio g/u (poster) | Guide build total [ms] | Reference floor / unguided MSE | Efficiency ratio, floor-corrected | MSE ratio g/u, floor-corrected |"
+    );
+    let _ = writeln!(out, "|{}", "---|".repeat(12));
     for s in &summary.scenes {
         let pu = poster_result(&s.scene, Mode::Unguided);
         let pg = poster_result(&s.scene, Mode::Guided);
@@ -213,9 +220,11 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
             .efficiency_ratio_gpu_per_seed
             .map_or("–".into(), |st| format!("{}, {}..{}", pm(&st, ratio), ratio(st.min), ratio(st.max)));
         let guide = s.guided.as_ref().map_or("–".into(), |g| pm(&g.guide_ms_total, |v| format!("{v:.1}")));
+        let floor_share =
+            s.reference_floor.zip(s.unguided.as_ref()).map(|(f, u)| 100.0 * f.mse / u.final_mse.mean);
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             s.scene,
             opt(s.efficiency_ratio_gpu, ratio),
             per_seed,
@@ -225,6 +234,9 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
             opt(fps, ratio),
             opt(poster_fps, ratio),
             guide,
+            opt(floor_share, |p| format!("{p:.1}%")),
+            opt(s.efficiency_ratio_gpu_corrected, ratio),
+            opt(s.mse_ratio_corrected, ratio),
         );
     }
     out.push('\n');

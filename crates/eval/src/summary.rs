@@ -74,6 +74,10 @@ pub struct RunMeta {
     /// Anything else worth keeping (reference spp, grid sizes, command line).
     #[serde(default)]
     pub extra: BTreeMap<String, String>,
+    /// Per scene, what the reference's own noise adds to each error metric (from the
+    /// reference's metadata); the floor-corrected figures subtract it.
+    #[serde(default)]
+    pub reference_floor: BTreeMap<String, crate::reference::NoiseFloor>,
 }
 
 /// One scene in one mode, over seeds.
@@ -121,6 +125,16 @@ pub struct SceneSummary {
     /// `mse_g / mse_u` at the final frame (means over seeds): below 1 means guiding helps.
     #[serde(with = "opt_nan_as_null", default)]
     pub mse_ratio: Option<f64>,
+    /// The reference's noise floor (`RunMeta::reference_floor`), if known.
+    #[serde(default)]
+    pub reference_floor: Option<crate::reference::NoiseFloor>,
+    /// [`Self::efficiency_ratio_gpu`] and [`Self::mse_ratio`] with the floor's linear MSE
+    /// subtracted from both modes' MSE: unbiased however noisy the reference, and what the
+    /// ratios would read against a converged one.
+    #[serde(with = "opt_nan_as_null", default)]
+    pub efficiency_ratio_gpu_corrected: Option<f64>,
+    #[serde(with = "opt_nan_as_null", default)]
+    pub mse_ratio_corrected: Option<f64>,
 }
 
 impl SceneSummary {
@@ -235,7 +249,7 @@ fn mode_summary(rows: &[FrameRow], scene: &str, mode: Mode) -> Option<ModeSummar
     })
 }
 
-fn scene_summary(rows: &[FrameRow], scene: &str) -> SceneSummary {
+fn scene_summary(rows: &[FrameRow], scene: &str, floor: Option<crate::reference::NoiseFloor>) -> SceneSummary {
     let unguided = mode_summary(rows, scene, Mode::Unguided);
     let guided = mode_summary(rows, scene, Mode::Guided);
     let (mut ratio_gpu, mut ratio_wall, mut per_seed, mut mse_ratio) = (None, None, None, None);
@@ -269,6 +283,12 @@ fn scene_summary(rows: &[FrameRow], scene: &str) -> SceneSummary {
             .collect();
         per_seed = Stat::of(&ratios);
     }
+    // None where the floor is not below both MSEs (the correction would be noise).
+    let corrected = floor.zip(unguided.as_ref().zip(guided.as_ref())).and_then(|(f, (u, g))| {
+        let (mu, mg) = (u.final_mse.mean - f.mse, g.final_mse.mean - f.mse);
+        (mu > 0.0 && mg > 0.0)
+            .then(|| (efficiency_ratio(mu, u.total_gpu_ms.mean, mg, g.total_gpu_ms.mean), mg / mu))
+    });
     SceneSummary {
         scene: scene.to_string(),
         unguided,
@@ -277,6 +297,9 @@ fn scene_summary(rows: &[FrameRow], scene: &str) -> SceneSummary {
         efficiency_ratio_wall: ratio_wall,
         efficiency_ratio_gpu_per_seed: per_seed,
         mse_ratio,
+        reference_floor: floor,
+        efficiency_ratio_gpu_corrected: corrected.map(|c| c.0),
+        mse_ratio_corrected: corrected.map(|c| c.1),
     }
 }
 
@@ -286,7 +309,8 @@ impl Summary {
         if rows.is_empty() {
             return Err(SummaryError::NoRows);
         }
-        let scenes = scenes_of(rows).iter().map(|s| scene_summary(rows, s)).collect();
+        let scenes =
+            scenes_of(rows).iter().map(|s| scene_summary(rows, s, meta.reference_floor.get(s).copied())).collect();
         Ok(Summary { meta, scenes })
     }
 

@@ -99,6 +99,20 @@ fn summary_hand_computed() {
     let per_seed = sc.efficiency_ratio_gpu_per_seed.unwrap();
     assert_eq!(per_seed.n, 2);
     assert!((per_seed.min - 1.6).abs() < 1e-12 && (per_seed.max - 2.4).abs() < 1e-12);
+    assert!(sc.efficiency_ratio_gpu_corrected.is_none(), "no floor, no correction");
+    // A reference noise floor of 0.01: (0.04 * 80) / (0.01 * 100) = 3.2, MSE ratio 0.25.
+    let mut m = meta();
+    let floor = eval::reference::NoiseFloor { mse: 0.01, relmse: 0.1, mse_srgb: 0.001 };
+    m.reference_floor.insert(sc.scene.clone(), floor);
+    let fs = Summary::from_rows(m.clone(), &rows).unwrap();
+    let fc = &fs.scenes[0];
+    assert_eq!(fc.reference_floor, Some(floor));
+    assert!((fc.efficiency_ratio_gpu_corrected.unwrap() - 3.2).abs() < 1e-12);
+    assert!((fc.mse_ratio_corrected.unwrap() - 0.25).abs() < 1e-12);
+    assert_eq!(fc.efficiency_ratio_gpu, sc.efficiency_ratio_gpu, "the raw figures stay raw");
+    // A floor above the guided MSE makes the correction meaningless, not negative.
+    m.reference_floor.insert(sc.scene.clone(), eval::reference::NoiseFloor { mse: 0.03, ..floor });
+    assert!(Summary::from_rows(m, &rows).unwrap().scenes[0].efficiency_ratio_gpu_corrected.is_none());
     // A seed that stopped early: final values are at the last frame all seeds reached.
     rows.retain(|r| !(r.mode == Mode::Unguided && r.seed == 2 && r.frame == 2));
     let s = Summary::from_rows(meta(), &rows).unwrap();

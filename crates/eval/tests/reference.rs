@@ -20,6 +20,8 @@ fn meta(scene_bytes: &[u8], w: u32, h: u32, spp: u64) -> ReferenceMeta {
         adapter: "llvmpipe".into(),
         mode: Mode::Unguided,
         seconds: 12.5,
+        guide: None,
+        noise_floor: None,
     }
 }
 
@@ -109,6 +111,64 @@ fn accumulation_mean_and_noise_floor() {
     acc.add_sums(&[[4.0; 3], [1.0; 3]], &[[8.0; 3], [1.0; 3]], 2);
     assert_eq!(acc.spp, 4);
     assert_eq!(acc.mean().data[0], [2.0; 3]);
+}
+
+/// SplitMix64 -> uniform in [0, 1).
+fn uniform(state: &mut u64) -> f64 {
+    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// A reference of `n` exponential samples per pixel (mean `mu`, variance `mu^2`), the way a
+/// noisy reference is made: subtracting its noise floor from the MSE measured against it must
+/// give the true MSE of an independent `m`-sample estimate, `mean(mu^2) / m`, within the
+/// statistical error of the check itself.
+#[test]
+fn the_noise_floor_makes_the_mse_unbiased() {
+    let (w, h, n, m) = (200u32, 100u32, 16u64, 4u64);
+    let mu: Vec<f64> = (0..w * h).map(|i| 0.05 + 0.9 * f64::from(i % 97) / 96.0).collect();
+    let mut rng = 1u64;
+    let mut exp = |mu: f64| -mu * (1.0 - uniform(&mut rng)).ln();
+    let mut reference = Accumulation::new(w, h);
+    let mut estimate = vec![[0.0f64; 3]; mu.len()];
+    for _ in 0..n {
+        let frame: Vec<[f32; 3]> = mu.iter().map(|&u| [0, 1, 2].map(|_| exp(u) as f32)).collect();
+        reference.add_sample(&frame);
+    }
+    for _ in 0..m {
+        for (e, &u) in estimate.iter_mut().zip(&mu) {
+            *e = [0, 1, 2].map(|c| e[c] + exp(u) / m as f64);
+        }
+    }
+    let r = reference.mean();
+    let (mut raw, mut raw_sq, mut srgb_raw, mut srgb_true) = (0.0, 0.0, 0.0, 0.0);
+    for ((e, rp), &u) in estimate.iter().zip(&r.data).zip(&mu) {
+        for c in 0..3 {
+            let d = e[c] - f64::from(rp[c]);
+            raw += d * d;
+            raw_sq += d.powi(4);
+            let g = |x: f64| f64::from(eval::image::srgb_encode(x as f32));
+            srgb_raw += (g(e[c]) - g(f64::from(rp[c]))).powi(2);
+            srgb_true += (g(e[c]) - g(u)).powi(2);
+        }
+    }
+    let k = (3 * mu.len()) as f64;
+    let (raw, se) = (raw / k, ((raw_sq / k - (raw / k).powi(2)) / k).sqrt());
+    let floor = reference.noise_floor().expect("16 spp");
+    let truth = mu.iter().map(|u| u * u).sum::<f64>() / mu.len() as f64 / m as f64;
+    let expected_floor = truth * m as f64 / n as f64;
+    assert!((floor.mse - expected_floor).abs() < 0.05 * expected_floor, "{floor:?} vs {expected_floor}");
+    let corrected = raw - floor.mse;
+    assert!((corrected - truth).abs() < 4.0 * se, "corrected {corrected} vs true {truth} (se {se})");
+    assert!((raw - truth) > 4.0 * se, "the uncorrected MSE must be visibly biased here");
+    // First order only: the sRGB floor is within a third of what the reference noise adds.
+    let srgb_added = (srgb_raw - srgb_true) / k;
+    assert!((floor.mse_srgb - srgb_added).abs() < srgb_added / 3.0, "{} vs {srgb_added}", floor.mse_srgb);
+    assert!(floor.relmse > 0.0 && floor.relmse.is_finite());
+    assert!(Accumulation::new(1, 1).noise_floor().is_none());
 }
 
 #[test]

@@ -73,6 +73,7 @@ pub fn meta() -> RunMeta {
         seeds: SEEDS.to_vec(),
         spp_per_frame: 1,
         extra: Default::default(),
+        reference_floor: Default::default(),
     }
 }
 
