@@ -5,10 +5,12 @@
 // crates/record/tests/gpu_record.rs). The reasoning behind each function is
 // in the twin's docs; the conventions:
 //
-// - World +Y up. Polar angle from +Y, row p (0..8) = cos(theta) in
-//   (1 - (p+1)/4, 1 - p/4]; azimuth phi = atan2(z, x) in [0, 2 pi), sector
-//   a (0..16) = phi in [a pi/8, (a+1) pi/8). Bin b = p * 16 + a; every bin
-//   covers pi/32 sr. Poles go to sector 0 (+Y = bin 0, -Y = bin 112).
+// - Bins live in the record frame (x', y', z') = world (y, z, x), whose pole
+//   is world +Z (record_to_frame). Polar angle from +y', row p (0..8) =
+//   cos(theta) in (1 - (p+1)/4, 1 - p/4]; azimuth phi = atan2(z', x') in
+//   [0, 2 pi), sector a (0..16) = phi in [a pi/8, (a+1) pi/8). Bin b =
+//   p * 16 + a; every bin covers pi/32 sr. Poles go to sector 0 (world +Z =
+//   bin 0, -Z = bin 112). Functions taking or returning directions use world.
 // - Bin b's level is bits 4*(b%8).. of word b/8; word w is words[w/4][w%4].
 //
 // Using it: the including shader declares the buffer itself, e.g.
@@ -215,9 +217,20 @@ fn record_polar_row(d: vec3f) -> u32 {
         + select(0u, 1u, neg && 7.0 * y2 >= 9.0 * h2);
 }
 
-// The bin of direction d (need not be normalised). Always in 0..128.
+// World direction -> record frame (x', y', z') = (y, z, x): the pole y' is world +Z (see
+// record::bins for why), and the inverse. Exact: components only move.
+fn record_to_frame(d: vec3f) -> vec3f {
+    return d.yzx;
+}
+
+fn record_from_frame(r: vec3f) -> vec3f {
+    return r.zxy;
+}
+
+// The bin of world direction d (need not be normalised). Always in 0..128.
 fn record_dir_to_bin(d: vec3f) -> u32 {
-    return record_bin_index(record_polar_row(d), record_azimuth_sector(d.x, d.z));
+    let r = record_to_frame(d);
+    return record_bin_index(record_polar_row(r), record_azimuth_sector(r.x, r.z));
 }
 
 // (cos_lo, cos_hi, phi_lo, phi_hi): cos in (cos_lo, cos_hi], phi in [phi_lo, phi_hi).
@@ -246,7 +259,7 @@ fn record_bin_center(bin: u32) -> vec3f {
         s = RECORD_MID_SIN_2;
     }
     let h = record_sector_center(record_bin_sector(bin));
-    return vec3f(s * h.x, c, s * h.y);
+    return record_from_frame(vec3f(s * h.x, c, s * h.y));
 }
 
 // Uniform in the bin's solid angle (density 1 / RECORD_BIN_SOLID_ANGLE):
@@ -270,7 +283,7 @@ fn record_sample_in_bin(bin: u32, u: vec2f) -> vec3f {
     let st = t + t * t2 * (-1.0 / 6.0 + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0)));
     let m = record_sector_center(a);
     let h = vec2f(m.x * ct - m.y * st, m.y * ct + m.x * st);
-    return vec3f(s * h.x, c, s * h.y);
+    return record_from_frame(vec3f(s * h.x, c, s * h.y));
 }
 
 // ---- packing -------------------------------------------------------------
@@ -347,7 +360,8 @@ fn record_weight(level: u32, curve: u32) -> f32 {
 
 // Bins with a direction strictly above the surface of unit normal n (exact:
 // see record::mask). Bit b % 32 of word b / 32.
-fn record_hemisphere_mask(n: vec3f) -> vec4u {
+fn record_hemisphere_mask(n_world: vec3f) -> vec4u {
+    let n = record_to_frame(n_world);
     var mask = vec4u(0u);
     let n_sector = record_azimuth_sector(n.x, n.z);
     let len = sqrt(n.x * n.x + n.z * n.z);
@@ -407,12 +421,12 @@ fn record_axis_normal(axis: u32) -> vec3f {
 // record_hemisphere_mask of an axis normal, as constants (Rust twin: record::axis_mask).
 fn record_axis_mask(axis: u32) -> vec4u {
     switch axis {
-        case 0u: { return vec4u(0xF00FF00Fu); }
-        case 1u: { return vec4u(0x0FF00FF0u); }
-        case 2u: { return vec4u(0xFFFFFFFFu, 0xFFFFFFFFu, 0u, 0u); }
-        case 3u: { return vec4u(0u, 0u, 0xFFFFFFFFu, 0xFFFFFFFFu); }
-        case 4u: { return vec4u(0x00FF00FFu); }
-        default: { return vec4u(0xFF00FF00u); }
+        case 0u: { return vec4u(0x00FF00FFu); }
+        case 1u: { return vec4u(0xFF00FF00u); }
+        case 2u: { return vec4u(0xF00FF00Fu); }
+        case 3u: { return vec4u(0x0FF00FF0u); }
+        case 4u: { return vec4u(0xFFFFFFFFu, 0xFFFFFFFFu, 0u, 0u); }
+        default: { return vec4u(0u, 0u, 0xFFFFFFFFu, 0xFFFFFFFFu); }
     }
 }
 

@@ -245,8 +245,8 @@ mod pictures {
         }
     }
 
-    /// 16 azimuth bins across (phi from +X towards +Z), 8 polar bins down (from +Y, the top,
-    /// to -Y); black is level 0, viridis 1..15.
+    /// 16 azimuth bins across (phi from world +Y towards +X), 8 polar bins down (from the
+    /// record pole, world +Z, to -Z; see `record::bins`); black is level 0, viridis 1..15.
     pub fn record_heat_map(path: &Path, rec: &[u32; 16]) -> Result<()> {
         let mut c = Canvas::new(16 * 32, 8 * 32, [0, 0, 0]);
         draw_record(&mut c, 0, 0, 32, rec);

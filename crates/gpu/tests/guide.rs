@@ -398,6 +398,8 @@ fn cone_scene(plate: Option<(Vec3, Vec3)>) -> Scene {
 /// Angular distance (radians) of unit `d` from the edges of its bin.
 fn bin_margin(d: Vec3) -> f32 {
     let (cos_lo, cos_hi, phi_lo, phi_hi) = bin_bounds(dir_to_bin(d));
+    // Bin bounds are in the record frame (pole at world +Z).
+    let d = record::bins::to_record_frame(d);
     let theta = d.y.clamp(-1.0, 1.0).acos();
     let polar = (cos_lo.acos() - theta).min(theta - cos_hi.acos());
     let mut phi = d.z.atan2(d.x);

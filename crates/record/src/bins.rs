@@ -1,19 +1,36 @@
 //! The direction bins of a record: 16 azimuth x 8 polar bins over the whole
-//! sphere, in a fixed world frame (the scenes are Y-up).
+//! sphere, in a fixed frame whose pole is world **+Z**.
+//!
+//! # Why the pole is +Z, not the scenes' up axis
+//!
+//! The 16 sectors meet at the poles, so a bin of the top row is a wedge 41 degrees
+//! tall and 22.5 degrees wide with its tip at the pole: light from near a pole is
+//! spread over all 16 of them, and sampling any one of them mostly misses it. Lights
+//! are overhead in both scenes (Y-up), so with a Y pole the sun seen through the
+//! water filled 16 wedges (1.6 sr) and the guide sampled it barely better than the
+//! cosine lobe (the guided reference's variance fell only 1.4-fold). With the pole on
+//! a horizontal axis the sun lands in compact equatorial bins. +Z points along the
+//! cameras' view axis: out of the Cornell box's open front (no light comes from
+//! there) and at its back wall (a broad source, which wedges represent well).
 //!
 //! # Conventions
 //!
-//! - Polar angle `theta` is measured from world **+Y**; `cos(theta) = y / |d|`.
-//! - Azimuth `phi = atan2(z, x)` in `[0, 2 pi)`, so `phi = 0` is +X and
-//!   `phi = pi / 2` is +Z.
+//! - The record frame is the world frame with its axes turned cyclically:
+//!   `(x', y', z') = (world y, world z, world x)` ([`to_record_frame`]), a
+//!   rotation that is exact in floating point (it only moves components).
+//!   The public functions take and return world directions; the rest of this
+//!   list is in the record frame.
+//! - Polar angle `theta` is measured from **+y'** (world +Z); `cos(theta) = y' / |d|`.
+//! - Azimuth `phi = atan2(z', x')` in `[0, 2 pi)`, so `phi = 0` is +x' (world +Y)
+//!   and `phi = pi / 2` is +z' (world +X).
 //! - Polar row `p` (0..8) covers `cos(theta)` in `(1 - (p + 1) / 4, 1 - p / 4]`
-//!   (row 0 holds the +Y pole, row 7 the -Y pole): rows are uniform in
+//!   (row 0 holds the +y' pole, row 7 the -y' pole): rows are uniform in
 //!   `cos(theta)`, so with 16 equal azimuth sectors every bin covers exactly
 //!   `4 pi / 128 = pi / 32` sr.
 //! - Azimuth sector `a` (0..16) covers `phi` in `[a pi / 8, (a + 1) pi / 8)`.
 //! - Bin index `b = p * 16 + a` (row-major, azimuth fastest).
-//! - Half-open boundaries as above; the poles (`x = z = 0`) go to sector 0, so
-//!   +Y is bin 0 and -Y is bin 112; `-0.0` compares equal to `0.0` throughout.
+//! - Half-open boundaries as above; the poles (`x' = z' = 0`) go to sector 0, so
+//!   world +Z is bin 0 and -Z is bin 112; `-0.0` compares equal to `0.0` throughout.
 //!
 //! # Why comparisons instead of `acos` / `atan2`
 //!
@@ -220,11 +237,23 @@ fn to_safe_range(d: Vec3) -> Vec3 {
     d
 }
 
-/// The bin holding direction `d` (need not be normalised). Total: every
+/// A world direction in the record frame (module docs): `(y, z, x)`.
+#[inline]
+pub fn to_record_frame(d: Vec3) -> Vec3 {
+    Vec3::new(d.y, d.z, d.x)
+}
+
+/// A record-frame direction in the world frame: the inverse of [`to_record_frame`].
+#[inline]
+pub fn from_record_frame(r: Vec3) -> Vec3 {
+    Vec3::new(r.z, r.x, r.y)
+}
+
+/// The bin holding world direction `d` (need not be normalised). Total: every
 /// input, including the poles, the `phi = 0` seam, `-0.0`, zero, infinite and
 /// NaN vectors, maps to exactly one bin in `0..128` without panicking.
 pub fn dir_to_bin(d: Vec3) -> u32 {
-    let d = to_safe_range(d);
+    let d = to_safe_range(to_record_frame(d));
     bin_index(polar_row(d), azimuth_sector(d.x, d.z))
 }
 
@@ -256,7 +285,7 @@ fn sector_center(a: u32) -> Vec2 {
 }
 
 /// The bin's centre in its own parametrisation: middle `cos(theta)` and
-/// middle `phi` (unit length).
+/// middle `phi` (unit length, world frame).
 pub fn bin_center(bin: u32) -> Vec3 {
     let (p, a) = (bin_row(bin), bin_sector(bin));
     let c = 1.0 - (p as f32 + 0.5) * ROW_COS_WIDTH;
@@ -267,7 +296,7 @@ pub fn bin_center(bin: u32) -> Vec3 {
         _ => MID_SIN_3,
     };
     let h = sector_center(a);
-    Vec3::new(s * h.x, c, s * h.y)
+    from_record_frame(Vec3::new(s * h.x, c, s * h.y))
 }
 
 /// `(cos t, sin t)` for `|t| <= pi / 16` by Taylor polynomials (truncation
@@ -280,7 +309,7 @@ fn cos_sin_small(t: f32) -> (f32, f32) {
     (c, s)
 }
 
-/// A direction uniform in the bin's solid angle: `cos(theta)` uniform in
+/// A (world) direction uniform in the bin's solid angle: `cos(theta)` uniform in
 /// `(cos_lo, cos_hi]` from `u.x` and `phi` uniform in `[phi_lo, phi_hi)` from
 /// `u.y` (uniform in cos and phi is exactly uniform in solid angle, density
 /// `1 / BIN_SOLID_ANGLE`). `u` in `[0, 1]^2`; each parameter is clamped
@@ -298,7 +327,7 @@ pub fn sample_in_bin(bin: u32, u: Vec2) -> Vec3 {
     let m = sector_center(a);
     // Rotate the sector centre by t (towards +phi for t > 0).
     let h = Vec2::new(m.x * ct - m.y * st, m.y * ct + m.x * st);
-    Vec3::new(s * h.x, c, s * h.y)
+    from_record_frame(Vec3::new(s * h.x, c, s * h.y))
 }
 
 #[cfg(test)]
@@ -329,8 +358,14 @@ mod tests {
 
     #[test]
     fn axes_and_poles() {
-        assert_eq!(dir_to_bin(Vec3::Y), 0);
-        assert_eq!(dir_to_bin(-Vec3::Y), 112);
+        assert_eq!(dir_to_bin(Vec3::Z), 0);
+        assert_eq!(dir_to_bin(-Vec3::Z), 112);
+        // The scenes' up axis is on the equator, at the start of sector 0.
+        assert_eq!(dir_to_bin(Vec3::Y), 4 * 16);
+        assert_eq!(dir_to_bin(Vec3::X), 4 * 16 + 4);
+        for d in [Vec3::X, -Vec3::Y, Vec3::new(0.3, -0.2, 0.9)] {
+            assert_eq!(from_record_frame(to_record_frame(d)), d);
+        }
         assert_eq!(azimuth_sector(1.0, 0.0), 0);
         assert_eq!(azimuth_sector(0.0, 1.0), 4);
         assert_eq!(azimuth_sector(-1.0, 0.0), 8);

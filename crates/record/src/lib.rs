@@ -2,8 +2,8 @@
 //! direction bins of 4 bits each (64 bytes), built by the GPU guide passes
 //! and read by the path tracer to guide its sampling.
 //!
-//! - [`bins`]: the bin layout (world +Y up, equal solid angle `pi / 32` per
-//!   bin), direction <-> bin, uniform sampling inside a bin.
+//! - [`bins`]: the bin layout (pole at world +Z, equal solid angle `pi / 32`
+//!   per bin), direction <-> bin, uniform sampling inside a bin.
 //! - [`pack`]: [`IrradianceRecord`], 128 nibbles in 16 words.
 //! - [`quantize`]: radiance -> level curves and level -> weight; the default
 //!   curve ([`Curve::Log`], one level per octave) was chosen by measurement.

@@ -39,6 +39,7 @@ use glam::Vec3;
 
 use crate::bins::{
     AZIMUTH_BINS, BIN_COUNT, POLAR_BINS, azimuth_sector, bin_index, row_edge_cos, row_edge_sin, sector_edge,
+    to_record_frame,
 };
 
 /// 128 bits, bin `b` at bit `b % 32` of word `b / 32` (WGSL: `vec4u`).
@@ -79,9 +80,10 @@ pub fn sector_reach(n: Vec3, a: u32, n_sector: u32, n_xz_len: f32) -> f32 {
     }
 }
 
-/// The bins with some direction strictly above the surface of (unit) normal
-/// `n`. A zero or NaN normal keeps no bin.
+/// The bins with some direction strictly above the surface of (unit, world)
+/// normal `n`. A zero or NaN normal keeps no bin.
 pub fn hemisphere_mask(n: Vec3) -> BinMask {
+    let n = to_record_frame(n);
     let mut mask = BinMask::NONE;
     let n_sector = azimuth_sector(n.x, n.z);
     let len = (n.x * n.x + n.z * n.z).sqrt();
@@ -123,17 +125,18 @@ pub fn axis_normal(axis: u32) -> Vec3 {
     v
 }
 
-/// [`hemisphere_mask`] of an axis normal, as constants: rows 0..4 or 4..8 for +-Y, sector
-/// halves for +-X and +-Z (each 32-bit word holds two rows of 16 sectors).
+/// [`hemisphere_mask`] of an axis normal, as constants: rows 0..4 or 4..8 for +-Z (the
+/// record frame's pole), sector halves for +-Y (sectors around 0) and +-X (around 4)
+/// (each 32-bit word holds two rows of 16 sectors).
 pub fn axis_mask(axis: u32) -> BinMask {
     let rows = |w: u32| BinMask([w; 4]);
     match axis {
-        0 => rows(0xF00F_F00F),
-        1 => rows(0x0FF0_0FF0),
-        2 => BinMask([u32::MAX, u32::MAX, 0, 0]),
-        3 => BinMask([0, 0, u32::MAX, u32::MAX]),
-        4 => rows(0x00FF_00FF),
-        _ => rows(0xFF00_FF00),
+        0 => rows(0x00FF_00FF),
+        1 => rows(0xFF00_FF00),
+        2 => rows(0xF00F_F00F),
+        3 => rows(0x0FF0_0FF0),
+        4 => BinMask([u32::MAX, u32::MAX, 0, 0]),
+        _ => BinMask([0, 0, u32::MAX, u32::MAX]),
     }
 }
 
@@ -153,24 +156,25 @@ mod tests {
 
     #[test]
     fn axis_normals_keep_exactly_the_upper_half() {
-        // n = +Y: rows 0..4 (cos > 0 somewhere), rows 4..8 masked (row 4's
-        // best direction is on the equator, cos = 0).
-        let m = hemisphere_mask(Vec3::Y);
+        // n = +Z (the pole): rows 0..4 (cos > 0 somewhere), rows 4..8 masked
+        // (row 4's best direction is on the equator, cos = 0).
+        let m = hemisphere_mask(Vec3::Z);
         assert_eq!(m.count(), 64);
         for b in 0..128 {
             assert_eq!(m.contains(b), b < 64, "bin {b}");
         }
-        let m = hemisphere_mask(-Vec3::Y);
+        let m = hemisphere_mask(-Vec3::Z);
         for b in 0..128 {
             assert_eq!(m.contains(b), b >= 64, "bin {b}");
         }
-        // n = +X: sectors 12..16 and 0..4 (phi within 90 degrees of 0).
-        let m = hemisphere_mask(Vec3::X);
+        // n = +Y (phi = 0): sectors 12..16 and 0..4 (phi within 90 degrees of 0).
+        let m = hemisphere_mask(Vec3::Y);
         for b in 0..128 {
             let a = b % 16;
             assert_eq!(m.contains(b), !(4..12).contains(&a), "bin {b}");
         }
-        let m = hemisphere_mask(Vec3::Z);
+        // n = +X (phi = pi / 2): sectors 0..8.
+        let m = hemisphere_mask(Vec3::X);
         for b in 0..128 {
             let a = b % 16;
             assert_eq!(m.contains(b), a < 8, "bin {b}");

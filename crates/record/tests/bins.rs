@@ -1,5 +1,6 @@
 //! CPU tests of the bin layout: inverses, partition of the sphere, edges,
-//! and robustness of dir_to_bin.
+//! and robustness of dir_to_bin. Directions here are in the record frame
+//! (pole +y'); `bin_of`, `center` and `sample` wrap the world-frame API.
 
 mod common;
 
@@ -9,9 +10,21 @@ use common::{edge_distance, uniform_dir};
 use glam::{Vec2, Vec3};
 use gpu::sampling::Rng;
 use record::bins::{
-    BIN_COUNT, BIN_SOLID_ANGLE, SAMPLE_MARGIN, azimuth_sector, bin_bounds, bin_center, bin_solid_angle,
-    dir_to_bin, polar_row, sample_in_bin,
+    BIN_COUNT, BIN_SOLID_ANGLE, SAMPLE_MARGIN, azimuth_sector, bin_bounds, bin_solid_angle, from_record_frame,
+    polar_row, to_record_frame,
 };
+
+fn bin_of(d: Vec3) -> u32 {
+    record::bins::dir_to_bin(from_record_frame(d))
+}
+
+fn center(b: u32) -> Vec3 {
+    to_record_frame(record::bins::bin_center(b))
+}
+
+fn sample(b: u32, u: Vec2) -> Vec3 {
+    to_record_frame(record::bins::sample_in_bin(b, u))
+}
 use record::measure::SphereQuadrature;
 
 /// Reference classification in f64 with acos / atan2.
@@ -30,8 +43,8 @@ fn reference_bin(d: Vec3) -> u32 {
 #[test]
 fn bin_centers_map_back_to_their_bins() {
     for b in 0..BIN_COUNT {
-        let c = bin_center(b);
-        assert_eq!(dir_to_bin(c), b, "centre {c} of bin {b}");
+        let c = center(b);
+        assert_eq!(bin_of(c), b, "centre {c} of bin {b}");
         assert!((c.length() - 1.0).abs() < 1e-6, "{c}");
         let (cl, ch, pl, ph) = bin_bounds(b);
         assert!((c.y - 0.5 * (cl + ch)).abs() < 1e-7);
@@ -60,8 +73,8 @@ fn samples_in_a_bin_stay_in_it() {
             us.push(rng.next_2f());
         }
         for u in us {
-            let d = sample_in_bin(b, u);
-            assert_eq!(dir_to_bin(d), b, "sample_in_bin({b}, {u}) = {d}");
+            let d = sample(b, u);
+            assert_eq!(bin_of(d), b, "sample_in_bin({b}, {u}) = {d}");
             assert!(d.is_finite() && (d.length() - 1.0).abs() < 1e-6, "{d}");
             assert!(d.y > cl && d.y <= ch, "cos {} outside ({cl}, {ch}]", d.y);
             let mut phi = (d.z as f64).atan2(d.x as f64);
@@ -71,8 +84,8 @@ fn samples_in_a_bin_stay_in_it() {
             assert!(phi >= pl as f64 - 1e-6 && phi < ph as f64 + 1e-6, "phi {phi} outside [{pl}, {ph})");
         }
         // u maps monotonically: cos from u.x, phi from u.y.
-        let lo = sample_in_bin(b, Vec2::new(0.1, 0.5));
-        let hi = sample_in_bin(b, Vec2::new(0.9, 0.5));
+        let lo = sample(b, Vec2::new(0.1, 0.5));
+        let hi = sample(b, Vec2::new(0.9, 0.5));
         assert!(lo.y < hi.y);
     }
 }
@@ -106,24 +119,24 @@ fn every_direction_maps_to_exactly_one_bin() {
     let mut near_edge = 0;
     for i in 0..200_000 {
         let d = uniform_dir(rng.next_2f());
-        let b = dir_to_bin(d);
+        let b = bin_of(d);
         assert!(b < 128);
         let r = reference_bin(d);
         if b != r {
             near_edge += 1;
             assert!(
-                edge_distance(d) < 1e-6,
+                edge_distance(from_record_frame(d)) < 1e-6,
                 "direction {i} {d}: bin {b}, reference {r}, {} from an edge",
-                edge_distance(d)
+                edge_distance(from_record_frame(d))
             );
         }
         // Scale invariant, non-normalised input.
         for s in [0.5f32, 2.0, 1024.0, 1e-30, 1e30, f32::MAX / 2.0] {
-            assert_eq!(dir_to_bin(d * s), b, "{d} * {s}");
+            assert_eq!(bin_of(d * s), b, "{d} * {s}");
         }
-        if edge_distance(d) > 1e-5 {
-            assert_eq!(dir_to_bin(d * 3.7), b);
-            assert_eq!(dir_to_bin(d * 0.013), b);
+        if edge_distance(from_record_frame(d)) > 1e-5 {
+            assert_eq!(bin_of(d * 3.7), b);
+            assert_eq!(bin_of(d * 0.013), b);
         }
     }
     assert!(near_edge < 5, "{near_edge} disagreements with the f64 reference");
@@ -156,7 +169,7 @@ fn poles_seams_and_signed_zeros() {
         (Vec3::new(1.0, 1.0, 1.0), 18),
     ];
     for (d, b) in cases {
-        assert_eq!(dir_to_bin(d), b, "{d}");
+        assert_eq!(bin_of(d), b, "{d}");
     }
     // The equator (cos = 0, the one exactly representable row edge besides
     // the poles) belongs to row 4, cos in (-1/4, 0].
@@ -192,11 +205,11 @@ fn bad_input_gives_a_valid_bin_without_panicking() {
         Vec3::splat(f32::MAX),
         Vec3::new(f32::MAX, -f32::MAX, 1.0),
     ] {
-        let b = dir_to_bin(d);
+        let b = bin_of(d);
         assert!(b < 128, "{d}: {b}");
     }
-    assert_eq!(dir_to_bin(Vec3::new(inf, 0.0, 0.0)), 64);
-    assert_eq!(dir_to_bin(Vec3::new(0.0, -inf, 0.0)), 112);
-    assert_eq!(dir_to_bin(Vec3::splat(f32::MAX)), dir_to_bin(Vec3::ONE));
-    assert_eq!(dir_to_bin(Vec3::splat(f32::MIN_POSITIVE / 8.0)), dir_to_bin(Vec3::ONE));
+    assert_eq!(bin_of(Vec3::new(inf, 0.0, 0.0)), 64);
+    assert_eq!(bin_of(Vec3::new(0.0, -inf, 0.0)), 112);
+    assert_eq!(bin_of(Vec3::splat(f32::MAX)), bin_of(Vec3::ONE));
+    assert_eq!(bin_of(Vec3::splat(f32::MIN_POSITIVE / 8.0)), bin_of(Vec3::ONE));
 }

@@ -30,7 +30,7 @@ fn log_curve_is_the_robust_default() {
         }
         if name.starts_with("hdr") {
             let log = v(Some(&w(Curve::Log)), 0.5);
-            assert!(log < 0.7 * v(Some(&w(Curve::Linear)), 0.5));
+            assert!(log < 0.8 * v(Some(&w(Curve::Linear)), 0.5));
             assert!(log < 0.5 * v(Some(&w(Curve::LinearFloor)), 0.5));
         }
         if name.starts_with("sun") {

@@ -9,7 +9,7 @@ use std::f64::consts::{PI, TAU};
 use common::{chi_square, count_cells, expected_cells, sidak, test_normals, test_records, uniform_dir};
 use glam::{Vec2, Vec3};
 use gpu::sampling::Rng;
-use record::bins::{BIN_COUNT, bin_bounds, dir_to_bin, sample_in_bin};
+use record::bins::{BIN_COUNT, bin_bounds, dir_to_bin, from_record_frame, sample_in_bin, to_record_frame};
 use record::mask::hemisphere_mask;
 use record::{Curve, Guide, IrradianceRecord, effective_alpha, mixture_pdf, pdf_guide, sample_guide};
 
@@ -91,7 +91,8 @@ fn integrate(f: impl Fn(Vec3) -> f64, n_cos: usize, n_phi: usize) -> f64 {
         let s = (1.0 - c * c).sqrt();
         for j in 0..n_phi {
             let phi = (j as f64 + 0.5) * TAU / n_phi as f64;
-            sum += f(glam::DVec3::new(s * phi.cos(), c, s * phi.sin()).as_vec3());
+            // A grid in the record frame, whose cells nest in the bins.
+            sum += f(from_record_frame(glam::DVec3::new(s * phi.cos(), c, s * phi.sin()).as_vec3()));
         }
     }
     sum * 4.0 * PI / (n_cos * n_phi) as f64
@@ -140,7 +141,8 @@ fn mask_is_exact_against_brute_force() {
     let grid = 24;
     for n in normals {
         let mask = hemisphere_mask(n);
-        let nd = n.as_dvec3();
+        // bin_bounds are in the record frame.
+        let nd = to_record_frame(n).as_dvec3();
         for b in 0..BIN_COUNT {
             let (cl, ch, pl, ph) = bin_bounds(b);
             let mut best = f64::NEG_INFINITY;
@@ -257,7 +259,8 @@ fn bin_probabilities_follow_the_weights() {
     rec.set(5, 15); // weight 1
     rec.set(6, 14); // weight 1/2
     rec.set(7, 13); // weight 1/4
-    let g = Guide::new(&rec, Vec3::Y, Curve::Log);
+    // Row 0 is the cap around the record pole, world +Z.
+    let g = Guide::new(&rec, Vec3::Z, Curve::Log);
     assert_eq!(g.total, 1.75);
     assert!((g.bin_probability(5) - 4.0 / 7.0).abs() < 1e-7);
     assert!((g.bin_probability(7) - 1.0 / 7.0).abs() < 1e-7);
@@ -269,6 +272,6 @@ fn bin_probabilities_follow_the_weights() {
     assert_eq!(g.sample(Vec3::new(0.58, 0.5, 0.5)).unwrap().bin, 6);
     assert_eq!(g.sample(Vec3::new(0.99, 0.5, 0.5)).unwrap().bin, 7);
     // Under the linear curve the weights are the levels.
-    let g = Guide::new(&rec, Vec3::Y, Curve::Linear);
+    let g = Guide::new(&rec, Vec3::Z, Curve::Linear);
     assert!((g.bin_probability(6) - 14.0 / 42.0).abs() < 1e-6);
 }

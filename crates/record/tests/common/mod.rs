@@ -41,9 +41,10 @@ pub const CELL_PHI: usize = 64;
 pub const CELL_COS: usize = 32;
 pub const CELLS: usize = CELL_PHI * CELL_COS;
 
-/// Fine cell of a direction, in f64 (acos / atan2 are fine on the CPU side).
+/// Fine cell of a world direction, in f64 (acos / atan2 are fine on the CPU side), in the
+/// record frame (pole +y' = world +Z).
 pub fn cell_of(d: Vec3) -> usize {
-    let d = d.as_dvec3();
+    let d = record::bins::to_record_frame(d).as_dvec3();
     let c = d.y / d.length();
     let row = (((1.0 - c) * CELL_COS as f64 / 2.0) as usize).min(CELL_COS - 1);
     let mut phi = d.z.atan2(d.x);
@@ -117,9 +118,9 @@ pub fn test_normals() -> Vec<(&'static str, Vec3)> {
 
 /// Angular distance (radians, f64) from `d` to the nearest bin edge (polar
 /// cone or azimuth half-plane); small values mark directions whose bin may
-/// legitimately differ between CPU and GPU rounding.
+/// legitimately differ between CPU and GPU rounding. `d` is a world direction.
 pub fn edge_distance(d: Vec3) -> f64 {
-    let d = d.as_dvec3().normalize();
+    let d = record::bins::to_record_frame(d).as_dvec3().normalize();
     let theta = d.y.clamp(-1.0, 1.0).acos();
     let mut best = f64::INFINITY;
     for k in 0..=8 {
