@@ -1,5 +1,5 @@
 //! A seabed with rocks under a wavy water surface (smooth dielectric, IOR 1.33), lit by a small
-//! bright emitter and a dim sky above the water, seen by a camera under water: the caustics on the seabed are
+//! bright sun and a dim sky above the water, seen by a camera under water: the caustics on the seabed are
 //! what guiding must find. Poster: 102,974 triangles, 11 x 11 x 11 voxels.
 
 use super::mesh::{MeshData, hash01};
@@ -11,6 +11,14 @@ const HALF: f32 = 5.0;
 const SEABED_N: u32 = 160;
 const WATER_N: u32 = 160;
 const WATER_LEVEL: f32 = 3.0;
+/// Side of the square sun, metres. The seabed sees the sun only through the water, where
+/// next-event estimation cannot reach it, so its light arrives on paths whose BSDF (or guide)
+/// sample happens to hit it after refraction: the variance scales with 1 / its solid angle.
+/// At 0.6 m the 1024-spp reference was still mostly fireflies (relMSE floor 0.15 at
+/// 128 x 128); 1.5 m cuts the variance 6.5-fold and still focuses visible caustics.
+const SUN_SIDE: f32 = 1.5;
+/// Radiance of the sun: 800 * 0.36 / SUN_SIDE^2 keeps the 0.6 m sun's power (288 W/sr).
+const SUN_STRENGTH: f32 = 128.0;
 
 fn seabed_height(x: f32, z: f32) -> f32 {
     0.25 * (0.7 * x).sin() * (0.5 * z + 0.4).cos()
@@ -39,7 +47,7 @@ pub fn underwater() -> GltfBuilder {
     let light = b.material(&MaterialDesc::Emitter {
         name: "sun".into(),
         color: Vec3::new(1.0, 0.95, 0.85),
-        strength: 800.0,
+        strength: SUN_STRENGTH,
         double_sided: false,
     });
     let sky = b.material(&MaterialDesc::Emitter {
@@ -88,7 +96,8 @@ pub fn underwater() -> GltfBuilder {
 
     // A small bright sun (sharp caustics) and a dim sky above it (the light that reaches the
     // seabed diffusely through the water); both face down.
-    let e = MeshData::quad(Vec3::new(-0.3, 10.0, -0.3), Vec3::X * 0.6, Vec3::Z * 0.6, 1);
+    let q = SUN_SIDE;
+    let e = MeshData::quad(Vec3::new(-q / 2.0, 10.0, -q / 2.0), Vec3::X * q, Vec3::Z * q, 1);
     b.mesh("sun", &e.positions, Some(&e.normals), &e.indices, light);
     let s = MeshData::quad(Vec3::new(-HALF, 10.5, -HALF), Vec3::X * 2.0 * HALF, Vec3::Z * 2.0 * HALF, 1);
     b.mesh("sky", &s.positions, Some(&s.normals), &s.indices, sky);
@@ -99,3 +108,4 @@ pub fn underwater() -> GltfBuilder {
     b.settings(&Settings { voxel_dims: [11, 11, 11], max_depth: 66, reference_spp: 4096 });
     b
 }
+
