@@ -109,7 +109,8 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
             eval::csv::write_rows(&dir.join(format!("{mode}.csv")), &rows)?;
             all_rows.extend(rows);
         }
-        let plots = eval::plots::plot_scene(&dir, &all_rows, &name, PlotSize::default())?;
+        let floor = meta.noise_floor.map(|f| f.mse);
+        let plots = eval::plots::plot_scene(&dir, &all_rows, &name, floor, PlotSize::default())?;
         let mut ref_png = dir.join("reference.png");
         eval::write_png_preview(&ref_png, reference, 0.0)?;
         images.insert(0, ("reference".to_string(), std::mem::take(&mut ref_png)));

@@ -244,9 +244,23 @@ enum Swatch {
     Dashed,
 }
 
-/// Draws `banded` series (min..max band, mean line with markers) and `dashed` series (mean
-/// only) on axes `ax`, with the legend in a panel right of the plot where it hides no data.
-fn draw_plot(root: &Area, ax: &Axes, banded: &[Series], dashed: &[(Series, String)]) -> DrawResult {
+/// A horizontal grey dashed line: the reference's noise floor on the error plots, the level
+/// below which a measured error says nothing about the image.
+pub struct Floor {
+    pub value: f64,
+    pub label: String,
+}
+
+/// Draws `banded` series (min..max band, mean line with markers), `dashed` series (mean
+/// only) and an optional `floor` line on axes `ax`, with the legend in a panel right of the
+/// plot where it hides no data.
+fn draw_plot(
+    root: &Area,
+    ax: &Axes,
+    banded: &[Series],
+    dashed: &[(Series, String)],
+    floor: Option<&Floor>,
+) -> DrawResult {
     let (w, _) = root.dim_in_pixel();
     let title_size = fit_font(root, &ax.title, 24.0, w.saturating_sub(16));
     let area = root.margin(10, 0, 0, 0).titled(&ax.title, ("sans-serif", title_size))?;
@@ -313,6 +327,12 @@ fn draw_plot(root: &Area, ax: &Axes, banded: &[Series], dashed: &[(Series, Strin
                 chart.draw_series(DashedLineSeries::new(mean, 7, 5, c.stroke_width(2)))?;
                 legend.push((Swatch::Dashed, c, label.clone()));
             }
+            if let Some(f) = floor.filter(|f| ok(&(ax.x.0, f.value))) {
+                let c = RGBColor(110, 110, 110);
+                let line = vec![(ax.x.0, f.value), (ax.x.1, f.value)];
+                chart.draw_series(DashedLineSeries::new(line, 7, 5, c.stroke_width(2)))?;
+                legend.push((Swatch::Dashed, c, f.label.clone()));
+            }
         }};
     }
     let (x0, x1) = ax.x;
@@ -362,18 +382,20 @@ fn frame_range(series: &[Series]) -> (f64, f64) {
     (0.5, hi + 0.5)
 }
 
-/// Error of the running mean against the reference per frame, log y.
+/// Error of the running mean against the reference per frame, log y, with the reference's
+/// noise floor of that error if given.
 pub fn plot_error_vs_frame(
     path: &Path,
     rows: &[FrameRow],
     scene: &str,
     column: ErrorColumn,
+    floor: Option<&Floor>,
     size: PlotSize,
 ) -> Result<(), PlotError> {
     let s = series(rows, scene, |r| f64::from(r.frame), |r| column.get(r));
+    let values = s.iter().flat_map(|s| s.points.iter().flat_map(|(_, st)| [st.min, st.max, st.mean]));
     let (lo, hi) =
-        extent(s.iter().flat_map(|s| s.points.iter().flat_map(|(_, st)| [st.min, st.max, st.mean])), true)
-            .ok_or_else(|| no_data(scene, column.label()))?;
+        extent(values.chain(floor.map(|f| f.value)), true).ok_or_else(|| no_data(scene, column.label()))?;
     let ax = Axes {
         title: format!("{scene}: {} vs frame", column.label()),
         x_desc: "frame (1 spp each)",
@@ -383,7 +405,7 @@ pub fn plot_error_vs_frame(
         x_log: false,
         y_log: true,
     };
-    render(path, size, |root| draw_plot(root, &ax, &s, &[]))
+    render(path, size, |root| draw_plot(root, &ax, &s, &[], floor))
 }
 
 /// Frames per second per frame: from GPU time (line and band) and from wall time (dashed mean).
@@ -415,7 +437,7 @@ pub fn plot_fps_vs_frame(
             (w, label)
         })
         .collect();
-    render(path, size, |root| draw_plot(root, &ax, &s, &dashed))
+    render(path, size, |root| draw_plot(root, &ax, &s, &dashed, None))
 }
 
 /// Error against cumulative GPU time (mean over seeds), log-log: the equal-time comparison.
@@ -424,12 +446,13 @@ pub fn plot_error_vs_time(
     rows: &[FrameRow],
     scene: &str,
     column: ErrorColumn,
+    floor: Option<&Floor>,
     size: PlotSize,
 ) -> Result<(), PlotError> {
     let s = series(rows, scene, |r| r.cum_gpu_ms / 1000.0, |r| column.get(r));
+    let values = s.iter().flat_map(|s| s.points.iter().flat_map(|(_, st)| [st.min, st.max, st.mean]));
     let (ylo, yhi) =
-        extent(s.iter().flat_map(|s| s.points.iter().flat_map(|(_, st)| [st.min, st.max, st.mean])), true)
-            .ok_or_else(|| no_data(scene, column.label()))?;
+        extent(values.chain(floor.map(|f| f.value)), true).ok_or_else(|| no_data(scene, column.label()))?;
     let (xlo, xhi) = extent(s.iter().flat_map(|s| s.points.iter().map(|p| p.0)), true)
         .ok_or_else(|| no_data(scene, "GPU times"))?;
     let ax = Axes {
@@ -441,7 +464,7 @@ pub fn plot_error_vs_time(
         x_log: true,
         y_log: true,
     };
-    render(path, size, |root| draw_plot(root, &ax, &s, &[]))
+    render(path, size, |root| draw_plot(root, &ax, &s, &[], floor))
 }
 
 /// The three plots of one scene.
@@ -452,20 +475,23 @@ pub struct ScenePlots {
     pub mse_vs_time: PathBuf,
 }
 
-/// Writes `{scene}-mse-frame.png`, `{scene}-fps-frame.png` and `{scene}-mse-time.png` in `dir`.
+/// Writes `{scene}-mse-frame.png`, `{scene}-fps-frame.png` and `{scene}-mse-time.png` in `dir`;
+/// `mse_floor` is the reference's noise floor of the (linear) MSE.
 pub fn plot_scene(
     dir: &Path,
     rows: &[FrameRow],
     scene: &str,
+    mse_floor: Option<f64>,
     size: PlotSize,
 ) -> Result<ScenePlots, PlotError> {
+    let floor = mse_floor.map(|value| Floor { value, label: "reference noise".into() });
     let p = ScenePlots {
         mse_vs_frame: dir.join(format!("{scene}-mse-frame.png")),
         fps_vs_frame: dir.join(format!("{scene}-fps-frame.png")),
         mse_vs_time: dir.join(format!("{scene}-mse-time.png")),
     };
-    plot_error_vs_frame(&p.mse_vs_frame, rows, scene, ErrorColumn::Mse, size)?;
+    plot_error_vs_frame(&p.mse_vs_frame, rows, scene, ErrorColumn::Mse, floor.as_ref(), size)?;
     plot_fps_vs_frame(&p.fps_vs_frame, rows, scene, size)?;
-    plot_error_vs_time(&p.mse_vs_time, rows, scene, ErrorColumn::Mse, size)?;
+    plot_error_vs_time(&p.mse_vs_time, rows, scene, ErrorColumn::Mse, floor.as_ref(), size)?;
     Ok(p)
 }

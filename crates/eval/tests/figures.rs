@@ -36,7 +36,7 @@ fn scene_plots_render_at_the_requested_size() {
     let dir = test_dir("plots");
     let rows = synthetic_rows();
     let size = PlotSize { width: 800, height: 500 };
-    let plots = plot_scene(&dir, &rows, "cornell-wall", size).unwrap();
+    let plots = plot_scene(&dir, &rows, "cornell-wall", Some(2e-3), size).unwrap();
     for path in [&plots.mse_vs_frame, &plots.fps_vs_frame, &plots.mse_vs_time] {
         let png = decode(path);
         assert_eq!((png.width, png.height), (800, 500), "{}", path.display());
@@ -48,7 +48,7 @@ fn scene_plots_render_at_the_requested_size() {
     }
     // The default size and another column work too, and nothing temporary is left.
     let p = dir.join("underwater-relmse.png");
-    plot_error_vs_frame(&p, &rows, "underwater", ErrorColumn::RelMse, PlotSize::default()).unwrap();
+    plot_error_vs_frame(&p, &rows, "underwater", ErrorColumn::RelMse, None, PlotSize::default()).unwrap();
     assert_eq!((decode(&p).width, decode(&p).height), (960, 640));
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
@@ -62,8 +62,8 @@ fn scene_plots_render_at_the_requested_size() {
 fn plots_of_a_single_seed_and_frame_and_missing_scene() {
     let dir = test_dir("plots-edge");
     let rows: Vec<_> = synthetic_rows().into_iter().filter(|r| r.seed == 1 && r.frame == 1).collect();
-    plot_scene(&dir, &rows, "underwater", PlotSize { width: 400, height: 300 }).unwrap();
-    let e = plot_scene(&dir, &rows, "no-such-scene", PlotSize::default()).unwrap_err();
+    plot_scene(&dir, &rows, "underwater", None, PlotSize { width: 400, height: 300 }).unwrap();
+    let e = plot_scene(&dir, &rows, "no-such-scene", None, PlotSize::default()).unwrap_err();
     assert!(e.to_string().contains("no-such-scene"), "{e}");
 }
 
