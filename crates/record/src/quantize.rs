@@ -37,41 +37,45 @@
 //! `log k` has `k` levels per octave (only `k = 1` is implemented as a
 //! curve: the others are the example's what-ifs).
 //!
-//! Pure guide sampling (alpha = 1; `inf` = a lit bin was zeroed):
+//! Pure guide sampling (alpha = 1; `inf` = a lit bin was zeroed), bins with
+//! their pole at world +Z (see [`crate::bins`]):
 //!
 //! ```text
 //! field                 f32 bins   linear lin-floor   log k=1   log k=2   log k=3    cosine
-//! sun 3deg + ambient       5.528      inf    14.970     6.187     5.497    10.203   160.330
-//! lamp 10deg + ambient     2.511    3.009     3.009     2.552     2.437     2.625     8.555
-//! two peaks                3.304      inf     6.843     3.348     3.332     4.815    31.176
-//! uniform                  1.479    1.479     1.479     1.479     1.479     1.479     1.000
-//! sky gradient             1.600    1.602     1.602     1.620     1.596     1.602     1.936
-//! hdr (1e6 : 1)           17.087      inf    91.589    17.241    29.821    63.934  1320.150
-//! lamp + lit wall          3.767      inf     6.741     4.291     3.654     5.292    28.581
+//! sun 3deg + ambient      17.945      inf    32.883    20.904    17.082    22.255   160.330
+//! lamp 10deg + ambient     2.412    2.435     2.435     2.529     2.391     2.426     8.555
+//! two peaks                4.044      inf     5.456     4.417     4.032     4.470    31.176
+//! uniform                  1.466    1.466     1.466     1.466     1.466     1.466     1.000
+//! sky gradient             1.531    1.520     1.520     1.576     1.565     1.541     1.936
+//! hdr (1e6 : 1)           64.332      inf   165.328    61.751    87.081   138.723  1320.150
+//! lamp + lit wall          3.256      inf     4.316     3.539     3.256     3.647    28.581
 //! ```
 //!
 //! Defensive mixture, alpha = 0.5 with cosine-weighted BSDF sampling:
 //!
 //! ```text
 //! field                 f32 bins   linear lin-floor   log k=1   log k=2   log k=3
-//! sun 3deg + ambient       9.206    5.540    25.959    10.611     9.136    18.008
-//! lamp 10deg + ambient     2.755    3.446     3.446     2.814     2.629     2.914
-//! two peaks                4.257    3.433     8.948     4.082     4.291     6.746
-//! uniform                  1.144    1.144     1.144     1.144     1.144     1.144
-//! sky gradient             1.395    1.398     1.398     1.397     1.403     1.400
-//! hdr (1e6 : 1)           31.181   56.995   161.633    31.572    53.647   114.496
-//! lamp + lit wall          4.652    4.198     8.320     5.186     4.562     6.803
+//! sun 3deg + ambient      28.407   18.586    45.926    31.503    27.493    34.360
+//! lamp 10deg + ambient     2.871    2.922     2.922     3.045     2.827     2.890
+//! two peaks                5.738    4.339     8.114     6.388     5.624     6.615
+//! uniform                  1.141    1.141     1.141     1.141     1.141     1.141
+//! sky gradient             1.369    1.384     1.384     1.408     1.357     1.371
+//! hdr (1e6 : 1)           92.908  130.708   237.276    93.269   118.357   195.048
+//! lamp + lit wall          4.463    3.930     6.536     4.979     4.535     5.501
 //! ```
 //!
 //! One level per octave is never far from the unquantised bins (worst:
-//! +14% on "lamp + lit wall" and +15% on "sun", alpha = 0.5 / 1) and is the
+//! +16% on "sun" and +12% on "lamp + lit wall", alpha = 1 / 0.5) and is the
 //! only curve without a bad case: the linear curves lose the dim bins of
-//! high-dynamic-range fields (hdr: 57 and 162 against 31.6), `k = 2` and
-//! `k = 3` run out of range (hdr: 54, 114). Linear wins the sun, two-peak
-//! and lamp + wall fields at alpha = 0.5 (by 10-48%) by dropping the dim
+//! high-dynamic-range fields (hdr: 131 and 237 against 93), `k = 2` and
+//! `k = 3` run out of range (hdr: 118, 195). Linear wins the sun, two-peak
+//! and lamp + wall fields at alpha = 0.5 (by 21-41%) by dropping the dim
 //! bins altogether (the BSDF half covers them), but is unusable without the
-//! mixture (infinite variance at alpha = 1) and 1.8x worse on hdr; the floor
+//! mixture (infinite variance at alpha = 1) and 1.4x worse on hdr; the floor
 //! variant is the worst everywhere. Hence [`Curve::DEFAULT`] = [`Curve::Log`].
+//! (With the pole at +Y, as before, the same ranking held; the sun field's
+//! source then sat inside a bin rather than on a row edge, hence its lower
+//! numbers there: 5.5 for f32 bins at alpha = 1.)
 //! The weights are also exact powers of two (`ldexp` on the GPU).
 //! `tests/curves.rs` re-checks these conclusions at lower resolution.
 
