@@ -126,7 +126,8 @@ pub struct ReproduceArgs {
     /// Scene names (scenes/<name>.glb) or files, comma-separated.
     #[arg(long, default_value = "cornell-wall,underwater")]
     pub scenes: String,
-    /// Make missing references first (otherwise they are an error naming the command).
+    /// Make missing references first (otherwise they are an error naming the command); guided
+    /// (`reference --guide vct`) for scenes with a dielectric, unguided otherwise.
     #[arg(long)]
     pub make_reference: bool,
     /// Samples per pixel of references made with --make-reference (default: the scene's).

@@ -26,6 +26,15 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     for path in &scenes {
         let exr = eval::reference::reference_path(&ref_dir, path, w, h);
         if !exr.exists() && args.make_reference {
+            // Guided where the light that matters comes through a dielectric (underwater: the
+            // seabed sees the sun only through the water, where next-event estimation cannot
+            // reach it); both estimators are unbiased, the guided one is several times less
+            // noisy there.
+            let guide = if crate::guide::EmitterPolicy::Auto.resolve(&scene::load(path, &Default::default())?) {
+                crate::cli::GuideMode::Vct
+            } else {
+                crate::cli::GuideMode::Off
+            };
             let r = crate::cli::ReferenceArgs {
                 scene: crate::cli::SceneArgs { scene: path.clone(), camera: None, lenient: false },
                 spp: args.reference_spp,
@@ -33,7 +42,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
                 seed: 1_000_000,
                 chunk: 32,
                 dir: ref_dir.clone(),
-                guide: crate::cli::GuideMode::Off,
+                guide,
                 alpha: args.alpha,
                 guide_emitters: args.guide_emitters,
             };

@@ -79,9 +79,10 @@ impl ReferenceMeta {
             .collect()
     }
 
-    /// The command that rebuilds this reference at `width`x`height`.
+    /// The command that rebuilds this reference at `width`x`height`, with the same estimator.
     pub fn rebuild_command(&self, width: u32, height: u32) -> String {
-        rebuild_command(&self.scene, width, height)
+        let guided = if self.guide.is_some() { " --guide vct" } else { "" };
+        format!("{}{guided}", rebuild_command(&self.scene, width, height))
     }
 }
 
@@ -215,7 +216,7 @@ pub fn load_reference(
     let meta = read_meta(exr)?;
     let scene = std::fs::read(scene_file).map_err(io_err(scene_file))?;
     check(&meta, &scene, width, height).map_err(|mut s| {
-        s.command = command.clone();
+        s.command = format!("{command}{}", if meta.guide.is_some() { " --guide vct" } else { "" });
         s
     })?;
     let (img, _) = read_exr(exr)?;
