@@ -38,6 +38,13 @@ pub enum Command {
     /// The experiment: guided vs unguided, frames 1..F, several seeds, against references;
     /// writes CSVs, summary.json, plots, images and report.md.
     Reproduce(ReproduceArgs),
+    /// summary.json, the plots and report.md again from the CSVs of a reproduce run (no
+    /// rendering): for changes to the report, or to check that its numbers are the CSVs'.
+    Report {
+        /// The reproduce run's output folder.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+    },
     /// Build the guide of a scene and write its files and pictures.
     Guide(GuideArgs),
     /// Run the test suite (what CI runs).
@@ -245,6 +252,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Render(r) => crate::render::run(&r),
         Command::Reference(r) => crate::reference::run(&r),
         Command::Reproduce(r) => crate::reproduce::run(&r),
+        Command::Report { out } => crate::reproduce::report(&out),
         Command::Guide(g) => crate::guide::run(&g),
         Command::Test { rest } => crate::test::run(&rest),
     }

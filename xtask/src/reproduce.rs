@@ -30,7 +30,8 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
             // seabed sees the sun only through the water, where next-event estimation cannot
             // reach it); both estimators are unbiased, the guided one is several times less
             // noisy there.
-            let guide = if crate::guide::EmitterPolicy::Auto.resolve(&scene::load(path, &Default::default())?) {
+            let guide = if crate::guide::EmitterPolicy::Auto.resolve(&scene::load(path, &Default::default())?)
+            {
                 crate::cli::GuideMode::Vct
             } else {
                 crate::cli::GuideMode::Off
@@ -58,7 +59,6 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     let bar = crate::progress(total, "frames");
     let builder = crate::guide::Builder::new(&ctx, args.guide_emitters)?;
     let mut all_rows = Vec::new();
-    let mut figures = Vec::new();
     let mut ref_noise = Vec::new();
     for (path, (reference, meta)) in scenes.iter().zip(&refs) {
         let scene = scene::load(path, &Default::default())?;
@@ -66,7 +66,6 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
         let dir = out.join(&name);
         std::fs::create_dir_all(&dir)?;
         ref_noise.push((name.clone(), meta.spp_done, meta.guide.clone(), meta.noise_floor));
-        let mut images = Vec::new();
         for mode in Mode::ALL {
             let mut rows = Vec::new();
             for &seed in &seeds {
@@ -110,7 +109,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
                     });
                     bar.inc(1);
                     if frame == args.frames && seed == seeds[0] {
-                        images.extend(final_images(&dir, mode, &img, reference)?);
+                        final_images(&dir, mode, &img, reference)?;
                     }
                 }
                 drop(built);
@@ -118,12 +117,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
             eval::csv::write_rows(&dir.join(format!("{mode}.csv")), &rows)?;
             all_rows.extend(rows);
         }
-        let floor = meta.noise_floor.map(|f| f.mse);
-        let plots = eval::plots::plot_scene(&dir, &all_rows, &name, floor, PlotSize::default())?;
-        let mut ref_png = dir.join("reference.png");
-        eval::write_png_preview(&ref_png, reference, 0.0)?;
-        images.insert(0, ("reference".to_string(), std::mem::take(&mut ref_png)));
-        figures.push((name, plots, images));
+        eval::write_png_preview(&dir.join("reference.png"), reference, 0.0)?;
     }
     bar.finish_and_clear();
 
@@ -150,24 +144,37 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
         extra,
         reference_floor,
     };
-    let summary = eval::Summary::from_rows(meta, &all_rows)?;
+    let names: Vec<String> = scenes.iter().map(|p| stem(p)).collect();
+    write_outputs(out, meta, &all_rows, &names)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Everything computed from the rows: summary.json, the plots and report.md (the final images
+/// and error maps are already in each scene's folder). `reproduce` calls it after rendering,
+/// `report` on the CSVs of an earlier run.
+pub fn write_outputs(out: &Path, meta: eval::RunMeta, rows: &[FrameRow], scenes: &[String]) -> Result<()> {
+    let summary = eval::Summary::from_rows(meta, rows)?;
     summary.write_json(&out.join("summary.json"))?;
-    let report_path = out.join("report.md");
+    let mut figures = Vec::new();
+    for name in scenes {
+        let dir = out.join(name);
+        let floor = summary.meta.reference_floor.get(name).map(|f| f.mse);
+        let plots = eval::plots::plot_scene(&dir, rows, name, floor, PlotSize::default())?;
+        figures.push(SceneFigures {
+            scene: name.clone(),
+            plots: vec![
+                Figure::new("MSE vs frame", out, &plots.mse_vs_frame),
+                Figure::new("FPS vs frame", out, &plots.fps_vs_frame),
+                Figure::new("MSE vs GPU time (equal-time view)", out, &plots.mse_vs_time),
+            ],
+            images: scene_images(&dir).iter().map(|(c, p)| Figure::new(c.clone(), out, p)).collect(),
+        });
+    }
     let links = ReportLinks {
-        scenes: figures
-            .iter()
-            .map(|(scene, plots, images)| SceneFigures {
-                scene: scene.clone(),
-                plots: vec![
-                    Figure::new("MSE vs frame", out, &plots.mse_vs_frame),
-                    Figure::new("FPS vs frame", out, &plots.fps_vs_frame),
-                    Figure::new("MSE vs GPU time (equal-time view)", out, &plots.mse_vs_time),
-                ],
-                images: images.iter().map(|(c, p)| Figure::new(c.clone(), out, p)).collect(),
-            })
-            .collect(),
+        scenes: figures,
         data: vec![Figure::new("summary.json", out, &out.join("summary.json"))],
     };
+    let report_path = out.join("report.md");
     eval::report::write_report(&report_path, &summary, &links)?;
     for s in &summary.scenes {
         let r3 = |r: Option<f64>| r.map_or("-".into(), |r| format!("{r:.3}"));
@@ -179,7 +186,42 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
         );
     }
     println!("wrote {}", report_path.display());
+    Ok(())
+}
+
+/// `cargo xtask report`: summary.json, the plots and report.md again from the CSVs of a
+/// reproduce run in `out` (and its summary.json's run metadata), without rendering.
+pub fn report(out: &Path) -> Result<ExitCode> {
+    let previous = eval::Summary::read_json(&out.join("summary.json"))
+        .with_context(|| format!("{} is not the output of `cargo xtask reproduce`", out.display()))?;
+    let mut rows = Vec::new();
+    let mut scenes = Vec::new();
+    for s in &previous.scenes {
+        for mode in Mode::ALL {
+            let csv = out.join(&s.scene).join(format!("{mode}.csv"));
+            if csv.exists() {
+                rows.extend(eval::csv::read_rows(&csv)?);
+            }
+        }
+        scenes.push(s.scene.clone());
+    }
+    write_outputs(out, previous.meta, &rows, &scenes)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The images of a scene's folder the report shows, in order, with their captions (those
+/// that exist).
+fn scene_images(dir: &Path) -> Vec<(String, PathBuf)> {
+    let mut v = vec![("reference".to_string(), dir.join("reference.png"))];
+    for mode in Mode::ALL {
+        v.push((format!("{mode}, final frame"), dir.join(format!("{mode}.png"))));
+        v.push((
+            format!("{mode}, relative squared error (log10 -4..1)"),
+            dir.join(format!("{mode}-error.png")),
+        ));
+    }
+    v.retain(|(_, p)| p.exists());
+    v
 }
 
 fn stem(path: &Path) -> String {
@@ -193,25 +235,16 @@ fn scene_path(s: &str) -> PathBuf {
 }
 
 /// The final image of a mode (EXR + PNG) and its error map against the reference.
-fn final_images(
-    dir: &Path,
-    mode: Mode,
-    img: &RgbImage,
-    reference: &RgbImage,
-) -> Result<Vec<(String, PathBuf)>> {
+fn final_images(dir: &Path, mode: Mode, img: &RgbImage, reference: &RgbImage) -> Result<()> {
     let exr = dir.join(format!("{mode}.exr"));
     eval::write_exr(&exr, img, &Default::default())?;
-    let png = exr.with_extension("png");
-    eval::write_png_preview(&png, img, 0.0)?;
-    let map = eval::errormap::write_error_map(
+    eval::write_png_preview(&exr.with_extension("png"), img, 0.0)?;
+    eval::errormap::write_error_map(
         &dir.join(format!("{mode}-error.png")),
         img,
         reference,
         eval::errormap::ErrorRange::Log10 { min: -4.0, max: 1.0 },
     )
     .context("error map")?;
-    Ok(vec![
-        (format!("{mode}, final frame"), png),
-        (format!("{mode}, relative squared error (log10 -4..1)"), map.path),
-    ])
+    Ok(())
 }

@@ -94,7 +94,17 @@ fn guided_reference_records_its_estimator_and_refuses_a_foreign_checkpoint() {
     let unguided = eval::ReferenceMeta { mode: eval::Mode::Unguided, guide: None, spp_done: 1, ..meta };
     eval::reference::write_checkpoint(&ckpt, &unguided, &acc).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["reference", "--scene", "scenes/underwater.glb", "--size", "40x32", "--spp", "4", "--guide", "vct"])
+        .args([
+            "reference",
+            "--scene",
+            "scenes/underwater.glb",
+            "--size",
+            "40x32",
+            "--spp",
+            "4",
+            "--guide",
+            "vct",
+        ])
         .arg("--dir")
         .arg(ckpt.parent().unwrap())
         .current_dir(root)

@@ -62,6 +62,25 @@ fn tiny_reproduce_writes_every_output() {
             assert!(w >= 320 && h >= 200, "{plot}: {w}x{h}");
         }
         assert!(report.contains(&format!("{scene}/{scene}-mse-frame.png")), "report does not embed the plot");
+        // The references made on the way carry their noise floor, and the summary has it.
+        assert!(s["reference_floor"]["mse"].as_f64().unwrap() > 0.0, "{s}");
+        assert!(report.contains(&format!("{scene}/guided-error.png")), "report does not embed the error map");
     }
+    // The underwater reference was made with the guide (the scene has a dielectric).
+    let meta = eval::reference::read_meta(&out.join("reference").join("underwater-64x64.exr")).unwrap();
+    assert_eq!(meta.mode, eval::Mode::Guided);
+
+    // `report` rebuilds summary.json from the CSVs alone: the same numbers.
+    let before = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    std::fs::remove_file(out.join("report.md")).unwrap();
+    let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["report", "--out"])
+        .arg(&out)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert_eq!(std::fs::read_to_string(out.join("summary.json")).unwrap(), before);
+    assert!(out.join("report.md").exists());
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -113,10 +113,6 @@ pub fn sig2(v: f64) -> String {
     if (-4..5).contains(&e) { format!("{:.*}", (1 - e).max(0) as usize, v) } else { format!("{v:.1e}") }
 }
 
-fn fps1(v: f64) -> String {
-    if v.is_finite() { format!("{v:.1}") } else { "n/a".into() }
-}
-
 fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
     v.map_or_else(|| "–".into(), f)
 }
@@ -137,8 +133,8 @@ fn mode_row(out: &mut String, summary: &Summary, scene: &SceneSummary, m: &ModeS
         "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
         scene.scene,
         m.mode,
-        pm(&m.fps_gpu, fps1),
-        pm(&m.fps_wall, fps1),
+        pm(&m.fps_gpu, sig3),
+        pm(&m.fps_wall, sig3),
         poster.map_or("–".into(), |p| format!("{:.1}", p.fps)),
         pm(&m.final_mse_srgb, sig3),
         poster.map_or("–".into(), |p| format!("{:.3}", p.mse)),

@@ -249,7 +249,11 @@ fn mode_summary(rows: &[FrameRow], scene: &str, mode: Mode) -> Option<ModeSummar
     })
 }
 
-fn scene_summary(rows: &[FrameRow], scene: &str, floor: Option<crate::reference::NoiseFloor>) -> SceneSummary {
+fn scene_summary(
+    rows: &[FrameRow],
+    scene: &str,
+    floor: Option<crate::reference::NoiseFloor>,
+) -> SceneSummary {
     let unguided = mode_summary(rows, scene, Mode::Unguided);
     let guided = mode_summary(rows, scene, Mode::Guided);
     let (mut ratio_gpu, mut ratio_wall, mut per_seed, mut mse_ratio) = (None, None, None, None);
@@ -309,8 +313,10 @@ impl Summary {
         if rows.is_empty() {
             return Err(SummaryError::NoRows);
         }
-        let scenes =
-            scenes_of(rows).iter().map(|s| scene_summary(rows, s, meta.reference_floor.get(s).copied())).collect();
+        let scenes = scenes_of(rows)
+            .iter()
+            .map(|s| scene_summary(rows, s, meta.reference_floor.get(s).copied()))
+            .collect();
         Ok(Summary { meta, scenes })
     }
 
