@@ -10,8 +10,8 @@ use common::{edge_distance, uniform_dir};
 use glam::{Vec2, Vec3};
 use gpu::sampling::Rng;
 use record::bins::{
-    BIN_COUNT, BIN_SOLID_ANGLE, SAMPLE_MARGIN, azimuth_sector, bin_bounds, bin_solid_angle, from_record_frame,
-    polar_row, to_record_frame,
+    BIN_COUNT, BIN_SOLID_ANGLE, SAMPLE_MARGIN, azimuth_sector, bin_bounds, bin_solid_angle,
+    from_record_frame, polar_row, to_record_frame,
 };
 
 fn bin_of(d: Vec3) -> u32 {

@@ -108,4 +108,3 @@ pub fn underwater() -> GltfBuilder {
     b.settings(&Settings { voxel_dims: [11, 11, 11], max_depth: 66, reference_spp: 4096 });
     b
 }
-
