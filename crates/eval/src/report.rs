@@ -170,6 +170,19 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
         if seeds.is_empty() { "–".into() } else { seeds.join(", ") },
     );
     let _ = writeln!(out, "Poster: {POSTER_SETUP}.\n");
+    let refs: Vec<String> = summary
+        .scenes
+        .iter()
+        .filter_map(|s| {
+            let spp = meta.extra.get(&format!("reference_spp.{}", s.scene))?;
+            let mode =
+                meta.extra.get(&format!("reference_mode.{}", s.scene)).map_or("unguided", String::as_str);
+            Some(format!("{} {spp} spp ({mode})", s.scene))
+        })
+        .collect();
+    if !refs.is_empty() {
+        let _ = writeln!(out, "References: {}.\n", refs.join("; "));
+    }
 
     let _ = writeln!(out, "## Frame rate and error after the last frame\n");
     let _ = writeln!(

@@ -157,7 +157,11 @@ fn stat_and_date() {
 fn report_has_poster_table_and_summary_numbers() {
     let dir = test_dir("report");
     let rows = synthetic_rows();
-    let s = Summary::from_rows(meta(), &rows).unwrap();
+    let mut m = meta();
+    m.extra.insert("reference_spp.cornell-wall".into(), "512".into());
+    m.extra.insert("reference_mode.underwater".into(), "vct alpha=0.5 emitters=on".into());
+    m.extra.insert("reference_spp.underwater".into(), "256".into());
+    let s = Summary::from_rows(m, &rows).unwrap();
     let links = ReportLinks {
         scenes: vec![SceneFigures {
             scene: "cornell-wall".into(),
@@ -173,7 +177,13 @@ fn report_has_poster_table_and_summary_numbers() {
     let cw = s.scene("cornell-wall").unwrap();
     let u = cw.unguided.as_ref().unwrap();
     let g = cw.guided.as_ref().unwrap();
-    let fps = format!("{:.1} ± {}", u.fps_gpu.mean, eval::report::sig2(u.fps_gpu.std));
+    assert!(
+        md.contains(
+            "References: cornell-wall 512 spp (unguided); underwater 256 spp (vct alpha=0.5 emitters=on)."
+        ),
+        "{md}"
+    );
+    let fps = format!("{} ± {}", eval::report::sig3(u.fps_gpu.mean), eval::report::sig2(u.fps_gpu.std));
     assert!(md.contains(&format!("| cornell-wall | unguided | {fps} |")), "{fps}\n{md}");
     assert!(md.contains(&eval::report::sig3(g.final_mse_srgb.mean)), "{md}");
     assert!(md.contains(&format!("{:.3}", cw.efficiency_ratio_gpu.unwrap())), "{md}");
