@@ -353,6 +353,33 @@ pub fn module_from_composed(ctx: &GpuContext, composed: &Composed) -> Result<wgp
     })
 }
 
+/// Compute pipelines for `(module, entry point)` pairs under one explicit pipeline layout of
+/// `bind_group_layouts`: for a pass whose pipelines share their bind groups, which derived
+/// layouts (`layout: None`) cannot do. Call it inside `ctx.with_validation`.
+pub fn compute_pipelines<const N: usize>(
+    ctx: &GpuContext,
+    label: &str,
+    bind_group_layouts: &[&wgpu::BindGroupLayout],
+    entries: [(&wgpu::ShaderModule, &str); N],
+) -> [wgpu::ComputePipeline; N] {
+    let groups: Vec<Option<&wgpu::BindGroupLayout>> = bind_group_layouts.iter().map(|&l| Some(l)).collect();
+    let layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &groups,
+        immediate_size: 0,
+    });
+    entries.map(|(module, entry)| {
+        ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry),
+            layout: Some(&layout),
+            module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            cache: None,
+        })
+    })
+}
+
 /// A compute pipeline for `entry_point` of the embedded shader `name`, with
 /// the bind group layouts derived from the shader (`layout: None`); get them
 /// with `pipeline.get_bind_group_layout(group)`.

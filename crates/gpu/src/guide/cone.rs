@@ -200,22 +200,13 @@ impl ConePipelines {
                     buf(7, rw),
                 ],
             });
-            let pl = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("cone"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-            let make = |entry: &str| {
-                ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(entry),
-                    layout: Some(&pl),
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    cache: None,
-                })
-            };
-            ConePipelines { trace: make(TRACE_ENTRY), pack: make(PACK_ENTRY), layout }
+            let [trace, pack] = crate::shader::compute_pipelines(
+                ctx,
+                "cone",
+                &[&layout],
+                [(&module, TRACE_ENTRY), (&module, PACK_ENTRY)],
+            );
+            ConePipelines { trace, pack, layout }
         })
     }
 }

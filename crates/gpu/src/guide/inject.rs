@@ -225,27 +225,13 @@ impl InjectPipelines {
                     storage(7, false),
                 ],
             });
-            let pl = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("inject"),
-                bind_group_layouts: &[Some(scene_layout), Some(&layout)],
-                immediate_size: 0,
-            });
-            let make = |module: &wgpu::ShaderModule, entry: &str| {
-                ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(entry),
-                    layout: Some(&pl),
-                    module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    cache: None,
-                })
-            };
-            InjectPipelines {
-                emitters: make(&inject, EMITTERS_ENTRY),
-                rsm: make(&inject, RSM_ENTRY),
-                caustics: make(&caustics, CAUSTICS_ENTRY),
-                layout,
-            }
+            let [emitters, rsm, caustics] = crate::shader::compute_pipelines(
+                ctx,
+                "inject",
+                &[scene_layout, &layout],
+                [(&inject, EMITTERS_ENTRY), (&inject, RSM_ENTRY), (&caustics, CAUSTICS_ENTRY)],
+            );
+            InjectPipelines { emitters, rsm, caustics, layout }
         })
     }
 }

@@ -168,22 +168,13 @@ impl VolumePipelines {
                     buf(3, wgpu::BufferBindingType::Storage { read_only: false }),
                 ],
             });
-            let pl = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("volume"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-            let make = |entry: &str| {
-                ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(entry),
-                    layout: Some(&pl),
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    cache: None,
-                })
-            };
-            VolumePipelines { init: make(INIT_ENTRY), mip: make(MIP_ENTRY), layout }
+            let [init, mip] = crate::shader::compute_pipelines(
+                ctx,
+                "volume",
+                &[&layout],
+                [(&module, INIT_ENTRY), (&module, MIP_ENTRY)],
+            );
+            VolumePipelines { init, mip, layout }
         })
     }
 }
