@@ -81,8 +81,13 @@ impl ReferenceMeta {
 
     /// The command that rebuilds this reference at `width`x`height`, with the same estimator.
     pub fn rebuild_command(&self, width: u32, height: u32) -> String {
+        self.rebuild_command_for(&self.scene, width, height)
+    }
+
+    /// [`Self::rebuild_command`] naming the scene file as `scene`.
+    fn rebuild_command_for(&self, scene: &str, width: u32, height: u32) -> String {
         let guided = if self.guide.is_some() { " --guide vct" } else { "" };
-        format!("{}{guided}", rebuild_command(&self.scene, width, height))
+        format!("{}{guided}", rebuild_command(scene, width, height))
     }
 }
 
@@ -216,7 +221,7 @@ pub fn load_reference(
     let meta = read_meta(exr)?;
     let scene = std::fs::read(scene_file).map_err(io_err(scene_file))?;
     check(&meta, &scene, width, height).map_err(|mut s| {
-        s.command = format!("{command}{}", if meta.guide.is_some() { " --guide vct" } else { "" });
+        s.command = meta.rebuild_command_for(&scene_file.display().to_string(), width, height);
         s
     })?;
     let (img, _) = read_exr(exr)?;
