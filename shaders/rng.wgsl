@@ -1,41 +1,50 @@
-// Deterministic per-invocation random numbers.
+// Counter-based random numbers: every number is a pure function of
+// (pixel, frame, seed, counter), so streams of different pixels, frames
+// (sample indices) and seeds can never overlap, whatever the image size or spp.
 //
-// `pcg_hash` is the 32-bit PCG hash of Jarzynski & Olano 2020 ("Hash Functions
-// for GPU Rendering", JCGT 9(3)): one LCG step followed by the RXS-M-XS output
-// permutation. It is a bijection on u32, so distinct inputs never collide.
-// The stream is a PCG-RXS-M-XS-32 generator: the state advances by the same
-// LCG step and each output is the permuted new state, i.e.
-// `rand_u32() == pcg_hash(previous state)`.
+// `pcg4d` is the 4D PCG hash of Jarzynski & Olano 2020 ("Hash Functions for GPU
+// Rendering", JCGT 9(3)), which passes BigCrush on grid-structured inputs. Each
+// of its steps is invertible (a per-lane LCG, adds of products of the other
+// lanes, a xorshift), so it is a bijection on 128 bits: distinct keys
+// (pixel, frame, seed, block) give distinct 128-bit blocks. One block yields
+// four numbers; `rng_counter` counts the numbers drawn, block = counter / 4.
+// A path would need 2^34 numbers to wrap the counter.
 //
-// Seeding from (pixel index, frame, seed) nests the hash, so for a fixed
-// (frame, seed) every pixel gets a distinct starting state (and likewise for
-// frames at a fixed pixel): results do not depend on dispatch order.
-//
-// The state is a module-scope `var<private>`: one stream per invocation,
-// started with `rng_init`. Rust twin: `gpu::sampling::{pcg_hash, Rng}`.
+// The generator is a module-scope `var<private>` triple: one stream per
+// invocation, started with `rng_init`. Rust twin: `gpu::sampling::{pcg4d, Rng}`.
 
 #import constants
 
-var<private> rng_state: u32;
+var<private> rng_key: vec3u;
+var<private> rng_counter: u32;
+var<private> rng_block: vec4u;
 
-fn pcg_hash(v: u32) -> u32 {
-    let state = v * 747796405u + 2891336453u;
-    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-    return (word >> 22u) ^ word;
-}
-
-fn rng_seed(pixel: u32, frame: u32, seed: u32) -> u32 {
-    return pcg_hash(pixel ^ pcg_hash(frame ^ pcg_hash(seed)));
+fn pcg4d(key: vec4u) -> vec4u {
+    var v = key * 1664525u + 1013904223u;
+    v.x += v.y * v.w;
+    v.y += v.z * v.x;
+    v.z += v.x * v.y;
+    v.w += v.y * v.z;
+    v ^= v >> vec4u(16u);
+    v.x += v.y * v.w;
+    v.y += v.z * v.x;
+    v.z += v.x * v.y;
+    v.w += v.y * v.z;
+    return v;
 }
 
 fn rng_init(pixel: u32, frame: u32, seed: u32) {
-    rng_state = rng_seed(pixel, frame, seed);
+    rng_key = vec3u(pixel, frame, seed);
+    rng_counter = 0u;
 }
 
 fn rand_u32() -> u32 {
-    let old = rng_state;
-    rng_state = old * 747796405u + 2891336453u;
-    return pcg_hash(old);
+    let lane = rng_counter & 3u;
+    if (lane == 0u) {
+        rng_block = pcg4d(vec4u(rng_key, rng_counter >> 2u));
+    }
+    rng_counter += 1u;
+    return rng_block[lane];
 }
 
 // Uniform in [0, 1): the top 24 bits, so every value is exact in f32 and 1.0

@@ -20,12 +20,9 @@ struct SampleOut {
     tangent: vec4f,     // onb(normals[i].xyz) columns
     bitangent: vec4f,
     normal: vec4f,
-    rand_f: vec4f,      // four rand_f32() after rng_init(i, frame, seed)
+    rand_f: vec4f,      // rand_f32() numbers 2..5 after rng_init(i, frame, seed)
     rand_u: vec4<u32>,  // four rand_u32() from a fresh rng_init(i, frame, seed)
-    hash: u32,          // pcg_hash(i * 0x9E3779B9 + seed)
-    seed_state: u32,    // rng_seed(i, frame, seed)
-    _pad0: u32,
-    _pad1: u32,
+    hash: vec4<u32>,    // pcg4d(i, frame, seed, i * 0x9E3779B9)
 }
 
 @group(0) @binding(0) var<uniform> params: TestParams;
@@ -49,7 +46,10 @@ fn twins(@builtin(global_invocation_id) gid: vec3u) {
     o.bitangent = vec4f(f[1], 0.0);
     o.normal = vec4f(f[2], 0.0);
 
+    // Two numbers skipped first, so the four floats straddle the first and second blocks.
     rng_init(i, params.frame, params.seed);
+    rand_u32();
+    rand_u32();
     let f0 = rand_f32();
     let f1 = rand_f32();
     let f2 = rand_f32();
@@ -63,10 +63,7 @@ fn twins(@builtin(global_invocation_id) gid: vec3u) {
     let u3 = rand_u32();
     o.rand_u = vec4<u32>(u0, u1, u2, u3);
 
-    o.hash = pcg_hash(i * 0x9E3779B9u + params.seed);
-    o.seed_state = rng_seed(i, params.frame, params.seed);
-    o._pad0 = 0u;
-    o._pad1 = 0u;
+    o.hash = pcg4d(vec4u(i, params.frame, params.seed, i * 0x9E3779B9u));
     out[i] = o;
 }
 

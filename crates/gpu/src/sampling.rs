@@ -17,37 +17,46 @@ pub const PI_OVER_4: f32 = std::f32::consts::FRAC_PI_4;
 pub const F32_MAX: f32 = f32::MAX;
 pub const INV_2_POW_24: f32 = 1.0 / 16_777_216.0;
 
-/// PCG hash (Jarzynski & Olano 2020): LCG step + RXS-M-XS permutation.
-/// A bijection on u32.
-pub fn pcg_hash(v: u32) -> u32 {
-    let state = v.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
-    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277_803_737);
-    (word >> 22) ^ word
+/// 4D PCG hash (Jarzynski & Olano 2020): a bijection on 128 bits, so distinct keys give
+/// distinct blocks. Twin of `pcg4d` in `rng.wgsl`.
+pub fn pcg4d(key: [u32; 4]) -> [u32; 4] {
+    let mut v = key.map(|k| k.wrapping_mul(1_664_525).wrapping_add(1_013_904_223));
+    let mix = |v: &mut [u32; 4]| {
+        v[0] = v[0].wrapping_add(v[1].wrapping_mul(v[3]));
+        v[1] = v[1].wrapping_add(v[2].wrapping_mul(v[0]));
+        v[2] = v[2].wrapping_add(v[0].wrapping_mul(v[1]));
+        v[3] = v[3].wrapping_add(v[1].wrapping_mul(v[2]));
+    };
+    mix(&mut v);
+    v = v.map(|x| x ^ (x >> 16));
+    mix(&mut v);
+    v
 }
 
-/// Starting state for (pixel index, frame, seed); see `rng.wgsl`.
-pub fn rng_seed(pixel: u32, frame: u32, seed: u32) -> u32 {
-    pcg_hash(pixel ^ pcg_hash(frame ^ pcg_hash(seed)))
-}
-
-/// The WGSL per-invocation generator (`rng_init`, `rand_u32`, `rand_f32`).
+/// The WGSL per-invocation generator (`rng_init`, `rand_u32`, `rand_f32`): number `n` of the
+/// stream of (pixel, frame, seed) is lane `n % 4` of `pcg4d([pixel, frame, seed, n / 4])`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Rng {
-    pub state: u32,
+    key: [u32; 3],
+    counter: u32,
+    block: [u32; 4],
 }
 
 impl Rng {
     pub fn new(pixel: u32, frame: u32, seed: u32) -> Self {
-        Self { state: rng_seed(pixel, frame, seed) }
+        Self { key: [pixel, frame, seed], counter: 0, block: [0; 4] }
     }
 
     pub fn next_u32(&mut self) -> u32 {
-        let old = self.state;
-        self.state = old.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
-        pcg_hash(old)
+        let lane = (self.counter & 3) as usize;
+        if lane == 0 {
+            let [p, f, s] = self.key;
+            self.block = pcg4d([p, f, s, self.counter >> 2]);
+        }
+        self.counter = self.counter.wrapping_add(1);
+        self.block[lane]
     }
 
-    /// Uniform in [0, 1) with a 24-bit mantissa.
     pub fn next_f32(&mut self) -> f32 {
         (self.next_u32() >> 8) as f32 * INV_2_POW_24
     }
@@ -112,17 +121,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn pcg_hash_known_values() {
-        // state = 2891336453; ((state >> 14) ^ state) * 277803737 ...
-        assert_eq!(pcg_hash(0), {
-            let s: u32 = 2_891_336_453;
-            let w = ((s >> ((s >> 28) + 4)) ^ s).wrapping_mul(277_803_737);
-            (w >> 22) ^ w
-        });
-        // Bijective on a sample: no collisions among 2^16 inputs.
+    fn pcg4d_known_value_and_bijective_on_a_sample() {
+        // Hand-computed: key 0 -> every lane 1013904223 before the first mix.
+        let c: u32 = 1_013_904_223;
+        let mut v = [c; 4];
+        for round in 0..2 {
+            v[0] = v[0].wrapping_add(v[1].wrapping_mul(v[3]));
+            v[1] = v[1].wrapping_add(v[2].wrapping_mul(v[0]));
+            v[2] = v[2].wrapping_add(v[0].wrapping_mul(v[1]));
+            v[3] = v[3].wrapping_add(v[1].wrapping_mul(v[2]));
+            if round == 0 {
+                v = v.map(|x| x ^ (x >> 16));
+            }
+        }
+        assert_eq!(pcg4d([0; 4]), v);
         let mut seen = std::collections::HashSet::new();
-        for v in 0..1u32 << 16 {
-            assert!(seen.insert(pcg_hash(v.wrapping_mul(65_537))));
+        for k in 0..1u32 << 16 {
+            assert!(seen.insert(pcg4d([k & 255, k >> 8, 0, k % 3])));
         }
     }
 

@@ -29,10 +29,7 @@ struct SampleOut {
     normal: [f32; 4],
     rand_f: [f32; 4],
     rand_u: [u32; 4],
-    hash: u32,
-    seed_state: u32,
-    _pad0: u32,
-    _pad1: u32,
+    hash: [u32; 4],
 }
 
 #[repr(C)]
@@ -50,19 +47,7 @@ fn structs_match_wgsl() {
     );
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_sampling", "SampleOut"),
-        SampleOut {
-            cosine,
-            triangle,
-            tangent,
-            bitangent,
-            normal,
-            rand_f,
-            rand_u,
-            hash,
-            seed_state,
-            _pad0,
-            _pad1
-        }
+        SampleOut { cosine, triangle, tangent, bitangent, normal, rand_f, rand_u, hash }
     );
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_sampling", "ChiOut"),
@@ -161,15 +146,16 @@ fn gpu_matches_rust_twins() {
             // Integers: bit-exact.
             assert_eq!(
                 o.hash,
-                sampling::pcg_hash(i32_.wrapping_mul(0x9E37_79B9).wrapping_add(seed)),
-                "hash {i}"
+                sampling::pcg4d([i32_, frame, seed, i32_.wrapping_mul(0x9E37_79B9)]),
+                "pcg4d {i}"
             );
-            assert_eq!(o.seed_state, sampling::rng_seed(i32_, frame, seed), "seed {i}");
             let mut r = Rng::new(i32_, frame, seed);
             let ru = [r.next_u32(), r.next_u32(), r.next_u32(), r.next_u32()];
             assert_eq!(o.rand_u, ru, "rand_u32 {i}");
             // rand_f32 values are k / 2^24: exact in f32, so bit-exact too.
             let mut r = Rng::new(i32_, frame, seed);
+            r.next_u32();
+            r.next_u32();
             let rf = [r.next_f32(), r.next_f32(), r.next_f32(), r.next_f32()];
             assert_eq!(o.rand_f, rf, "rand_f32 {i}");
 
