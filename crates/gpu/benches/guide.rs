@@ -41,9 +41,9 @@ fn main() {
             if i == 0 {
                 continue; // warm-up
             }
-            total.push(g.timings.iter().map(|(_, ms)| ms).sum::<f64>());
-            for (name, ms) in &g.timings {
-                passes.entry(name).or_default().push(*ms);
+            total.push(g.total_ms);
+            for p in &g.timings {
+                passes.entry(p.name).or_default().extend(p.ms);
             }
         }
         let (lo, med) = stats(total);

@@ -21,7 +21,7 @@ pub use context::{AdapterSummary, GpuContext, OPTIONAL_FEATURES};
 pub use error::GpuError;
 pub use readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
 pub use shader::ShaderError;
-pub use timer::{GpuTimer, GpuTimings, TimingSource};
+pub use timer::{GpuTimer, GpuTimings, PassTime, TimingSource, time_submission};
 
 // Re-exported so dependants use exactly the versions this crate was built with.
 pub use bytemuck;

@@ -82,6 +82,39 @@ impl GpuTimings {
     }
 }
 
+/// One named pass's cost and how it was measured, so a report can say per pass whether a time
+/// is the GPU's own or the CPU clock around a submission. `ms` is `None` only when the pass ran
+/// inside a timed submission whose timestamps could not be trusted: its time is then in that
+/// submission's total, never silently 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PassTime {
+    pub name: &'static str,
+    pub ms: Option<f64>,
+    pub source: TimingSource,
+}
+
+impl TimingSource {
+    /// How a report names it.
+    pub fn label(self) -> &'static str {
+        match self {
+            TimingSource::Timestamps => "timestamp queries",
+            TimingSource::WallClock => "wall clock",
+        }
+    }
+}
+
+/// Submits `encoder` and waits, timed by the CPU clock: the cost of a small pass that runs
+/// once (no timestamp plumbing, and on llvmpipe the only clock that sees compute work whole).
+pub fn time_submission(
+    ctx: &GpuContext,
+    name: &'static str,
+    encoder: wgpu::CommandEncoder,
+) -> Result<PassTime, GpuError> {
+    let t = Instant::now();
+    ctx.submit_and_wait(encoder)?;
+    Ok(PassTime { name, ms: Some(t.elapsed().as_secs_f64() * 1e3), source: TimingSource::WallClock })
+}
+
 /// Queries per pass: begin, end, and a scratch query written only to make
 /// llvmpipe flush (see the module docs).
 const QUERIES_PER_PASS: u32 = 3;

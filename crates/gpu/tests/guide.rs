@@ -16,7 +16,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use common::ctx;
 use glam::Vec3;
-use gpu::guide::build::{Guide, GuideBuilder, GuideSettings, SceneBuffers};
+use gpu::guide::build::{Guide, GuideBuilder, GuideSettings, PassTiming, SceneBuffers};
 use gpu::guide::cone::{self, ConeParams};
 use gpu::guide::inject::{self, Counter, EmitterTri, InjectParams};
 use gpu::guide::rsm::{self, RsmFace};
@@ -640,7 +640,7 @@ fn shipped_scene(name: &str, dims: [u32; 3]) {
     let tags = g.read_tags(ctx()).unwrap();
     let records = g.read_irradiance_records(ctx()).unwrap();
     let counters = g.read_counters(ctx()).unwrap();
-    let times: Vec<String> = g.timings.iter().map(|(p, ms)| format!("{p} {ms:.2} ms")).collect();
+    let times: Vec<String> = g.timings.iter().map(|p| format!("{} {:?} ms", p.name, p.ms)).collect();
     eprintln!(
         "{name} ({} triangles, dims {dims:?}) on {}: {} groups, {} views, {} cones; {}; \
          GPU total {:.2} ms, wall {wall:.0} ms (incl. upload + voxelize); tags O {} L {} P {} C {}; \
@@ -678,12 +678,35 @@ fn shipped_scene(name: &str, dims: [u32; 3]) {
         "{name}: only {non_empty} of {} LIT voxels have a record",
         tags.count_with(LIT)
     );
-    let names: Vec<&str> = g.timings.iter().map(|t| t.0).collect();
+    let names: Vec<&str> = g.timings.iter().map(|t| t.name).collect();
     let mut want = vec!["rsm", "inject", "caustics", "volume", "mip", "cone"];
     if scene.materials.iter().any(|m| m.kind == MaterialKind::Dielectric) {
         want.insert(0, "opacity");
     }
     assert_eq!(names, want);
+}
+
+/// Whatever clock is asked for, the guide's cost is measured: the total is positive and a pass
+/// timed by the wall clock never reads 0. Forcing timestamps on lavapipe makes the timer fall
+/// back (bare compute-pass timestamps cannot be trusted there); before, every pass then read
+/// 0 ms and callers that summed the passes counted the guide as free.
+#[test]
+fn guide_cost_is_never_zero() {
+    let scene = shipped("cornell-wall");
+    for timing in [PassTiming::Auto, PassTiming::Timestamps, PassTiming::WallClock] {
+        let g = build(&scene, GuideSettings { pass_timing: timing, ..GuideSettings::default() });
+        assert!(g.total_ms > 0.0, "{timing:?}: total {} ms", g.total_ms);
+        for p in &g.timings {
+            match p.ms {
+                Some(ms) => assert!(
+                    ms > 0.0 || p.source == gpu::TimingSource::Timestamps,
+                    "{timing:?}: {} read {ms} ms by the wall clock",
+                    p.name
+                ),
+                None => assert_eq!(g.timing_source, gpu::TimingSource::WallClock, "{timing:?}: {}", p.name),
+            }
+        }
+    }
 }
 
 #[test]

@@ -5,7 +5,7 @@ use crate::bvh::Bvh;
 use crate::error::TracerError;
 use crate::gpu_scene::{GpuScene, SceneData};
 use bytemuck::{Pod, Zeroable};
-use gpu::{GpuContext, GpuError, GpuTimer};
+use gpu::{GpuContext, GpuError, GpuTimer, PassTime};
 use scene::{Camera, Scene};
 use std::time::Instant;
 
@@ -47,7 +47,7 @@ pub struct RenderSettings {
     /// Russian roulette starts after this many segments.
     pub rr_depth: u32,
     /// Largest tile side per dispatch: big images go in several dispatches so that no single
-    /// one runs long enough to trip a driver watchdog.
+    /// one runs long enough to trip a driver watchdog. Rounded up to the workgroup's 8.
     pub tile: u32,
     /// Replaces the scene's camera.
     pub camera: Option<Camera>,
@@ -180,7 +180,9 @@ impl<'a> Renderer<'a> {
         Self::build(ctx, scene, settings, None)
     }
 
-    /// The guided path tracer: directions from `guiding`'s records mixed with the BSDF.
+    /// The guided path tracer: directions from `guiding`'s records mixed with the BSDF. Runs
+    /// that count the guide's cost use [`Renderer::set_guiding`], which returns the time of
+    /// the record-totals pass.
     pub fn guided(
         ctx: &'a GpuContext,
         scene: &Scene,
@@ -232,8 +234,8 @@ impl<'a> Renderer<'a> {
             flags: if settings.jitter { 0 } else { FLAG_NO_JITTER },
             ..Default::default()
         };
-        let (guide_bg, base) = guide_binding(ctx, &pipeline, base, guiding)?;
-        let tile = settings.tile.max(8);
+        let (guide_bg, base, _) = guide_binding(ctx, &pipeline, base, guiding)?;
+        let tile = workgroup_tile(settings.tile);
         let mut tiles = Vec::new();
         for ty in (0..settings.height).step_by(tile as usize) {
             for tx in (0..settings.width).step_by(tile as usize) {
@@ -278,7 +280,7 @@ impl<'a> Renderer<'a> {
     pub fn render_frame(&mut self) -> Result<FrameStats, GpuError> {
         let ctx = self.ctx;
         let t0 = Instant::now();
-        let tile = self.settings.tile.max(8);
+        let tile = workgroup_tile(self.settings.tile);
         for (buf, _, [tx, ty]) in &self.tiles {
             let p = FrameParams { frame: self.frame, tile_x: *tx, tile_y: *ty, ..self.base };
             ctx.queue.write_buffer(buf, 0, bytemuck::bytes_of(&p));
@@ -332,13 +334,14 @@ impl<'a> Renderer<'a> {
     }
 
     /// Switches guiding on (with these records) or off, keeping the uploaded scene; the
-    /// accumulation is cleared since its samples came from another estimator.
-    pub fn set_guiding(&mut self, guiding: Option<&Guiding>) -> Result<(), TracerError> {
-        let (bg, base) = guide_binding(self.ctx, &self.pipeline, self.base, guiding)?;
+    /// accumulation is cleared since its samples came from another estimator. With guiding,
+    /// returns the time of the record-totals pass it ran: part of the guide's cost.
+    pub fn set_guiding(&mut self, guiding: Option<&Guiding>) -> Result<Option<PassTime>, TracerError> {
+        let (bg, base, totals_time) = guide_binding(self.ctx, &self.pipeline, self.base, guiding)?;
         self.guide_bg = bg;
         self.base = base;
         self.restart_at(0);
-        Ok(())
+        Ok(totals_time)
     }
 
     /// The uploaded scene, for passes that trace the same BVH (the guide builder).
@@ -372,6 +375,13 @@ pub struct TotalsParams {
     pub pad1: u32,
 }
 
+/// The tile side actually dispatched: a multiple of the kernel's 8 x 8 workgroup. The kernel
+/// only checks the image's bounds, so a tile that is not a multiple of 8 would overrun into the
+/// next tile and trace its seam pixels twice, with the same random numbers.
+fn workgroup_tile(requested: u32) -> u32 {
+    requested.max(1).next_multiple_of(8)
+}
+
 /// Group 2 and the guide fields of the frame parameters; an unguided renderer binds one empty
 /// record and clears the guided flag. With guiding, each voxel's six axis-masked totals are
 /// computed here once (shaders/record_totals.wgsl), so a path vertex needs one load for them.
@@ -380,8 +390,9 @@ fn guide_binding(
     pipeline: &wgpu::ComputePipeline,
     mut base: FrameParams,
     guiding: Option<&Guiding>,
-) -> Result<(wgpu::BindGroup, FrameParams), TracerError> {
-    let (dummy, totals);
+) -> Result<(wgpu::BindGroup, FrameParams, Option<PassTime>), TracerError> {
+    let (dummy, totals, mut time);
+    time = None;
     let (records, totals) = match guiding {
         Some(g) => {
             if !(0.0..=1.0).contains(&g.alpha) {
@@ -393,7 +404,8 @@ fn guide_binding(
             base.grid_dims = g.grid.dims;
             base.alpha = g.alpha;
             base.curve = g.curve.id();
-            totals = record_totals(ctx, g)?;
+            let (buffer, t) = record_totals(ctx, g)?;
+            (totals, time) = (buffer, Some(t));
             (g.records, &totals)
         }
         None => {
@@ -413,11 +425,11 @@ fn guide_binding(
             wgpu::BindGroupEntry { binding: 1, resource: totals.as_entire_binding() },
         ],
     });
-    Ok((bg, base))
+    Ok((bg, base, time))
 }
 
-/// Runs shaders/record_totals.wgsl over the guide's records: 8 f32 per voxel.
-fn record_totals(ctx: &GpuContext, g: &Guiding) -> Result<wgpu::Buffer, TracerError> {
+/// Runs shaders/record_totals.wgsl over the guide's records: 8 f32 per voxel, and its time.
+fn record_totals(ctx: &GpuContext, g: &Guiding) -> Result<(wgpu::Buffer, PassTime), TracerError> {
     let count = g.grid.count() as u32;
     let totals = gpu::storage_buffer_zeroed(ctx, "record totals", count as u64 * 32)?;
     let params = gpu::uniform_buffer(
@@ -443,6 +455,6 @@ fn record_totals(ctx: &GpuContext, g: &Guiding) -> Result<wgpu::Buffer, TracerEr
         let groups = count.div_ceil(64);
         pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
     }
-    ctx.queue.submit([enc.finish()]);
-    Ok(totals)
+    let time = gpu::time_submission(ctx, "totals", enc)?;
+    Ok((totals, time))
 }

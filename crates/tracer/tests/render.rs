@@ -243,6 +243,21 @@ fn same_seed_same_bits() {
     assert!(a.sum != c.sum, "a different seed gave the same image");
 }
 
+/// Tiles whose side is not a multiple of the 8 x 8 workgroup (and ones smaller than it) give
+/// the default single tile's bits: each pixel is traced once, whatever the tiling. Before the
+/// tile was rounded, a tile of 20 overran into its neighbours and doubled their seam pixels.
+#[test]
+fn odd_tiles_give_the_same_bits() {
+    let s = cornell();
+    let whole = render(&s, settings(44, 36, 8), 2);
+    for tile in [20, 7, 1] {
+        let mut tiled = settings(44, 36, 8);
+        tiled.tile = tile;
+        let t = render(&s, tiled, 2);
+        assert!(t.sum == whole.sum && t.sum_sq == whole.sum_sq, "tile {tile}: other bits than one tile");
+    }
+}
+
 #[test]
 fn rays_through_edges_and_vertices_find_no_holes() {
     // A grid whose vertices lie exactly on the pixel-centre rays, lit from behind the camera:

@@ -36,7 +36,7 @@ use super::voxelize::{GpuTags, GpuVoxelizer, VoxelizeSettings};
 use crate::context::GpuContext;
 use crate::error::GpuError;
 use crate::readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
-use crate::timer::{GpuTimer, TimingSource};
+use crate::timer::{GpuTimer, PassTime, TimingSource};
 
 /// Bytes of one WGSL `GpuTriangle` (shaders/bvh.wgsl).
 pub const GPU_TRIANGLE_BYTES: u64 = 48;
@@ -175,13 +175,15 @@ pub struct Guide {
     pub flux_scale: f32,
     /// Directions in the cone set.
     pub cone_count: usize,
-    /// Time per pass in ms, in order: opacity (only in scenes with dielectrics: the
-    /// voxelization of the other triangles), rsm, inject, caustics, volume, mip (all levels),
-    /// cone; measured as [`GuideSettings::pass_timing`] says ([`Guide::timing_source`]).
-    pub timings: Vec<(&'static str, f64)>,
+    /// Time per pass, in order: opacity (only in scenes with dielectrics: the voxelization of
+    /// the other triangles), rsm, inject, caustics, volume, mip (all levels), cone; measured as
+    /// [`GuideSettings::pass_timing`] says, each with the clock that measured it.
+    pub timings: Vec<PassTime>,
+    /// The clock of the main passes (rsm .. cone).
     pub timing_source: TimingSource,
-    /// Timestamps: first pass start to last pass end; wall clock: all the passes'
-    /// submissions; plus the opacity voxelization where there is one.
+    /// The whole build, always measured (never 0 when the passes ran): timestamps, first pass
+    /// start to last pass end, or the wall clock of all the passes' submissions; plus the
+    /// opacity voxelization where there is one.
     pub total_ms: f64,
     pub settings: GuideSettings,
 }
@@ -232,9 +234,11 @@ impl Guide {
         }
     }
 
-    /// Sum of the per-pass GPU times (ms).
-    pub fn passes_ms(&self) -> f64 {
-        self.timings.iter().map(|(_, t)| t).sum()
+    /// Adds a pass that ran outside [`GuideBuilder::build`] (the voxelization before it, the
+    /// record totals after it) to the timings and the total, at the front or the back.
+    pub fn count_pass(&mut self, pass: PassTime, first: bool) {
+        self.total_ms += pass.ms.unwrap_or(0.0);
+        if first { self.timings.insert(0, pass) } else { self.timings.push(pass) }
     }
 }
 
@@ -598,7 +602,7 @@ impl GuideBuilder {
             PassTiming::Timestamps => !ctx.has_timestamps(),
             PassTiming::WallClock => true,
         };
-        let mut per_pass = vec![0.0f64; pass_count];
+        let mut per_pass = vec![None; pass_count];
         let (timing_source, total_ms) = if wall_clock {
             // One submission per pass, each waited for: wall-clock times that include the
             // work however the driver schedules it (see `PassTiming`).
@@ -610,7 +614,7 @@ impl GuideBuilder {
                 ctx.with_validation(|| record(&mut enc, i, None))?;
                 let t = std::time::Instant::now();
                 ctx.submit_and_wait(enc)?;
-                *slot = t.elapsed().as_secs_f64() * 1e3;
+                *slot = Some(t.elapsed().as_secs_f64() * 1e3);
             }
             (TimingSource::WallClock, start.elapsed().as_secs_f64() * 1e3)
         } else {
@@ -625,25 +629,27 @@ impl GuideBuilder {
             })?;
             ctx.submit_and_wait(enc)?;
             let t = timer.read(ctx)?;
+            // Timestamps the timer did not trust leave every pass `None`: the submission's
+            // wall-clock total still counts them.
             for (i, slot) in per_pass.iter_mut().enumerate() {
-                *slot = t.pass_ms(i as u32).unwrap_or(0.0);
+                *slot = t.pass_ms(i as u32);
             }
             (t.source, t.total_ms)
         };
-        let mut timings: Vec<(&'static str, f64)> = Vec::new();
+        let mut timings: Vec<PassTime> = Vec::new();
         if let Some((_, stats)) = &opaque {
-            let ms = match (timing_source, stats.pass_ms()) {
-                (TimingSource::Timestamps, Some(ms)) => ms,
-                _ => opacity_wall_ms,
+            let pass = match (timing_source, stats.pass_ms()) {
+                (TimingSource::Timestamps, Some(ms)) => (ms, TimingSource::Timestamps),
+                _ => (opacity_wall_ms, TimingSource::WallClock),
             };
-            timings.push(("opacity", ms));
+            timings.push(PassTime { name: "opacity", ms: Some(pass.0), source: pass.1 });
         }
-        let total_ms = total_ms + timings.first().map_or(0.0, |t| t.1);
+        let total_ms = total_ms + timings.first().and_then(|t| t.ms).unwrap_or(0.0);
         for (i, ms) in per_pass.iter().enumerate() {
             let name = name_of(i);
             match timings.last_mut() {
-                Some((last, acc)) if *last == name => *acc += ms,
-                _ => timings.push((name, *ms)),
+                Some(last) if last.name == name => last.ms = last.ms.zip(*ms).map(|(a, b)| a + b),
+                _ => timings.push(PassTime { name, ms: *ms, source: timing_source }),
             }
         }
         drop(groups_gpu);
@@ -739,9 +745,9 @@ pub fn build_guide(
 }
 
 /// Voxelizes the scene on the GPU ([`GpuVoxelizer`], default settings) and builds the guide
-/// from its tags; the voxelization's time leads [`Guide::timings`] as `"voxelize"` (its
-/// render pass's timestamps, or with wall-clock timing the whole call, triangle upload
-/// included).
+/// from its tags; the voxelization's time leads [`Guide::timings`] as `"voxelize"` and counts in
+/// [`Guide::total_ms`] (its render pass's timestamps, or with wall-clock timing the whole call,
+/// triangle upload included).
 pub fn build_guide_voxelized(
     ctx: &GpuContext,
     builder: &GuideBuilder,
@@ -754,11 +760,11 @@ pub fn build_guide_voxelized(
     let (tags, stats) = voxelizer.run_scene(ctx, grid, scene)?;
     let wall = t.elapsed().as_secs_f64() * 1e3;
     let mut guide = builder.build(ctx, scene, buffers, grid, tags)?;
-    let ms = match (guide.timing_source, stats.pass_ms()) {
-        (TimingSource::Timestamps, Some(ms)) => ms,
-        _ => wall,
+    let (ms, source) = match (guide.timing_source, stats.pass_ms()) {
+        (TimingSource::Timestamps, Some(ms)) => (ms, TimingSource::Timestamps),
+        _ => (wall, TimingSource::WallClock),
     };
-    guide.timings.insert(0, ("voxelize", ms));
+    guide.count_pass(PassTime { name: "voxelize", ms: Some(ms), source }, true);
     Ok(guide)
 }
 
