@@ -5,6 +5,7 @@
 //! (This module is `eval::csv`; the `csv` crate is reached as `::csv`.)
 
 use crate::image::{ImageError, write_atomically};
+use crate::metrics::ErrorMetric;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -69,10 +70,27 @@ pub struct FrameRow {
     pub guide_ms: f64,
     /// Pixels of the running mean with a NaN/Inf channel, left out of the error columns.
     pub nonfinite: u64,
+    /// Mean FLIP of the tone-mapped running mean ([`crate::metrics::flip`]); empty (`None`)
+    /// on frames where it was not computed ([`crate::metrics::flip_frame`]) and in CSVs written
+    /// before the column existed.
+    #[serde(default)]
+    pub flip: Option<f64>,
+}
+
+impl FrameRow {
+    /// The value of one error metric; `None` for FLIP where it was not computed.
+    pub fn error(&self, metric: ErrorMetric) -> Option<f64> {
+        match metric {
+            ErrorMetric::Mse => Some(self.mse),
+            ErrorMetric::RelMse => Some(self.relmse),
+            ErrorMetric::MseSrgb => Some(self.mse_srgb),
+            ErrorMetric::Flip => self.flip,
+        }
+    }
 }
 
 /// The header line, in column order.
-pub const FRAME_COLUMNS: [&str; 14] = [
+pub const FRAME_COLUMNS: [&str; 15] = [
     "scene",
     "mode",
     "seed",
@@ -87,7 +105,11 @@ pub const FRAME_COLUMNS: [&str; 14] = [
     "mse_srgb",
     "guide_ms",
     "nonfinite",
+    "flip",
 ];
+
+/// The header of CSVs written before the `flip` column (still read, FLIP then `None`).
+pub const FRAME_COLUMNS_BEFORE_FLIP: &[&str] = FRAME_COLUMNS.split_last().unwrap().1;
 
 #[derive(Debug, thiserror::Error)]
 pub enum CsvError {
@@ -122,12 +144,13 @@ pub fn write_rows(path: &Path, rows: &[FrameRow]) -> Result<(), CsvError> {
     Ok(())
 }
 
-/// Reads rows written by [`write_rows`]; the header must be exactly [`FRAME_COLUMNS`].
+/// Reads rows written by [`write_rows`]; the header must be exactly [`FRAME_COLUMNS`] or, for
+/// an older run, [`FRAME_COLUMNS_BEFORE_FLIP`].
 pub fn read_rows(path: &Path) -> Result<Vec<FrameRow>, CsvError> {
     let csv_err = |source| CsvError::Csv { path: path.into(), source };
     let mut rd = ::csv::Reader::from_path(path).map_err(csv_err)?;
     let header: Vec<String> = rd.headers().map_err(csv_err)?.iter().map(str::to_string).collect();
-    if header != FRAME_COLUMNS {
+    if header != FRAME_COLUMNS && header != FRAME_COLUMNS_BEFORE_FLIP {
         return Err(CsvError::Header {
             path: path.into(),
             found: header,

@@ -8,6 +8,7 @@
 pub mod csv;
 pub mod errormap;
 pub mod image;
+pub mod interval;
 pub mod metrics;
 pub mod plots;
 pub mod reference;
@@ -16,6 +17,9 @@ pub mod summary;
 
 pub use crate::csv::{FrameRow, Mode};
 pub use image::{ImageError, RgbImage, read_exr, write_exr, write_png_preview};
-pub use metrics::{Metrics, compare, compare_images, efficiency, efficiency_ratio};
+pub use metrics::{
+    ErrorMetric, Metrics, compare, compare_images, compare_images_with, efficiency, efficiency_ratio, flip,
+    flip_frame,
+};
 pub use reference::{Accumulation, ReferenceMeta, StaleReference};
 pub use summary::{RunMeta, Summary};

@@ -1,12 +1,18 @@
 //! Image error metrics against a reference, as the measurement protocol defines them:
 //! MSE in linear RGB, relMSE `mean((x - r)^2 / (r^2 + 0.01))`, and MSE of clamped sRGB in
-//! [0, 1] (the poster's scale), each a mean over pixels and channels, accumulated in f64.
+//! [0, 1] (the poster's scale), each a mean over pixels and channels, accumulated in f64; and
+//! mean FLIP ([`flip`]), the perceptual metric real-time path-guiding papers report, of the
+//! tone-mapped images.
+//!
+//! The headline depends on the metric (linear MSE is dominated by bright pixels, relMSE and
+//! sRGB MSE by dark ones), so the summary gives the efficiency ratio under each of the four
+//! ([`ErrorMetric`]).
 //!
 //! A pixel with a NaN or infinite channel (in the image or the reference) is left out of the
 //! means and *counted*: [`Metrics::non_finite`] and [`Metrics::non_finite_reference`] go into the
 //! CSV and the report, so a renderer that produces NaNs is seen, not hidden by a clean number.
 
-use crate::image::{RgbImage, srgb_encode};
+use crate::image::{RgbImage, srgb_encode, to_srgb8};
 use serde::{Deserialize, Serialize};
 
 /// The `+ 0.01` in relMSE's denominator: keeps black reference pixels from dominating.
@@ -27,6 +33,10 @@ pub struct Metrics {
     pub non_finite: u64,
     /// Pixels of the reference with a non-finite channel (left out of the means).
     pub non_finite_reference: u64,
+    /// Mean FLIP error of the tone-mapped images ([`flip`]); `None` where it was not computed
+    /// (it costs far more than the others, see [`flip_frame`]).
+    #[serde(default)]
+    pub flip: Option<f64>,
 }
 
 impl Metrics {
@@ -50,7 +60,8 @@ fn finite(c: &[f32; 3]) -> bool {
     c.iter().all(|v| v.is_finite())
 }
 
-/// Metrics of `x` against `r` (same length, row-major pixels).
+/// Metrics of `x` against `r` (same length, row-major pixels), without FLIP, which needs the
+/// image's width and height ([`compare_images`] has them).
 ///
 /// If every pixel is non-finite the means are NaN (0 / 0), and the counts say why.
 pub fn compare(x: &[[f32; 3]], r: &[[f32; 3]]) -> Result<Metrics, MetricsError> {
@@ -87,11 +98,26 @@ pub fn compare(x: &[[f32; 3]], r: &[[f32; 3]]) -> Result<Metrics, MetricsError> 
         pixels,
         non_finite: bad_x,
         non_finite_reference: bad_r,
+        flip: None,
     })
 }
 
-/// [`compare`] for images, which must have the same width and height.
+/// Every metric of `x` against `r`, FLIP included; the images must have the same size.
 pub fn compare_images(x: &RgbImage, r: &RgbImage) -> Result<Metrics, MetricsError> {
+    compare_images_with(x, r, true)
+}
+
+/// [`compare_images`], with FLIP only if `with_flip` (`reproduce` passes [`flip_frame`]).
+pub fn compare_images_with(x: &RgbImage, r: &RgbImage, with_flip: bool) -> Result<Metrics, MetricsError> {
+    same_size(x, r)?;
+    let mut m = compare(&x.data, &r.data)?;
+    if with_flip {
+        m.flip = Some(flip(x, r)?);
+    }
+    Ok(m)
+}
+
+fn same_size(x: &RgbImage, r: &RgbImage) -> Result<(), MetricsError> {
     if (x.width, x.height) != (r.width, r.height) {
         return Err(MetricsError::SizeMismatch {
             image_w: x.width,
@@ -100,7 +126,85 @@ pub fn compare_images(x: &RgbImage, r: &RgbImage) -> Result<Metrics, MetricsErro
             ref_h: r.height,
         });
     }
-    compare(&x.data, &r.data)
+    Ok(())
+}
+
+/// Mean FLIP error (NVIDIA's perceptual difference, 0 = identical, 1 = maximal; LDR-FLIP via
+/// the `nv-flip` crate) of `x` against the reference `r`.
+///
+/// Both are tone-mapped exactly as the sRGB MSE and the PNG previews are ([`to_srgb8`]:
+/// clamp to [0, 1], sRGB-encode, 8 bits), because LDR-FLIP compares displayed images; a
+/// non-finite pixel shows black, as in the preview, so unlike the other metrics it is *not*
+/// left out (FLIP filters neighbourhoods, a pixel cannot be skipped). The viewing condition is
+/// FLIP's default, [`nv_flip::DEFAULT_PIXELS_PER_DEGREE`] (67 px per degree). The mean is over
+/// the error map in f64.
+pub fn flip(x: &RgbImage, r: &RgbImage) -> Result<f64, MetricsError> {
+    same_size(x, r)?;
+    if x.data.is_empty() {
+        return Err(MetricsError::Empty);
+    }
+    let ldr = |img: &RgbImage| nv_flip::FlipImageRgb8::with_data(img.width, img.height, &to_srgb8(img, 0.0));
+    let map = nv_flip::flip(ldr(r), ldr(x), nv_flip::DEFAULT_PIXELS_PER_DEGREE).to_vec();
+    Ok(map.iter().map(|&v| f64::from(v)).sum::<f64>() / map.len() as f64)
+}
+
+/// Whether `reproduce` computes FLIP after `frame` (1-based) of a run of `frames`: at powers
+/// of two and at the last frame (1, 2, 4, 8, 16 and 30 of 30).
+///
+/// One 1024 x 1024 FLIP took 0.52-0.62 s on the 2-core development machine (`nv-flip` runs
+/// NVIDIA's C++ single-threaded; `flip_timing_1024` in `tests/metrics.rs` measures it), ten
+/// times the other three metrics together: on every frame that is 3+ minutes of a run, and on
+/// a GPU far more than the frames themselves. The summary needs only the last frame, and the
+/// error-vs-time curves are read on log axes, where powers of two are evenly spaced.
+pub fn flip_frame(frame: u32, frames: u32) -> bool {
+    frame == frames || frame.is_power_of_two()
+}
+
+/// The four error metrics of a [`Metrics`] / [`crate::FrameRow`], for the per-metric
+/// comparison in the summary, the report and the plots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorMetric {
+    Mse,
+    #[serde(rename = "relmse")]
+    RelMse,
+    MseSrgb,
+    Flip,
+}
+
+impl ErrorMetric {
+    pub const ALL: [ErrorMetric; 4] =
+        [ErrorMetric::Mse, ErrorMetric::RelMse, ErrorMetric::MseSrgb, ErrorMetric::Flip];
+
+    /// Its name in CSV columns and `summary.json`.
+    pub fn key(self) -> &'static str {
+        match self {
+            ErrorMetric::Mse => "mse",
+            ErrorMetric::RelMse => "relmse",
+            ErrorMetric::MseSrgb => "mse_srgb",
+            ErrorMetric::Flip => "flip",
+        }
+    }
+
+    /// Its name in plots and the report.
+    pub fn label(self) -> &'static str {
+        match self {
+            ErrorMetric::Mse => "MSE (linear RGB)",
+            ErrorMetric::RelMse => "relMSE",
+            ErrorMetric::MseSrgb => "MSE (clamped sRGB)",
+            ErrorMetric::Flip => "FLIP (sRGB)",
+        }
+    }
+
+    /// What the reference's own noise adds to this metric; FLIP has no such additive floor.
+    pub fn floor(self, f: &crate::reference::NoiseFloor) -> Option<f64> {
+        match self {
+            ErrorMetric::Mse => Some(f.mse),
+            ErrorMetric::RelMse => Some(f.relmse),
+            ErrorMetric::MseSrgb => Some(f.mse_srgb),
+            ErrorMetric::Flip => None,
+        }
+    }
 }
 
 /// Monte Carlo efficiency `1 / (mse * seconds)`: higher is better; an estimator twice as

@@ -41,29 +41,19 @@ impl Default for PlotSize {
     }
 }
 
-/// Which error column of [`FrameRow`] a plot shows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ErrorColumn {
-    Mse,
-    RelMse,
-    MseSrgb,
+/// Which error column of [`FrameRow`] a plot shows; its [`ErrorColumn::label`] names the axis.
+pub use crate::metrics::ErrorMetric as ErrorColumn;
+
+/// The rows that have `column`: FLIP is computed on a subset of frames only
+/// ([`crate::metrics::flip_frame`]), and a frame without it is left out of the curve, not
+/// drawn as a gap or a zero.
+fn rows_with(rows: &[FrameRow], column: ErrorColumn) -> Vec<FrameRow> {
+    rows.iter().filter(|r| r.error(column).is_some()).cloned().collect()
 }
 
-impl ErrorColumn {
-    pub fn label(self) -> &'static str {
-        match self {
-            ErrorColumn::Mse => "MSE (linear RGB)",
-            ErrorColumn::RelMse => "relMSE",
-            ErrorColumn::MseSrgb => "MSE (clamped sRGB)",
-        }
-    }
-    pub fn get(self, r: &FrameRow) -> f64 {
-        match self {
-            ErrorColumn::Mse => r.mse,
-            ErrorColumn::RelMse => r.relmse,
-            ErrorColumn::MseSrgb => r.mse_srgb,
-        }
-    }
+/// The value of `column` in a row kept by [`rows_with`].
+fn value(r: &FrameRow, column: ErrorColumn) -> f64 {
+    r.error(column).unwrap_or(f64::NAN)
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -392,7 +382,8 @@ pub fn plot_error_vs_frame(
     floor: Option<&Floor>,
     size: PlotSize,
 ) -> Result<(), PlotError> {
-    let s = series(rows, scene, |r| f64::from(r.frame), |r| column.get(r));
+    let rows = rows_with(rows, column);
+    let s = series(&rows, scene, |r| f64::from(r.frame), |r| value(r, column));
     let values = s.iter().flat_map(|s| s.points.iter().flat_map(|(_, st)| [st.min, st.max, st.mean]));
     let (lo, hi) =
         extent(values.chain(floor.map(|f| f.value)), true).ok_or_else(|| no_data(scene, column.label()))?;
@@ -449,7 +440,8 @@ pub fn plot_error_vs_time(
     floor: Option<&Floor>,
     size: PlotSize,
 ) -> Result<(), PlotError> {
-    let s = series(rows, scene, |r| r.cum_gpu_ms / 1000.0, |r| column.get(r));
+    let rows = rows_with(rows, column);
+    let s = series(&rows, scene, |r| r.cum_gpu_ms / 1000.0, |r| value(r, column));
     let values = s.iter().flat_map(|s| s.points.iter().flat_map(|(_, st)| [st.min, st.max, st.mean]));
     let (ylo, yhi) =
         extent(values.chain(floor.map(|f| f.value)), true).ok_or_else(|| no_data(scene, column.label()))?;
@@ -467,16 +459,19 @@ pub fn plot_error_vs_time(
     render(path, size, |root| draw_plot(root, &ax, &s, &[], floor))
 }
 
-/// The three plots of one scene.
+/// The plots of one scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScenePlots {
     pub mse_vs_frame: PathBuf,
     pub fps_vs_frame: PathBuf,
     pub mse_vs_time: PathBuf,
+    /// FLIP against GPU time, if the scene's rows have FLIP.
+    pub flip_vs_time: Option<PathBuf>,
 }
 
-/// Writes `{scene}-mse-frame.png`, `{scene}-fps-frame.png` and `{scene}-mse-time.png` in `dir`;
-/// `mse_floor` is the reference's noise floor of the (linear) MSE.
+/// Writes `{scene}-mse-frame.png`, `{scene}-fps-frame.png`, `{scene}-mse-time.png` and, where
+/// the rows have FLIP, `{scene}-flip-time.png` in `dir`; `mse_floor` is the reference's noise
+/// floor of the (linear) MSE.
 pub fn plot_scene(
     dir: &Path,
     rows: &[FrameRow],
@@ -489,9 +484,16 @@ pub fn plot_scene(
         mse_vs_frame: dir.join(format!("{scene}-mse-frame.png")),
         fps_vs_frame: dir.join(format!("{scene}-fps-frame.png")),
         mse_vs_time: dir.join(format!("{scene}-mse-time.png")),
+        flip_vs_time: rows
+            .iter()
+            .any(|r| r.scene == scene && r.flip.is_some())
+            .then(|| dir.join(format!("{scene}-flip-time.png"))),
     };
     plot_error_vs_frame(&p.mse_vs_frame, rows, scene, ErrorColumn::Mse, floor.as_ref(), size)?;
     plot_fps_vs_frame(&p.fps_vs_frame, rows, scene, size)?;
     plot_error_vs_time(&p.mse_vs_time, rows, scene, ErrorColumn::Mse, floor.as_ref(), size)?;
+    if let Some(path) = &p.flip_vs_time {
+        plot_error_vs_time(path, rows, scene, ErrorColumn::Flip, None, size)?;
+    }
     Ok(p)
 }

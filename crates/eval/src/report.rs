@@ -6,7 +6,9 @@
 
 use crate::csv::Mode;
 use crate::image::{ImageError, write_atomically};
-use crate::summary::{ModeSummary, SceneSummary, Stat, Summary};
+use crate::interval::Interval;
+use crate::metrics::ErrorMetric;
+use crate::summary::{MetricComparison, ModeSummary, SceneSummary, Stat, Summary};
 use std::fmt::Write as _;
 use std::path::{Component, Path};
 
@@ -121,16 +123,43 @@ fn ratio(v: f64) -> String {
     if v.is_finite() { format!("{v:.3}") } else { "n/a".into() }
 }
 
+/// A ratio and its 95 % interval, `1.234 [1.100, 1.385]`; `[–]` where there is none (one seed),
+/// `–` without a ratio.
+pub fn ratio_ci(v: Option<f64>, ci: Option<Interval>) -> String {
+    if v.is_none() {
+        return "–".into();
+    }
+    let ci = ci.map_or_else(|| "–".into(), |c| format!("{}, {}", ratio(c.lo), ratio(c.hi)));
+    format!("{} [{ci}]", opt(v, ratio))
+}
+
+/// How the intervals are made, for the report's text (the method is [`crate::interval`]'s).
+pub const INTERVAL_METHOD: &str = "Brackets are 95 % confidence intervals over seeds: one ratio per \
+     seed (the two modes paired by seed), a Student-t interval on the log of the per-seed ratios \
+     (n − 1 degrees of freedom; t = 4.30 for 3 seeds), exponentiated back. With one seed there is none \
+     ([–]). They cover the seed-to-seed noise, not the reference's own noise, which is common to all \
+     seeds (the floor-corrected figures remove its bias).";
+
+/// What FLIP is here, for the report's text.
+pub const FLIP_METHOD: &str = "*FLIP* is the mean LDR-FLIP error (NVIDIA's perceptual metric, crate \
+     `nv-flip`, 67 pixels per degree) of the tone-mapped images: clamped to [0, 1], sRGB-encoded, 8-bit, \
+     like the PNG images. It costs about 0.5 s of CPU per 1024 x 1024 image, so `reproduce` computes it \
+     only at frames 1, 2, 4, 8, ... and the last (`eval::flip_frame`); its efficiency uses the GPU time \
+     up to that frame.";
+
 fn mode_row(out: &mut String, summary: &Summary, scene: &SceneSummary, m: &ModeSummary) {
     let poster = poster_result(&scene.scene, m.mode);
-    let eff =
-        if m.mode == Mode::Guided { opt(scene.efficiency_ratio_gpu, ratio) } else { "1 (baseline)".into() };
+    let eff = if m.mode == Mode::Guided {
+        ratio_ci(scene.efficiency_ratio_gpu, scene.efficiency_ratio_gpu_ci)
+    } else {
+        "1 (baseline)".into()
+    };
     let guide =
         if m.mode == Mode::Guided { pm(&m.guide_ms_per_frame, |v| format!("{v:.2}")) } else { "–".into() };
     let meta = &summary.meta;
     let _ = writeln!(
         out,
-        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
         scene.scene,
         m.mode,
         pm(&m.fps_gpu, sig3),
@@ -140,6 +169,7 @@ fn mode_row(out: &mut String, summary: &Summary, scene: &SceneSummary, m: &ModeS
         poster.map_or("–".into(), |p| format!("{:.3}", p.mse)),
         pm(&m.final_mse, sig3),
         pm(&m.final_relmse, sig3),
+        m.final_flip.as_ref().map_or("–".into(), |f| pm(f, sig3)),
         eff,
         guide,
         meta.adapter,
@@ -184,19 +214,23 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
         let _ = writeln!(out, "References: {}.\n", refs.join("; "));
     }
 
+    headline(&mut out, summary);
+
     let _ = writeln!(out, "## Frame rate and error after the last frame\n");
     let _ = writeln!(
         out,
-        "Mean ± standard deviation over seeds. *MSE (sRGB)* is the MSE of the clamped sRGB image in [0, 1], the scale the \
-         poster's MSE is compared on; *MSE (linear)* and *relMSE* are of linear RGB. FPS (GPU) is frames / total GPU time \
-         (timestamp queries, guide build included); FPS (wall) uses wall-clock time. Efficiency ratio = \
-         (MSE_u x t_u) / (MSE_g x t_g) with linear MSE and GPU time: above 1, guiding pays for its cost.\n"
+        "Mean ± standard deviation over seeds. *MSE (sRGB)* is the MSE of the clamped sRGB image in [0, 1], \
+         the scale the poster's MSE is compared on; *MSE (linear)* and *relMSE* are of linear RGB. \
+         {FLIP_METHOD} FPS (GPU) is frames / total GPU time (timestamp queries, guide build included); FPS \
+         (wall) uses wall-clock time. Efficiency ratio = (MSE_u x t_u) / (MSE_g x t_g) with linear MSE and \
+         GPU time: above 1, guiding pays for its cost; the other metrics' ratios are in *Efficiency by error \
+         metric*. {INTERVAL_METHOD}\n"
     );
     let _ = writeln!(
         out,
-        "| Scene | Mode | FPS (GPU) | FPS (wall) | Poster FPS | MSE (sRGB) | Poster MSE | MSE (linear) | relMSE | Efficiency ratio | Guide build [ms/frame] | Adapter | Date | Revision |"
+        "| Scene | Mode | FPS (GPU) | FPS (wall) | Poster FPS | MSE (sRGB) | Poster MSE | MSE (linear) | relMSE | FLIP | Efficiency ratio (linear MSE, GPU time) [95 % CI] | Guide build [ms/frame] | Adapter | Date | Revision |"
     );
-    let _ = writeln!(out, "|{}", "---|".repeat(14));
+    let _ = writeln!(out, "|{}", "---|".repeat(15));
     for scene in &summary.scenes {
         for mode in Mode::ALL {
             if let Some(m) = scene.mode(mode) {
@@ -216,7 +250,12 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
     );
     let _ = writeln!(
         out,
-        "| Scene | Efficiency ratio (GPU time) | per-seed ratio (mean ± std, min..max) | Efficiency ratio (wall time) | MSE ratio g/u (ours) | MSE ratio g/u (poster) | FPS ratio g/u (ours) | FPS ratio g/u (poster) | Guide build total [ms] | Reference floor / unguided MSE | Efficiency ratio, floor-corrected | MSE ratio g/u, floor-corrected |"
+        "All ratios here are of linear MSE (the other metrics follow below), with 95 % intervals over \
+         seeds in brackets.\n"
+    );
+    let _ = writeln!(
+        out,
+        "| Scene | Efficiency ratio (linear MSE, GPU time) [95 % CI] | per-seed ratio (mean ± std, min..max) | Efficiency ratio (linear MSE, wall time) [95 % CI] | MSE ratio g/u (linear, ours) [95 % CI] | MSE ratio g/u (poster) | FPS ratio g/u (ours) | FPS ratio g/u (poster) | Guide build total [ms] | Reference floor / unguided MSE | Efficiency ratio (linear MSE), floor-corrected [95 % CI] | MSE ratio g/u (linear), floor-corrected [95 % CI] |"
     );
     let _ = writeln!(out, "|{}", "---|".repeat(12));
     for s in &summary.scenes {
@@ -235,20 +274,21 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
             out,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             s.scene,
-            opt(s.efficiency_ratio_gpu, ratio),
+            ratio_ci(s.efficiency_ratio_gpu, s.efficiency_ratio_gpu_ci),
             per_seed,
-            opt(s.efficiency_ratio_wall, ratio),
-            opt(s.mse_ratio, ratio),
+            ratio_ci(s.efficiency_ratio_wall, s.efficiency_ratio_wall_ci),
+            ratio_ci(s.mse_ratio, s.mse_ratio_ci),
             opt(poster_mse, ratio),
             opt(fps, ratio),
             opt(poster_fps, ratio),
             guide,
             opt(floor_share, |p| format!("{p:.1}%")),
-            opt(s.efficiency_ratio_gpu_corrected, ratio),
-            opt(s.mse_ratio_corrected, ratio),
+            ratio_ci(s.efficiency_ratio_gpu_corrected, s.efficiency_ratio_gpu_corrected_ci),
+            ratio_ci(s.mse_ratio_corrected, s.mse_ratio_corrected_ci),
         );
     }
     out.push('\n');
+    by_metric(&mut out, summary);
 
     let warnings: Vec<String> = summary
         .scenes
@@ -280,6 +320,92 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
         out.push('\n');
     }
     out
+}
+
+/// One line per scene: the efficiency ratio under every metric, each named.
+fn headline(out: &mut String, summary: &Summary) {
+    let lines: Vec<String> = summary
+        .scenes
+        .iter()
+        .filter(|s| !s.by_metric.is_empty())
+        .map(|s| {
+            let each: Vec<String> = s
+                .by_metric
+                .iter()
+                .map(|m| {
+                    format!(
+                        "{} with {}",
+                        ratio_ci(m.efficiency_ratio_gpu, m.efficiency_ratio_gpu_ci),
+                        m.metric.label()
+                    )
+                })
+                .collect();
+            format!("- **{}**: {}", s.scene, each.join("; "))
+        })
+        .collect();
+    if lines.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "## Headline\n\nEfficiency ratio guided / unguided at equal GPU time, (err_u x t_u) / \
+         (err_g x t_g), under each error metric, with its 95 % confidence interval over seeds in \
+         brackets; above 1, guiding pays for its cost. The figure depends on the metric, so no one of \
+         them is the answer.\n\n{}\n",
+        lines.join("\n")
+    );
+}
+
+fn metric_row(out: &mut String, m: &MetricComparison) {
+    let _ = writeln!(
+        out,
+        "| {} | {} | {} | {} | {} | {} | {} |",
+        m.metric.label(),
+        pm(&m.final_unguided, sig3),
+        pm(&m.final_guided, sig3),
+        ratio_ci(m.efficiency_ratio_gpu, m.efficiency_ratio_gpu_ci),
+        ratio_ci(m.error_ratio, m.error_ratio_ci),
+        corrected_ci(m, m.efficiency_ratio_gpu_corrected, m.efficiency_ratio_gpu_corrected_ci),
+        corrected_ci(m, m.error_ratio_corrected, m.error_ratio_corrected_ci),
+    );
+}
+
+/// A floor-corrected ratio, or why there is none.
+fn corrected_ci(m: &MetricComparison, v: Option<f64>, ci: Option<Interval>) -> String {
+    match (m.metric, v) {
+        (ErrorMetric::Flip, _) => "– (no additive floor)".into(),
+        (_, None) => "–".into(),
+        _ => ratio_ci(v, ci),
+    }
+}
+
+/// Per scene, the table of ratios under each error metric.
+fn by_metric(out: &mut String, summary: &Summary) {
+    let scenes: Vec<&SceneSummary> = summary.scenes.iter().filter(|s| !s.by_metric.is_empty()).collect();
+    if scenes.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "## Efficiency by error metric\n");
+    let _ = writeln!(
+        out,
+        "Guided against unguided under each metric, over the seeds run in both modes, at the last frame \
+         where both have the metric. Final errors are mean ± standard deviation over seeds; efficiency \
+         ratio = (err_u x t_u) / (err_g x t_g) with GPU time, error ratio = err_g / err_u; FLIP and the \
+         intervals are described above. A floor-corrected ratio subtracts the reference's noise floor of \
+         that metric from both modes' error (first-order for relMSE and sRGB MSE).\n"
+    );
+    for s in scenes {
+        let _ = writeln!(out, "### {}\n", s.scene);
+        let _ = writeln!(
+            out,
+            "| Metric | Final error, unguided | Final error, guided | Efficiency ratio g/u (GPU time) [95 % CI] | Error ratio g/u [95 % CI] | Efficiency ratio, floor-corrected [95 % CI] | Error ratio, floor-corrected [95 % CI] |"
+        );
+        let _ = writeln!(out, "|{}", "---|".repeat(7));
+        for m in &s.by_metric {
+            metric_row(out, m);
+        }
+        out.push('\n');
+    }
 }
 
 /// Writes [`render_report`] to `path` atomically.

@@ -2,11 +2,19 @@
 //! error, guide-build time and efficiency, plus the guided/unguided efficiency ratio. It is
 //! computed from [`FrameRow`]s only, so the report's numbers are exactly those of the CSVs.
 //!
+//! Every guided/unguided ratio has a 95 % confidence interval over seeds beside it (the
+//! `*_ci` fields, [`crate::interval`] gives the method), and [`SceneSummary::by_metric`] gives
+//! the ratios under each of the four error metrics, because the headline depends on the metric.
+//! Fields added after the first runs are `#[serde(default)]`, so an older `summary.json`
+//! (whose run metadata `xtask report` reuses) still reads.
+//!
 //! JSON has no NaN: a non-finite number is written as `null` and read back as NaN.
 
 use crate::csv::{FrameRow, Mode};
 use crate::image::{ImageError, write_atomically};
-use crate::metrics::efficiency_ratio;
+use crate::interval::{Interval, log_t_interval};
+use crate::metrics::{ErrorMetric, efficiency_ratio};
+use crate::reference::NoiseFloor;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -96,6 +104,10 @@ pub struct ModeSummary {
     pub final_mse: Stat,
     pub final_relmse: Stat,
     pub final_mse_srgb: Stat,
+    /// FLIP per seed at its last frame up to `frames` that has one (the final frame when the
+    /// run followed [`crate::metrics::flip_frame`]); `None` if no row has FLIP (older CSVs).
+    #[serde(default)]
+    pub final_flip: Option<Stat>,
     /// Mean guide-build GPU time per frame (0 when unguided).
     pub guide_ms_per_frame: Stat,
     /// Guide-build GPU time summed over the frames.
@@ -135,6 +147,71 @@ pub struct SceneSummary {
     pub efficiency_ratio_gpu_corrected: Option<f64>,
     #[serde(with = "opt_nan_as_null", default)]
     pub mse_ratio_corrected: Option<f64>,
+    /// 95 % intervals over seeds of the ratios above ([`crate::interval`]), from the per-seed
+    /// ratios of [`Self::by_metric`]'s linear-MSE entry; `None` with fewer than 2 paired seeds.
+    #[serde(default)]
+    pub efficiency_ratio_gpu_ci: Option<Interval>,
+    #[serde(default)]
+    pub efficiency_ratio_wall_ci: Option<Interval>,
+    #[serde(default)]
+    pub mse_ratio_ci: Option<Interval>,
+    #[serde(default)]
+    pub efficiency_ratio_gpu_corrected_ci: Option<Interval>,
+    #[serde(default)]
+    pub mse_ratio_corrected_ci: Option<Interval>,
+    /// The comparison under each error metric ([`ErrorMetric::ALL`] order; FLIP only where
+    /// the rows have it).
+    #[serde(default)]
+    pub by_metric: Vec<MetricComparison>,
+}
+
+/// Guided against unguided under one error metric, over the seeds run in both modes (paired
+/// by seed), each at the last frame up to the common final frame where both modes have the
+/// metric. Point estimates use the means over those seeds, like the headline; the intervals
+/// use the per-seed ratios.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MetricComparison {
+    pub metric: ErrorMetric,
+    /// Final error per seed, unguided and guided.
+    pub final_unguided: Stat,
+    pub final_guided: Stat,
+    /// `(err_u * t_u) / (err_g * t_g)` with GPU time, from the means over seeds.
+    #[serde(with = "opt_nan_as_null", default)]
+    pub efficiency_ratio_gpu: Option<f64>,
+    pub efficiency_ratio_gpu_ci: Option<Interval>,
+    /// `err_g / err_u`: below 1 means guiding helps.
+    #[serde(with = "opt_nan_as_null", default)]
+    pub error_ratio: Option<f64>,
+    pub error_ratio_ci: Option<Interval>,
+    /// The same with the reference's noise floor of this metric subtracted from both modes'
+    /// error; `None` for FLIP (no additive floor), without a floor, or where the floor is not
+    /// below the errors.
+    #[serde(with = "opt_nan_as_null", default)]
+    pub efficiency_ratio_gpu_corrected: Option<f64>,
+    pub efficiency_ratio_gpu_corrected_ci: Option<Interval>,
+    #[serde(with = "opt_nan_as_null", default)]
+    pub error_ratio_corrected: Option<f64>,
+    pub error_ratio_corrected_ci: Option<Interval>,
+    /// The per-seed values the intervals come from.
+    pub per_seed: Vec<SeedRatio>,
+}
+
+/// One seed's ratios under one metric.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeedRatio {
+    pub seed: u64,
+    /// The frame compared.
+    pub frame: u32,
+    #[serde(with = "nan_as_null")]
+    pub efficiency_ratio_gpu: f64,
+    #[serde(with = "nan_as_null")]
+    pub efficiency_ratio_wall: f64,
+    #[serde(with = "nan_as_null")]
+    pub error_ratio: f64,
+    #[serde(with = "opt_nan_as_null", default)]
+    pub efficiency_ratio_gpu_corrected: Option<f64>,
+    #[serde(with = "opt_nan_as_null", default)]
+    pub error_ratio_corrected: Option<f64>,
 }
 
 impl SceneSummary {
@@ -143,6 +220,11 @@ impl SceneSummary {
             Mode::Unguided => self.unguided.as_ref(),
             Mode::Guided => self.guided.as_ref(),
         }
+    }
+
+    /// The comparison under `metric`, if the rows allowed one.
+    pub fn metric(&self, metric: ErrorMetric) -> Option<&MetricComparison> {
+        self.by_metric.iter().find(|m| m.metric == metric)
     }
 }
 
@@ -241,6 +323,9 @@ fn mode_summary(rows: &[FrameRow], scene: &str, mode: Mode) -> Option<ModeSummar
         final_mse: last(&|r| r.mse),
         final_relmse: last(&|r| r.relmse),
         final_mse_srgb: last(&|r| r.mse_srgb),
+        final_flip: Stat::of(
+            &runs.iter().filter_map(|run| run.iter().rev().find_map(|r| r.flip)).collect::<Vec<_>>(),
+        ),
         guide_ms_per_frame: per_run(&|run| run.iter().map(|r| r.guide_ms).sum::<f64>() / run.len() as f64),
         guide_ms_total: per_run(&|run| run.iter().map(|r| r.guide_ms).sum::<f64>()),
         efficiency_gpu: last(&|r| crate::metrics::efficiency(r.mse, r.cum_gpu_ms / 1000.0)),
@@ -249,14 +334,95 @@ fn mode_summary(rows: &[FrameRow], scene: &str, mode: Mode) -> Option<ModeSummar
     })
 }
 
-fn scene_summary(
+/// One seed's errors and times in both modes at the same frame.
+#[derive(Clone, Copy, Debug)]
+struct Pair {
+    seed: u64,
+    frame: u32,
+    /// (error, cumulative GPU ms, cumulative wall ms), unguided then guided.
+    u: (f64, f64, f64),
+    g: (f64, f64, f64),
+}
+
+/// Per seed run in both modes, the last frame up to `frames` where both have `metric`.
+fn pairs(rows: &[FrameRow], scene: &str, metric: ErrorMetric, frames: u32) -> Vec<Pair> {
+    let (us, gs) = (by_seed(rows, scene, Mode::Unguided), by_seed(rows, scene, Mode::Guided));
+    let at = |run: &[&FrameRow], f: u32| {
+        let r = run.iter().find(|r| r.frame == f)?;
+        r.error(metric).map(|e| (e, r.cum_gpu_ms, r.cum_wall_ms))
+    };
+    us.iter()
+        .filter_map(|(&seed, u)| {
+            let g = gs.get(&seed)?;
+            u.iter()
+                .rev()
+                .filter(|r| r.frame <= frames)
+                .find_map(|r| Some(Pair { seed, frame: r.frame, u: at(u, r.frame)?, g: at(g, r.frame)? }))
+        })
+        .collect()
+}
+
+/// `(efficiency ratio, error ratio)` of errors `eu`, `eg` at times `tu`, `tg` less `floor`;
+/// `None` unless both corrected errors are positive (else the correction is noise).
+fn corrected(eu: f64, tu: f64, eg: f64, tg: f64, floor: Option<f64>) -> Option<(f64, f64)> {
+    let f = floor?;
+    let (cu, cg) = (eu - f, eg - f);
+    (cu > 0.0 && cg > 0.0).then(|| (efficiency_ratio(cu, tu, cg, tg), cg / cu))
+}
+
+fn seed_ratio(p: &Pair, floor: Option<f64>) -> SeedRatio {
+    let c = corrected(p.u.0, p.u.1, p.g.0, p.g.1, floor);
+    SeedRatio {
+        seed: p.seed,
+        frame: p.frame,
+        efficiency_ratio_gpu: efficiency_ratio(p.u.0, p.u.1, p.g.0, p.g.1),
+        efficiency_ratio_wall: efficiency_ratio(p.u.0, p.u.2, p.g.0, p.g.2),
+        error_ratio: p.g.0 / p.u.0,
+        efficiency_ratio_gpu_corrected: c.map(|c| c.0),
+        error_ratio_corrected: c.map(|c| c.1),
+    }
+}
+
+/// The interval of one per-seed value; `None` if any seed lacks it.
+fn ci_of(per_seed: &[SeedRatio], f: impl Fn(&SeedRatio) -> Option<f64>) -> Option<Interval> {
+    log_t_interval(&per_seed.iter().map(f).collect::<Option<Vec<f64>>>()?)
+}
+
+fn metric_comparison(
     rows: &[FrameRow],
     scene: &str,
-    floor: Option<crate::reference::NoiseFloor>,
-) -> SceneSummary {
+    metric: ErrorMetric,
+    frames: u32,
+    floor: Option<&NoiseFloor>,
+) -> Option<MetricComparison> {
+    let p = pairs(rows, scene, metric, frames);
+    let stat = |f: &dyn Fn(&Pair) -> f64| Stat::of(&p.iter().map(f).collect::<Vec<_>>());
+    let (eu, eg) = (stat(&|p| p.u.0)?, stat(&|p| p.g.0)?);
+    let (tu, tg) = (stat(&|p| p.u.1)?.mean, stat(&|p| p.g.1)?.mean);
+    let floor = floor.and_then(|f| metric.floor(f));
+    let per_seed: Vec<SeedRatio> = p.iter().map(|p| seed_ratio(p, floor)).collect();
+    let c = corrected(eu.mean, tu, eg.mean, tg, floor);
+    Some(MetricComparison {
+        metric,
+        efficiency_ratio_gpu: Some(efficiency_ratio(eu.mean, tu, eg.mean, tg)),
+        efficiency_ratio_gpu_ci: ci_of(&per_seed, |s| Some(s.efficiency_ratio_gpu)),
+        error_ratio: Some(eg.mean / eu.mean),
+        error_ratio_ci: ci_of(&per_seed, |s| Some(s.error_ratio)),
+        efficiency_ratio_gpu_corrected: c.map(|c| c.0),
+        efficiency_ratio_gpu_corrected_ci: ci_of(&per_seed, |s| s.efficiency_ratio_gpu_corrected),
+        error_ratio_corrected: c.map(|c| c.1),
+        error_ratio_corrected_ci: ci_of(&per_seed, |s| s.error_ratio_corrected),
+        final_unguided: eu,
+        final_guided: eg,
+        per_seed,
+    })
+}
+
+fn scene_summary(rows: &[FrameRow], scene: &str, floor: Option<NoiseFloor>) -> SceneSummary {
     let unguided = mode_summary(rows, scene, Mode::Unguided);
     let guided = mode_summary(rows, scene, Mode::Guided);
-    let (mut ratio_gpu, mut ratio_wall, mut per_seed, mut mse_ratio) = (None, None, None, None);
+    let (mut ratio_gpu, mut ratio_wall, mut mse_ratio) = (None, None, None);
+    let mut by_metric = Vec::new();
     if let (Some(u), Some(g)) = (&unguided, &guided) {
         ratio_gpu = Some(efficiency_ratio(
             u.final_mse.mean,
@@ -272,38 +438,35 @@ fn scene_summary(
         ));
         mse_ratio = Some(g.final_mse.mean / u.final_mse.mean);
         let frames = u.frames.min(g.frames);
-        let at = |mode: Mode| -> BTreeMap<u64, (f64, f64)> {
-            by_seed(rows, scene, mode)
-                .into_iter()
-                .filter_map(|(s, v)| {
-                    v.into_iter().rfind(|r| r.frame <= frames).map(|r| (s, (r.mse, r.cum_gpu_ms)))
-                })
-                .collect()
-        };
-        let (us, gs) = (at(Mode::Unguided), at(Mode::Guided));
-        let ratios: Vec<f64> = us
+        by_metric = ErrorMetric::ALL
             .iter()
-            .filter_map(|(s, &(mu, tu))| gs.get(s).map(|&(mg, tg)| efficiency_ratio(mu, tu, mg, tg)))
+            .filter_map(|&m| metric_comparison(rows, scene, m, frames, floor.as_ref()))
             .collect();
-        per_seed = Stat::of(&ratios);
     }
     // None where the floor is not below both MSEs (the correction would be noise).
     let corrected = floor.zip(unguided.as_ref().zip(guided.as_ref())).and_then(|(f, (u, g))| {
-        let (mu, mg) = (u.final_mse.mean - f.mse, g.final_mse.mean - f.mse);
-        (mu > 0.0 && mg > 0.0)
-            .then(|| (efficiency_ratio(mu, u.total_gpu_ms.mean, mg, g.total_gpu_ms.mean), mg / mu))
+        corrected(u.final_mse.mean, u.total_gpu_ms.mean, g.final_mse.mean, g.total_gpu_ms.mean, Some(f.mse))
     });
+    let mse = by_metric.iter().find(|m| m.metric == ErrorMetric::Mse);
+    let seeds: &[SeedRatio] = mse.map_or(&[], |m| &m.per_seed);
+    let per_seed: Vec<f64> = seeds.iter().map(|s| s.efficiency_ratio_gpu).collect();
     SceneSummary {
         scene: scene.to_string(),
         unguided,
         guided,
         efficiency_ratio_gpu: ratio_gpu,
         efficiency_ratio_wall: ratio_wall,
-        efficiency_ratio_gpu_per_seed: per_seed,
+        efficiency_ratio_gpu_per_seed: Stat::of(&per_seed),
         mse_ratio,
         reference_floor: floor,
         efficiency_ratio_gpu_corrected: corrected.map(|c| c.0),
         mse_ratio_corrected: corrected.map(|c| c.1),
+        efficiency_ratio_gpu_ci: mse.and_then(|m| m.efficiency_ratio_gpu_ci),
+        efficiency_ratio_wall_ci: ci_of(seeds, |s| Some(s.efficiency_ratio_wall)),
+        mse_ratio_ci: mse.and_then(|m| m.error_ratio_ci),
+        efficiency_ratio_gpu_corrected_ci: mse.and_then(|m| m.efficiency_ratio_gpu_corrected_ci),
+        mse_ratio_corrected_ci: mse.and_then(|m| m.error_ratio_corrected_ci),
+        by_metric,
     }
 }
 

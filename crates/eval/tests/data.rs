@@ -19,7 +19,7 @@ fn csv_round_trip_and_header() {
     let header = text.lines().next().unwrap();
     assert_eq!(
         header,
-        "scene,mode,seed,frame,spp,gpu_ms,wall_ms,cum_gpu_ms,cum_wall_ms,mse,relmse,mse_srgb,guide_ms,nonfinite"
+        "scene,mode,seed,frame,spp,gpu_ms,wall_ms,cum_gpu_ms,cum_wall_ms,mse,relmse,mse_srgb,guide_ms,nonfinite,flip"
     );
     assert_eq!(header.split(',').collect::<Vec<_>>(), FRAME_COLUMNS);
     assert!(
@@ -59,6 +59,7 @@ fn row(mode: Mode, seed: u64, frame: u32, gpu_ms: f64, mse: f64, guide_ms: f64) 
         mse_srgb: 0.5 * mse,
         guide_ms,
         nonfinite: 0,
+        flip: None,
     }
 }
 
@@ -172,7 +173,7 @@ fn report_has_poster_table_and_summary_numbers() {
     };
     let md = render_report(&s, &links);
     assert!(md.contains(
-        "| Scene | Mode | FPS (GPU) | FPS (wall) | Poster FPS | MSE (sRGB) | Poster MSE | MSE (linear) | relMSE | Efficiency ratio | Guide build [ms/frame] | Adapter | Date | Revision |"
+        "| Scene | Mode | FPS (GPU) | FPS (wall) | Poster FPS | MSE (sRGB) | Poster MSE | MSE (linear) | relMSE | FLIP | Efficiency ratio (linear MSE, GPU time) [95 % CI] | Guide build [ms/frame] | Adapter | Date | Revision |"
     ), "{md}");
     let cw = s.scene("cornell-wall").unwrap();
     let u = cw.unguided.as_ref().unwrap();

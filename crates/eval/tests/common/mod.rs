@@ -1,5 +1,5 @@
 //! Synthetic frame rows shaped like a real run: MSE falling as 1/frame with seed noise, guided
-//! a little slower per frame but with a lower error.
+//! a little slower per frame but with a lower error; FLIP only on `eval::flip_frame` frames.
 #![allow(dead_code)]
 
 use eval::{FrameRow, Mode, RunMeta};
@@ -49,6 +49,9 @@ pub fn rows_for(scene: &str, base_ms: f64, base_mse: f64) -> Vec<FrameRow> {
                     mse_srgb: mse * 0.5,
                     guide_ms,
                     nonfinite: 0,
+                    // FLIP on the frames reproduce computes it on, falling more slowly.
+                    flip: eval::flip_frame(frame, FRAMES)
+                        .then(|| scale.sqrt() * 0.3 / f64::from(frame).sqrt()),
                 });
             }
         }
