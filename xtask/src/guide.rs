@@ -71,12 +71,37 @@ impl Builder {
         let builder = cell.get().expect("just set");
         let guide =
             gpu::guide::build::build_guide_voxelized(ctx, builder, &self.voxelizer, scene, buffers, &grid)?;
-        let ms = if guide.timings.is_empty() {
-            guide.total_ms
-        } else {
-            guide.timings.iter().map(|(_, ms)| ms).sum()
+        Ok(Built { ms: guide.total_ms, guide })
+    }
+
+    /// Builds the guide on the scene's own voxel dims and hands it to `renderer`: the one path
+    /// from a scene to a guided renderer. The record-totals pass that `set_guiding` runs is
+    /// counted in the returned cost, beside the build's passes.
+    pub fn attach(
+        &self,
+        ctx: &GpuContext,
+        scene: &scene::Scene,
+        renderer: &mut tracer::Renderer,
+        alpha: f32,
+    ) -> Result<Built> {
+        let mut b = self.build(ctx, scene, renderer, scene.settings.voxel_dims)?;
+        if let Some(totals) = renderer.set_guiding(Some(&guiding(&b, alpha)))? {
+            b.guide.count_pass(totals, false);
+            b.ms = b.guide.total_ms;
+        }
+        Ok(b)
+    }
+}
+
+impl Built {
+    /// Each pass's time and the clock that measured it, for logs and reports:
+    /// `voxelize 12.3 ms (wall clock), ...`.
+    pub fn passes(&self) -> String {
+        let pass = |p: &gpu::PassTime| match p.ms {
+            Some(ms) => format!("{} {ms:.1} ms ({})", p.name, p.source.label()),
+            None => format!("{} in the total ({} fell back)", p.name, p.source.label()),
         };
-        Ok(Built { guide, ms })
+        self.guide.timings.iter().map(pass).collect::<Vec<_>>().join(", ")
     }
 }
 
@@ -93,13 +118,8 @@ pub fn attach(
     if mode == crate::cli::GuideMode::Off {
         return Ok(None);
     }
-    let b = Builder::new(ctx, policy)?.build(ctx, scene, renderer, scene.settings.voxel_dims)?;
-    eprintln!(
-        "guide: {:.1} ms ({})",
-        b.ms,
-        b.guide.timings.iter().map(|(n, ms)| format!("{n} {ms:.1}")).collect::<Vec<_>>().join(", ")
-    );
-    renderer.set_guiding(Some(&guiding(&b, alpha)))?;
+    let b = Builder::new(ctx, policy)?.attach(ctx, scene, renderer, alpha)?;
+    eprintln!("guide: {:.1} ms ({})", b.ms, b.passes());
     Ok(Some(b))
 }
 
@@ -113,9 +133,11 @@ pub fn guiding(b: &Built, alpha: f32) -> tracer::Guiding<'_> {
 pub fn run(args: &crate::cli::GuideArgs) -> Result<std::process::ExitCode> {
     use voxel::{CAUSTIC, EMITTER, LIT, OCCUPIED};
     let scene = args.scene.load()?;
+    let dims = args.dims.unwrap_or(scene.settings.voxel_dims);
+    let voxel = args.voxel.unwrap_or([dims[0] / 2, dims[1] / 2, dims[2] / 2]);
+    crate::cli::voxel_inside(voxel, dims)?;
     let ctx = GpuContext::new()?;
     eprintln!("adapter: {}", ctx.info);
-    let dims = args.dims.unwrap_or(scene.settings.voxel_dims);
     let renderer =
         tracer::Renderer::new(&ctx, &scene, tracer::RenderSettings::new(8, 8, scene.settings.max_depth))?;
     let built = Builder::new(&ctx, args.guide_emitters)?.build(&ctx, &scene, &renderer, dims)?;
@@ -132,7 +154,8 @@ pub fn run(args: &crate::cli::GuideArgs) -> Result<std::process::ExitCode> {
         "bounds": { "min": g.grid.bounds.min.to_array(), "max": g.grid.bounds.max.to_array() },
         "voxel_size": g.grid.voxel_size().to_array(),
         "tags": { "O": count(OCCUPIED), "L": count(EMITTER), "P": count(LIT), "caustic": count(CAUSTIC), "empty": g.grid.count() - count(OCCUPIED) },
-        "passes_ms": g.timings.iter().map(|(n, ms)| (n.to_string(), serde_json::json!(ms))).collect::<serde_json::Map<_, _>>(),
+        "passes_ms": g.timings.iter().map(|p| (p.name.to_string(), serde_json::json!(p.ms))).collect::<serde_json::Map<_, _>>(),
+        "passes_clock": g.timings.iter().map(|p| (p.name.to_string(), serde_json::json!(p.source.label()))).collect::<serde_json::Map<_, _>>(),
         "total_ms": built.ms,
         "adapter": ctx.info.to_string(),
         "files": {
@@ -145,10 +168,6 @@ pub fn run(args: &crate::cli::GuideArgs) -> Result<std::process::ExitCode> {
     std::fs::write(out.join("records.bin"), bytemuck_bytes(&records.concat()))?;
 
     pictures::tag_slices(&out.join("tags.png"), &tags)?;
-    let voxel = args.voxel.unwrap_or([dims[0] / 2, dims[1] / 2, dims[2] / 2]);
-    if voxel.iter().zip(&dims).any(|(v, d)| v >= d) {
-        anyhow::bail!("--voxel {voxel:?} is outside the grid {dims:?}");
-    }
     let rec = |c: [u32; 3]| records[g.grid.linear_index(c)];
     pictures::record_heat_map(
         &out.join(format!("record-{}-{}-{}.png", voxel[0], voxel[1], voxel[2])),
@@ -163,7 +182,7 @@ pub fn run(args: &crate::cli::GuideArgs) -> Result<std::process::ExitCode> {
         count(LIT),
         count(CAUSTIC),
         built.ms,
-        g.timings.iter().map(|(n, ms)| format!("{n} {ms:.1}")).collect::<Vec<_>>().join(", ")
+        built.passes()
     );
     Ok(std::process::ExitCode::SUCCESS)
 }

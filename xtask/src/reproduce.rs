@@ -1,6 +1,6 @@
-//! `cargo xtask reproduce`: the poster's experiment done properly. Per scene and mode, per
-//! seed: (guided: build the guide), render frames 1..F at 1 spp, and after every frame measure
-//! the running mean against the reference. Writes CSVs, summary.json, plots, final images,
+//! `cargo xtask reproduce`: the poster's experiment done properly. Per scene and seed, every
+//! mode (guided: after building its guide) renders frames 1..F at 1 spp, interleaved frame by
+//! frame, and after every frame its running mean is measured against the reference. Writes CSVs, summary.json, plots, final images,
 //! error maps and report.md under the output folder; every number in the report comes from
 //! the CSVs beside it.
 
@@ -46,6 +46,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
                 guide,
                 alpha: args.alpha,
                 guide_emitters: args.guide_emitters,
+                force_resume: false,
             };
             crate::reference::run(&r)?;
         }
@@ -60,60 +61,36 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     let builder = crate::guide::Builder::new(&ctx, args.guide_emitters)?;
     let mut all_rows = Vec::new();
     let mut ref_noise = Vec::new();
+    let mut clocks = Clocks::default();
     for (path, (reference, meta)) in scenes.iter().zip(&refs) {
         let scene = scene::load(path, &Default::default())?;
         let name = stem(path);
         let dir = out.join(&name);
         std::fs::create_dir_all(&dir)?;
         ref_noise.push((name.clone(), meta.spp_done, meta.guide.clone(), meta.noise_floor));
-        for mode in Mode::ALL {
-            let mut rows = Vec::new();
-            for &seed in &seeds {
-                bar.set_message(format!("{name} {mode} seed {seed}"));
-                let mut settings = tracer::RenderSettings::new(w, h, scene.settings.max_depth);
-                settings.seed = seed as u32;
-                let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
-                let built = match mode {
-                    Mode::Guided => {
-                        let b = builder.build(&ctx, &scene, &r, scene.settings.voxel_dims)?;
-                        r.set_guiding(Some(&crate::guide::guiding(&b, args.alpha)))?;
-                        Some(b)
-                    }
-                    Mode::Unguided => None,
-                };
-                let guide_ms = built.as_ref().map_or(0.0, |b| b.ms);
-                let (mut cum_gpu, mut cum_wall) = (0.0, 0.0);
-                for frame in 1..=args.frames {
-                    let f = r.render_frame()?;
-                    let g = if frame == 1 { guide_ms } else { 0.0 };
-                    cum_gpu += f.gpu_ms + g;
-                    cum_wall += f.wall_ms + g;
-                    let acc = r.accumulation()?;
-                    let img = RgbImage::new(w, h, acc.mean());
-                    let m = eval::compare_images(&img, reference)?;
-                    rows.push(FrameRow {
-                        scene: name.clone(),
-                        mode,
-                        seed,
-                        frame,
-                        spp: frame,
-                        gpu_ms: f.gpu_ms + g,
-                        wall_ms: f.wall_ms + g,
-                        cum_gpu_ms: cum_gpu,
-                        cum_wall_ms: cum_wall,
-                        mse: m.mse,
-                        relmse: m.relmse,
-                        mse_srgb: m.mse_srgb,
-                        guide_ms: g,
-                        nonfinite: m.non_finite,
-                    });
+        let mut rows: Vec<Vec<FrameRow>> = vec![Vec::new(); Mode::ALL.len()];
+        for &seed in &seeds {
+            bar.set_message(format!("{name} seed {seed}"));
+            let run = SeedRun { ctx: &ctx, scene: &scene, name: &name, seed, frames: args.frames, reference };
+            let mut modes = Vec::new();
+            for mode in Mode::ALL {
+                modes.push(run.start(mode, &builder, args.alpha, (w, h), &mut clocks)?);
+            }
+            // Frame k of every mode before frame k + 1 of any: drift in the machine's speed
+            // lands on all modes alike.
+            for frame in 1..=args.frames {
+                for (m, state) in modes.iter_mut().enumerate() {
+                    let row = run.frame(state, frame, &mut clocks)?;
+                    rows[m].push(row);
                     bar.inc(1);
                     if frame == args.frames && seed == seeds[0] {
-                        final_images(&dir, mode, &img, reference)?;
+                        let img = RgbImage::new(w, h, state.renderer.accumulation()?.mean());
+                        final_images(&dir, state.mode, &img, reference)?;
                     }
                 }
-                drop(built);
             }
+        }
+        for (mode, rows) in Mode::ALL.into_iter().zip(rows) {
             eval::csv::write_rows(&dir.join(format!("{mode}.csv")), &rows)?;
             all_rows.extend(rows);
         }
@@ -131,6 +108,8 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
         }
     }
     extra.insert("alpha".into(), args.alpha.to_string());
+    extra.insert("clock.frames".into(), clocks.frames());
+    extra.insert("clock.guide".into(), clocks.guide.clone());
     extra.insert("guide_emitters".into(), format!("{:?}", args.guide_emitters).to_lowercase());
     let meta = eval::RunMeta {
         adapter: ctx.info.to_string(),
@@ -149,6 +128,100 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// One seed of one scene: every mode renders its frames against the same reference.
+struct SeedRun<'a> {
+    ctx: &'a gpu::GpuContext,
+    scene: &'a scene::Scene,
+    name: &'a str,
+    seed: u64,
+    frames: u32,
+    reference: &'a RgbImage,
+}
+
+/// A mode's renderer (with its own accumulation) and its running totals.
+struct ModeState<'a> {
+    mode: Mode,
+    renderer: tracer::Renderer<'a>,
+    _guide: Option<crate::guide::Built>,
+    /// The guide's cost (build and record totals), counted in frame 1.
+    guide_ms: f64,
+    cum_gpu: f64,
+    cum_wall: f64,
+}
+
+/// The clocks behind the times, for the report: timestamps or wall clock, per frame and per
+/// guide pass.
+#[derive(Default)]
+struct Clocks {
+    frames_timestamps: u64,
+    frames_wall: u64,
+    guide: String,
+}
+
+impl Clocks {
+    fn frames(&self) -> String {
+        match (self.frames_timestamps, self.frames_wall) {
+            (_, 0) => "timestamp queries".into(),
+            (0, _) => "wall clock".into(),
+            (t, w) => format!("timestamp queries ({t} frames), wall clock ({w} frames)"),
+        }
+    }
+}
+
+impl<'a> SeedRun<'a> {
+    fn start(
+        &self,
+        mode: Mode,
+        builder: &crate::guide::Builder,
+        alpha: f32,
+        (w, h): (u32, u32),
+        clocks: &mut Clocks,
+    ) -> Result<ModeState<'a>> {
+        let mut settings = tracer::RenderSettings::new(w, h, self.scene.settings.max_depth);
+        settings.seed = self.seed as u32;
+        let mut renderer = tracer::Renderer::new(self.ctx, self.scene, settings)?;
+        let guide = match mode {
+            Mode::Guided => Some(builder.attach(self.ctx, self.scene, &mut renderer, alpha)?),
+            Mode::Unguided => None,
+        };
+        if let Some(b) = &guide {
+            clocks.guide = b.passes();
+        }
+        let guide_ms = guide.as_ref().map_or(0.0, |b| b.ms);
+        Ok(ModeState { mode, renderer, _guide: guide, guide_ms, cum_gpu: 0.0, cum_wall: 0.0 })
+    }
+
+    /// Renders frame `frame` (1-based) of one mode and measures its running mean.
+    fn frame(&self, s: &mut ModeState, frame: u32, clocks: &mut Clocks) -> Result<FrameRow> {
+        let f = s.renderer.render_frame()?;
+        *(if f.gpu_timestamps { &mut clocks.frames_timestamps } else { &mut clocks.frames_wall }) += 1;
+        let g = if frame == 1 { s.guide_ms } else { 0.0 };
+        s.cum_gpu += f.gpu_ms + g;
+        s.cum_wall += f.wall_ms + g;
+        let acc = s.renderer.accumulation()?;
+        let img = RgbImage::new(acc.width, acc.height, acc.mean());
+        let with_flip = eval::metrics::flip_frame(frame, self.frames);
+        let m = eval::metrics::compare_images_with(&img, self.reference, with_flip)?;
+        Ok(FrameRow {
+            scene: self.name.to_string(),
+            mode: s.mode,
+            seed: self.seed,
+            frame,
+            spp: frame,
+            gpu_ms: f.gpu_ms + g,
+            wall_ms: f.wall_ms + g,
+            cum_gpu_ms: s.cum_gpu,
+            cum_wall_ms: s.cum_wall,
+            mse: m.mse,
+            relmse: m.relmse,
+            mse_srgb: m.mse_srgb,
+            guide_ms: g,
+            nonfinite: m.non_finite,
+            flip: m.flip,
+        })
+    }
+}
+
 /// Everything computed from the rows: summary.json, the plots and report.md (the final images
 /// and error maps are already in each scene's folder). `reproduce` calls it after rendering,
 /// `report` on the CSVs of an earlier run.
@@ -160,13 +233,17 @@ pub fn write_outputs(out: &Path, meta: eval::RunMeta, rows: &[FrameRow], scenes:
         let dir = out.join(name);
         let floor = summary.meta.reference_floor.get(name).map(|f| f.mse);
         let plots = eval::plots::plot_scene(&dir, rows, name, floor, PlotSize::default())?;
+        let mut shown = vec![
+            Figure::new("MSE vs frame", out, &plots.mse_vs_frame),
+            Figure::new("FPS vs frame", out, &plots.fps_vs_frame),
+            Figure::new("MSE vs GPU time (equal-time view)", out, &plots.mse_vs_time),
+        ];
+        if let Some(flip) = &plots.flip_vs_time {
+            shown.push(Figure::new("FLIP vs GPU time (equal-time view)", out, flip));
+        }
         figures.push(SceneFigures {
             scene: name.clone(),
-            plots: vec![
-                Figure::new("MSE vs frame", out, &plots.mse_vs_frame),
-                Figure::new("FPS vs frame", out, &plots.fps_vs_frame),
-                Figure::new("MSE vs GPU time (equal-time view)", out, &plots.mse_vs_time),
-            ],
+            plots: shown,
             images: scene_images(&dir).iter().map(|(c, p)| Figure::new(c.clone(), out, p)).collect(),
         });
     }
@@ -178,12 +255,22 @@ pub fn write_outputs(out: &Path, meta: eval::RunMeta, rows: &[FrameRow], scenes:
     eval::report::write_report(&report_path, &summary, &links)?;
     for s in &summary.scenes {
         let r3 = |r: Option<f64>| r.map_or("-".into(), |r| format!("{r:.3}"));
-        println!(
-            "{}: efficiency ratio (GPU time) {}, reference-floor-corrected {}",
-            s.scene,
-            r3(s.efficiency_ratio_gpu),
-            r3(s.efficiency_ratio_gpu_corrected)
-        );
+        let ci = |c: &Option<eval::interval::Interval>| {
+            c.as_ref().map_or(String::new(), |c| format!(" [{:.3}, {:.3}]", c.lo, c.hi))
+        };
+        let by_metric: Vec<String> = s
+            .by_metric
+            .iter()
+            .map(|m| {
+                format!(
+                    "{} {}{}",
+                    m.metric.label(),
+                    r3(m.efficiency_ratio_gpu),
+                    ci(&m.efficiency_ratio_gpu_ci)
+                )
+            })
+            .collect();
+        println!("{}: efficiency ratio guided/unguided (GPU time) by {}", s.scene, by_metric.join(", "));
     }
     println!("wrote {}", report_path.display());
     Ok(())

@@ -8,7 +8,7 @@ use crate::csv::Mode;
 use crate::image::{ImageError, write_atomically};
 use crate::interval::Interval;
 use crate::metrics::ErrorMetric;
-use crate::summary::{MetricComparison, ModeSummary, SceneSummary, Stat, Summary};
+use crate::summary::{MetricComparison, ModeSummary, RunMeta, SceneSummary, Stat, Summary};
 use std::fmt::Write as _;
 use std::path::{Component, Path};
 
@@ -178,6 +178,16 @@ fn mode_row(out: &mut String, summary: &Summary, scene: &SceneSummary, m: &ModeS
     );
 }
 
+/// Which clock measured the frames and each guide pass, as the run recorded it (runs from before
+/// it did say so).
+fn clocks(meta: &RunMeta) -> String {
+    let frames = meta.extra.get("clock.frames").map_or("clock not recorded", String::as_str);
+    match meta.extra.get("clock.guide").filter(|g| !g.is_empty()) {
+        Some(guide) => format!("frames: {frames}; guide passes: {guide}"),
+        None => format!("frames: {frames}"),
+    }
+}
+
 /// The report's Markdown.
 pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
     let meta = &summary.meta;
@@ -217,12 +227,13 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
     headline(&mut out, summary);
 
     let _ = writeln!(out, "## Frame rate and error after the last frame\n");
+    let clocks = clocks(meta);
     let _ = writeln!(
         out,
         "Mean ± standard deviation over seeds. *MSE (sRGB)* is the MSE of the clamped sRGB image in [0, 1], \
          the scale the poster's MSE is compared on; *MSE (linear)* and *relMSE* are of linear RGB. \
-         {FLIP_METHOD} FPS (GPU) is frames / total GPU time (timestamp queries, guide build included); FPS \
-         (wall) uses wall-clock time. Efficiency ratio = (MSE_u x t_u) / (MSE_g x t_g) with linear MSE and \
+         {FLIP_METHOD} FPS (GPU) is frames / total GPU time, guide build and record totals included \
+         ({clocks}); FPS (wall) uses wall-clock time. Efficiency ratio = (MSE_u x t_u) / (MSE_g x t_g) with linear MSE and \
          GPU time: above 1, guiding pays for its cost; the other metrics' ratios are in *Efficiency by error \
          metric*. {INTERVAL_METHOD}\n"
     );
