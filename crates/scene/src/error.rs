@@ -18,6 +18,9 @@ pub enum Problem {
     NotGltf,
     #[error("truncated: the GLB header declares {declared} bytes, the file holds {actual}")]
     Truncated { declared: usize, actual: usize },
+    /// Any major version but 2 (glTF 1.0 has another schema).
+    #[error("unsupported glTF version: {0} (only glTF 2.x files load)")]
+    UnsupportedVersion(String),
     #[error("invalid glTF: {0}")]
     Invalid(String),
     #[error("buffer {index} ({uri}) cannot be loaded: {reason}")]

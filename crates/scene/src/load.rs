@@ -40,6 +40,7 @@ pub fn load_bytes(bytes: &[u8], path: &Path, opts: &LoadOptions) -> Result<Scene
             return Err(err(Problem::Truncated { declared, actual: bytes.len() }));
         }
     }
+    check_version(bytes).map_err(err)?;
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| {
         err(match e {
             gltf::Error::Io(e) => Problem::Io(e),
@@ -48,6 +49,50 @@ pub fn load_bytes(bytes: &[u8], path: &Path, opts: &LoadOptions) -> Result<Scene
     })?;
     let buffers = load_buffers(&gltf, path).map_err(err)?;
     build(&gltf.document, &buffers, opts).map_err(err)
+}
+
+/// glTF 1.0 (and any other major version) has another schema: parsed as 2.0 it would load
+/// silently wrong or fail with an unrelated message, so the declared version is read first.
+fn check_version(bytes: &[u8]) -> Result<(), Problem> {
+    if bytes.starts_with(b"glTF") && bytes.len() >= 8 {
+        let container = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
+        if container != 2 {
+            return Err(Problem::UnsupportedVersion(format!("binary container version {container}")));
+        }
+    }
+    match declared_version(json_of(bytes)) {
+        Some(v) if !is_major_2(&v) => Err(Problem::UnsupportedVersion(format!("asset.version \"{v}\""))),
+        _ => Ok(()),
+    }
+}
+
+/// The JSON text of a `.gltf` file or of a `.glb` file's first chunk (empty if it is cut short).
+fn json_of(bytes: &[u8]) -> &[u8] {
+    if !bytes.starts_with(b"glTF") {
+        return bytes;
+    }
+    let len = bytes.get(12..16).map_or(0, |b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    bytes.get(20..20 + len).unwrap_or(&[])
+}
+
+/// `asset.version` as written, or `None` when the JSON is too broken to say (the full parse
+/// then reports what is wrong with it).
+fn declared_version(json: &[u8]) -> Option<String> {
+    #[derive(serde::Deserialize)]
+    struct Root {
+        asset: Asset,
+    }
+    #[derive(serde::Deserialize)]
+    struct Asset {
+        version: serde_json::Value,
+    }
+    let v = serde_json::from_slice::<Root>(json).ok()?.asset.version;
+    Some(v.as_str().map_or_else(|| v.to_string(), str::to_string))
+}
+
+/// "2.0", "2.1", ...: minor versions are backwards compatible by the specification.
+fn is_major_2(version: &str) -> bool {
+    version.split('.').next().is_some_and(|major| major.trim().parse::<u32>() == Ok(2))
 }
 
 fn load_buffers(gltf: &gltf::Gltf, path: &Path) -> Result<Vec<Vec<u8>>, Problem> {
@@ -341,5 +386,15 @@ mod tests {
         assert_eq!(super::percent_decode("a%20b.bin"), "a b.bin");
         assert_eq!(super::percent_decode("plain.bin"), "plain.bin");
         assert_eq!(super::percent_decode("bad%2"), "bad%2");
+    }
+
+    #[test]
+    fn major_version_2_only() {
+        for ok in ["2.0", "2.1", "2.10"] {
+            assert!(super::is_major_2(ok), "{ok}");
+        }
+        for bad in ["1.0", "1", "3.0", "20.0", "", "two"] {
+            assert!(!super::is_major_2(bad), "{bad}");
+        }
     }
 }

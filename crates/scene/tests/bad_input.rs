@@ -161,3 +161,30 @@ fn bad_settings() {
     let (p, line) = problem(load_glb(&b));
     assert!(matches!(p, Problem::Settings(_)) && line.contains("voxel_dims"), "{line}");
 }
+
+/// glTF 1.0 has another schema: read as 2.0 it would load wrong, so any major version but 2 is
+/// refused by name, in both containers; minor versions (2.1) are compatible and load.
+#[test]
+fn gltf_versions_other_than_2_are_refused() {
+    let with_version = |v: &str| {
+        let mut b = minimal(true, true);
+        b.root_patch.insert("asset".into(), json!({ "version": v, "generator": "test" }));
+        b
+    };
+    for v in ["1.0", "1.1", "3.0", "0.9"] {
+        let (p, line) = problem(load_glb(&with_version(v)));
+        assert!(matches!(p, Problem::UnsupportedVersion(_)) && line.contains(v), "{v}: {line}");
+        let gltf = with_version(v).to_gltf_embedded();
+        let r = scene::load_bytes(gltf.as_bytes(), std::path::Path::new("test.gltf"), &LoadOptions::default());
+        let (p, line) = problem(r);
+        assert!(matches!(p, Problem::UnsupportedVersion(_)) && line.contains(v), "{v}: {line}");
+    }
+    for v in ["2.0", "2.1"] {
+        load_glb(&with_version(v)).unwrap_or_else(|e| panic!("{v}: {e}"));
+    }
+    // A glTF 1.0 binary (KHR_binary_glTF) says so in its container header.
+    let mut glb = minimal(true, true).to_glb();
+    glb[4..8].copy_from_slice(&1u32.to_le_bytes());
+    let (p, line) = problem(scene::load_bytes(&glb, std::path::Path::new("test.glb"), &LoadOptions::default()));
+    assert!(matches!(p, Problem::UnsupportedVersion(_)) && line.contains("container version 1"), "{line}");
+}
