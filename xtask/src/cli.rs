@@ -119,6 +119,10 @@ pub struct ReferenceArgs {
     /// Emitters' own radiance in the guide (with --guide vct).
     #[arg(long, value_enum, default_value_t = crate::guide::EmitterPolicy::Auto)]
     pub guide_emitters: crate::guide::EmitterPolicy,
+    /// Resume a checkpoint that another renderer revision started; the reference then lists
+    /// every revision whose samples it holds.
+    #[arg(long)]
+    pub force_resume: bool,
 }
 
 #[derive(Args, Clone)]

@@ -48,24 +48,11 @@ fn is_setup_error(e: &(dyn std::error::Error + 'static)) -> bool {
     }
 }
 
-/// The renderer's revision: the git commit, with `-dirty` when the work tree has changes.
+/// The renderer's revision: the commit this binary was built from, with `-dirty-` and a
+/// fingerprint of the uncommitted changes it was built with (see `build.rs`). Fixed at build
+/// time because what it labels is the code that runs, not the work tree as it is now.
 pub fn revision() -> String {
-    let git = |args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    match git(&["rev-parse", "--short=12", "HEAD"]) {
-        Some(rev) => {
-            let dirty =
-                git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
-            if dirty { format!("{rev}-dirty") } else { rev }
-        }
-        None => "unknown".into(),
-    }
+    env!("VOXGUIDE_REVISION").to_string()
 }
 
 /// A progress bar on stderr that stays quiet when stderr is not a terminal.

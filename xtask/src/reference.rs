@@ -2,9 +2,10 @@
 //! checkpoints every chunk of frames atomically, so a run that is killed resumes where its last
 //! checkpoint left it and ends with the same bits as an uninterrupted run.
 
-use crate::cli::ReferenceArgs;
+use crate::cli::{BadArgument, ReferenceArgs};
 use anyhow::{Context, Result};
-use eval::reference::{self, Accumulation, ReferenceMeta};
+use eval::reference::{self, Accumulation, ReferenceError, ReferenceMeta};
+use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -15,27 +16,19 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
     let spp = args.spp.unwrap_or(scene.settings.reference_spp) as u64;
     let exr = reference::reference_path(&args.dir, &args.scene.scene, w, h);
     let ckpt = reference::checkpoint_path(&exr);
-    let ctx = gpu::GpuContext::new()?;
-    eprintln!("adapter: {}", ctx.info);
     let guided = args.guide == crate::cli::GuideMode::Vct;
     let guide = guided.then(|| {
         let emitters = args.guide_emitters.resolve(&scene);
         format!("vct alpha={} emitters={}", args.alpha, if emitters { "on" } else { "off" })
     });
+    let revision = crate::revision();
+    // Everything that can refuse the checkpoint is decided before any GPU work.
+    let resumed = resume(args, &ckpt, &scene_bytes, guide.as_deref(), &revision)?;
+    let ctx = gpu::GpuContext::new()?;
+    eprintln!("adapter: {}", ctx.info);
 
-    let (mut meta, mut acc) = match reference::resume(&ckpt, &scene_bytes, w, h, args.seed as u64)? {
-        Some((m, a)) => {
-            if m.guide != guide {
-                anyhow::bail!(
-                    "{} was rendered {}, not {}; resume it with the same --guide options or delete it",
-                    ckpt.display(),
-                    m.guide.as_deref().unwrap_or("unguided"),
-                    guide.as_deref().unwrap_or("unguided")
-                );
-            }
-            eprintln!("resuming {} at {} of {} spp", ckpt.display(), m.spp_done, spp);
-            (ReferenceMeta { spp_target: spp, ..m }, a)
-        }
+    let (mut meta, mut acc) = match resumed {
+        Some((m, a)) => (ReferenceMeta { spp_target: spp, ..m }, a),
         None => (
             ReferenceMeta {
                 scene: args.scene.scene.display().to_string(),
@@ -45,7 +38,8 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
                 spp_done: 0,
                 spp_target: spp,
                 seed: args.seed as u64,
-                renderer_revision: crate::revision(),
+                renderer_revision: revision.clone(),
+                revisions: vec![revision.clone()],
                 adapter: ctx.info.to_string(),
                 mode: if guided { eval::Mode::Guided } else { eval::Mode::Unguided },
                 seconds: 0.0,
@@ -73,6 +67,7 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
         let a = r.accumulation()?;
         acc.add_sums(&a.sum, &a.sum_sq, n as u64);
         meta.spp_done += n as u64;
+        meta.record_revision(&revision);
         meta.seconds += t0.elapsed().as_secs_f64();
         reference::write_checkpoint(&ckpt, &meta, &acc).context("writing the checkpoint")?;
     }
@@ -92,4 +87,35 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
         meta.noise_floor.map_or(f64::NAN, |f| f.mse_srgb),
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The checkpoint to go on from, if any, refused when it belongs to another scene, size, seed,
+/// estimator or (without `--force-resume`) another renderer revision: its samples and this
+/// run's would not be one reproducible estimate.
+fn resume(
+    args: &ReferenceArgs,
+    ckpt: &Path,
+    scene_bytes: &[u8],
+    guide: Option<&str>,
+    revision: &str,
+) -> Result<Option<(ReferenceMeta, Accumulation)>> {
+    let found =
+        reference::resume(ckpt, scene_bytes, args.size, args.seed as u64, revision, args.force_resume)
+            .map_err(|e| match e {
+                // Only the user can say that two revisions' samples may be mixed: a missing argument.
+                e @ ReferenceError::OtherRevision { .. } => anyhow::Error::new(BadArgument(e.to_string())),
+                e => e.into(),
+            })?;
+    let Some((m, a)) = found else { return Ok(None) };
+    if m.guide.as_deref() != guide {
+        anyhow::bail!(
+            "{} was rendered {}, not {}; resume it with the same --guide options or delete it",
+            ckpt.display(),
+            m.guide.as_deref().unwrap_or("unguided"),
+            guide.unwrap_or("unguided")
+        );
+    }
+    let by = m.contributing_revisions().join(", ");
+    eprintln!("resuming {} at {} spp (revision {by}; this is {revision})", ckpt.display(), m.spp_done);
+    Ok(Some((m, a)))
 }

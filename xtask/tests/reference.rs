@@ -114,3 +114,69 @@ fn guided_reference_records_its_estimator_and_refuses_a_foreign_checkpoint() {
     assert!(!out.status.success() && err.contains("unguided") && err.contains("delete"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A checkpoint started by another renderer revision is refused before any GPU work, naming
+/// both revisions and the flag; with `--force-resume` it is finished, and the reference lists
+/// both revisions as the makers of its samples.
+#[test]
+fn another_revisions_checkpoint_needs_force_resume_and_is_recorded() {
+    let dir = std::env::temp_dir().join(format!("voxguide-ref-revision-{}", std::process::id()));
+    let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+    let exr = dir.join("cornell-wall-16x16.exr");
+    let ckpt = eval::reference::checkpoint_path(&exr);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = std::fs::read(root.join("scenes/cornell-wall.glb")).unwrap();
+    let old = "0123456789ab";
+    let meta = eval::ReferenceMeta {
+        scene: "scenes/cornell-wall.glb".into(),
+        scene_hash: eval::reference::scene_hash(&scene),
+        width: 16,
+        height: 16,
+        spp_done: 2,
+        spp_target: 8,
+        seed: 1_000_000,
+        renderer_revision: old.into(),
+        revisions: vec![old.into()],
+        adapter: "test".into(),
+        mode: eval::Mode::Unguided,
+        seconds: 0.0,
+        guide: None,
+        noise_floor: None,
+    };
+    let mut acc = eval::Accumulation::new(16, 16);
+    for _ in 0..2 {
+        acc.add_sample(&vec![[0.5; 3]; 16 * 16]);
+    }
+    eval::reference::write_checkpoint(&ckpt, &meta, &acc).unwrap();
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(["reference", "--scene", "scenes/cornell-wall.glb", "--size", "16x16", "--spp", "8"])
+            .args(["--chunk", "2"])
+            .args(extra)
+            .arg("--dir")
+            .arg(&dir)
+            .current_dir(root)
+            .output()
+            .expect("spawn")
+    };
+    let current = env!("VOXGUIDE_REVISION");
+    assert_ne!(current, old);
+
+    let out = run(&[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains(old) && err.contains(current) && err.contains("--force-resume"), "{err}");
+    assert!(!err.contains("adapter:"), "refused before any GPU work: {err}");
+    assert_eq!(eval::reference::read_checkpoint(&ckpt).unwrap().0, meta, "the checkpoint is untouched");
+
+    let out = run(&["--force-resume"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let done = eval::reference::read_meta(&exr).unwrap();
+    assert_eq!(done.spp_done, 8);
+    assert_eq!(done.renderer_revision, old, "the revision that started it");
+    assert_eq!(done.revisions, [old, current], "every revision whose samples it holds");
+    let json = std::fs::read_to_string(eval::reference::meta_path(&exr)).unwrap();
+    assert!(json.contains(current) && json.contains("\"revisions\""), "{json}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

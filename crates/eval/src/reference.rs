@@ -33,8 +33,13 @@ pub struct ReferenceMeta {
     /// Samples per pixel the reference is meant to reach.
     pub spp_target: u64,
     pub seed: u64,
-    /// Commit of the renderer that made it.
+    /// Revision of the renderer that started it (see `revisions` for all that added to it).
     pub renderer_revision: String,
+    /// Every renderer revision that added samples, in the order they first did: the image is
+    /// the work of all of them. Empty in files written before the field existed, which say
+    /// only `renderer_revision` ([`ReferenceMeta::contributing_revisions`]).
+    #[serde(default)]
+    pub revisions: Vec<String>,
     pub adapter: String,
     /// Which estimator rendered it (both converge to the same image).
     pub mode: Mode,
@@ -67,6 +72,21 @@ pub struct NoiseFloor {
 impl ReferenceMeta {
     pub fn is_complete(&self) -> bool {
         self.spp_done >= self.spp_target
+    }
+
+    /// The revisions whose samples it holds: `revisions`, or `renderer_revision` alone for files
+    /// from before `revisions` existed.
+    pub fn contributing_revisions(&self) -> Vec<String> {
+        if self.revisions.is_empty() { vec![self.renderer_revision.clone()] } else { self.revisions.clone() }
+    }
+
+    /// Notes that `revision` added samples (once; the first contributor stays first).
+    pub fn record_revision(&mut self, revision: &str) {
+        let mut all = self.contributing_revisions();
+        if !all.iter().any(|r| r == revision) {
+            all.push(revision.to_string());
+        }
+        self.revisions = all;
     }
 
     /// The same fields as EXR string attributes (`voxguide.*`), so the EXR describes itself too.
@@ -173,6 +193,13 @@ pub enum ReferenceError {
     Stale(#[from] StaleReference),
     #[error("{}: {message}", path.display())]
     Invalid { path: PathBuf, message: String },
+    /// A checkpoint made by another renderer revision: its samples and this build's may not
+    /// be the same estimator, so mixing them needs the user's word for it.
+    #[error(
+        "{} was rendered by revision {checkpoint}, this is revision {current}; pass --force-resume to add this revision's samples to it, or delete it to start over",
+        path.display()
+    )]
+    OtherRevision { path: PathBuf, checkpoint: String, current: String },
     #[error(transparent)]
     Image(#[from] ImageError),
 }
@@ -432,19 +459,33 @@ pub fn read_checkpoint(path: &Path) -> Result<(ReferenceMeta, Accumulation), Ref
 }
 
 /// The checkpoint at `path` to resume from, if there is one: `None` when there is no file,
-/// [`StaleReference`] when it is of another scene (hash), size or seed.
+/// [`StaleReference`] when it is of another scene (hash), size or seed, and
+/// [`ReferenceError::OtherRevision`] when `revision` would be a new contributor, unless
+/// `force_revision`.
+///
+/// A revision is the whole renderer's commit (with a fingerprint of uncommitted changes): no
+/// narrower notion of "the estimator's code" can be checked, so any change counts.
 pub fn resume(
     path: &Path,
     scene_bytes: &[u8],
-    width: u32,
-    height: u32,
+    (width, height): (u32, u32),
     seed: u64,
+    revision: &str,
+    force_revision: bool,
 ) -> Result<Option<(ReferenceMeta, Accumulation)>, ReferenceError> {
     if !path.exists() {
         return Ok(None);
     }
     let (meta, acc) = read_checkpoint(path)?;
     check(&meta, scene_bytes, width, height)?;
+    let made_by = meta.contributing_revisions();
+    if !made_by.iter().any(|r| r == revision) && !force_revision {
+        return Err(ReferenceError::OtherRevision {
+            path: path.into(),
+            checkpoint: made_by.join(", "),
+            current: revision.into(),
+        });
+    }
     if meta.seed != seed {
         return Err(StaleReference {
             scene: meta.scene.clone(),

@@ -17,6 +17,7 @@ fn meta(scene_bytes: &[u8], w: u32, h: u32, spp: u64) -> ReferenceMeta {
         spp_target: 4096,
         seed: 7,
         renderer_revision: "abc1234".into(),
+        revisions: vec!["abc1234".into()],
         adapter: "llvmpipe".into(),
         mode: Mode::Unguided,
         seconds: 12.5,
@@ -186,14 +187,19 @@ fn checkpoint_round_trip_is_bit_exact() {
     };
     assert_eq!(bits(&back), bits(&acc));
     // Resume: same scene, size and seed -> the checkpoint; otherwise refused or nothing.
-    let (_, resumed) = resume(&path, b"scene", 16, 8, 7).unwrap().unwrap();
+    let resume_here =
+        |path: &std::path::Path, scene: &[u8], size, seed| resume(path, scene, size, seed, "abc1234", false);
+    let (_, resumed) = resume_here(&path, b"scene", (16, 8), 7).unwrap().unwrap();
     assert_eq!(bits(&resumed), bits(&acc));
     assert!(
-        resume(&path, b"edited scene", 16, 8, 7).unwrap_err().to_string().contains("cargo xtask reference")
+        resume_here(&path, b"edited scene", (16, 8), 7)
+            .unwrap_err()
+            .to_string()
+            .contains("cargo xtask reference")
     );
-    assert!(resume(&path, b"scene", 32, 8, 7).is_err());
-    assert!(resume(&path, b"scene", 16, 8, 8).unwrap_err().to_string().contains("seed"));
-    assert!(resume(&dir.join("none.ckpt"), b"scene", 16, 8, 7).unwrap().is_none());
+    assert!(resume_here(&path, b"scene", (32, 8), 7).is_err());
+    assert!(resume_here(&path, b"scene", (16, 8), 8).unwrap_err().to_string().contains("seed"));
+    assert!(resume_here(&dir.join("none.ckpt"), b"scene", (16, 8), 7).unwrap().is_none());
     // Metadata that does not describe the data is refused.
     assert!(write_checkpoint(&path, &meta(b"scene", 16, 8, 6), &acc).is_err());
 }
@@ -240,4 +246,50 @@ fn interrupted_writes_never_corrupt_the_checkpoint() {
     assert!(read_checkpoint(&bad).unwrap_err().to_string().contains("checksum"));
     std::fs::write(&bad, b"PNG").unwrap();
     assert!(read_checkpoint(&bad).is_err());
+}
+
+/// A checkpoint holds one revision's samples; another revision's may come from a different
+/// estimator, so resuming it is refused by name unless forced, and a forced resume is recorded.
+#[test]
+fn resume_refuses_another_revision_unless_forced() {
+    let dir = test_dir("checkpoint-revision");
+    let path = checkpoint_path(&dir.join("cornell-wall-8x4.exr"));
+    write_checkpoint(&path, &meta(b"scene", 8, 4, 3), &accumulation(8, 4, 3)).unwrap();
+    let e = resume(&path, b"scene", (8, 4), 7, "def5678-dirty-0123", false).unwrap_err();
+    assert!(matches!(e, ReferenceError::OtherRevision { .. }), "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("abc1234") && msg.contains("def5678-dirty-0123") && msg.contains("--force-resume"),
+        "{msg}"
+    );
+    assert!(!msg.contains('\n'), "{msg}");
+
+    let (mut m, _) = resume(&path, b"scene", (8, 4), 7, "def5678-dirty-0123", true).unwrap().unwrap();
+    m.record_revision("def5678-dirty-0123");
+    m.record_revision("abc1234");
+    assert_eq!(m.revisions, ["abc1234", "def5678-dirty-0123"]);
+    assert_eq!(m.renderer_revision, "abc1234", "the first revision stays the one that started it");
+    // Once forced, either contributor may go on without forcing again.
+    write_checkpoint(&path, &m, &accumulation(8, 4, 3)).unwrap();
+    for rev in ["abc1234", "def5678-dirty-0123"] {
+        assert!(resume(&path, b"scene", (8, 4), 7, rev, false).unwrap().is_some(), "{rev}");
+    }
+    assert!(resume(&path, b"scene", (8, 4), 7, "0000000", false).is_err());
+}
+
+/// References written before `revisions` existed still load; their one revision is the
+/// starting one, and the first resume by another revision lists both.
+#[test]
+fn metadata_without_revisions_reads_as_its_starting_revision() {
+    let mut m = meta(b"scene", 4, 2, 16);
+    let mut json = serde_json::to_value(&m).unwrap();
+    json.as_object_mut().unwrap().remove("revisions");
+    let old: ReferenceMeta = serde_json::from_value(json).unwrap();
+    assert!(old.revisions.is_empty());
+    assert_eq!(old.contributing_revisions(), ["abc1234"]);
+    m.revisions.clear();
+    m.record_revision("b41d3e1");
+    assert_eq!(m.revisions, ["abc1234", "b41d3e1"]);
+    let back: ReferenceMeta = serde_json::from_str(&serde_json::to_string(&m).unwrap()).unwrap();
+    assert_eq!(back.revisions, ["abc1234", "b41d3e1"], "written with the file");
 }
