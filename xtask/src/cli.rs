@@ -3,7 +3,7 @@
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 use glam::Vec3;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -253,11 +253,157 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Scenes { check, dir } => crate::scenes::run(&dir, check),
         Command::Info { scene, dims } => crate::info::run(&scene, dims),
-        Command::Render(r) => crate::render::run(&r),
-        Command::Reference(r) => crate::reference::run(&r),
-        Command::Reproduce(r) => crate::reproduce::run(&r),
+        Command::Render(r) => r.check().map_err(Into::into).and_then(|()| crate::render::run(&r)),
+        Command::Reference(r) => r.check().map_err(Into::into).and_then(|()| crate::reference::run(&r)),
+        Command::Reproduce(r) => r.check().map_err(Into::into).and_then(|()| crate::reproduce::run(&r)),
         Command::Report { out } => crate::reproduce::report(&out),
-        Command::Guide(g) => crate::guide::run(&g),
+        Command::Guide(g) => g.check().map_err(Into::into).and_then(|()| crate::guide::run(&g)),
         Command::Test { rest } => crate::test::run(&rest),
     }
+}
+
+// Argument checks. Each command's arguments are checked before it loads a scene or touches
+// the GPU: a value that clap accepts but the program cannot use (0 spp, alpha 1.5, an output
+// that cannot be written) is one line and exit code 2 at once, not a black image, a NaN rate
+// or a failure after the whole render.
+
+impl RenderArgs {
+    pub fn check(&self) -> Result<(), BadArgument> {
+        at_least_1("--spp", self.spp)?;
+        if let Some(d) = self.max_depth {
+            within("--max-depth", d, MAX_DEPTH)?;
+        }
+        probability("--alpha", self.alpha)?;
+        finite("--exposure", self.exposure)?;
+        let preview = self.out.with_extension("png");
+        if preview == self.out {
+            return Err(BadArgument(format!(
+                "--out {}: the PNG preview would overwrite it; name an .exr",
+                self.out.display()
+            )));
+        }
+        writable_file("--out", &self.out)
+    }
+}
+
+impl ReferenceArgs {
+    pub fn check(&self) -> Result<(), BadArgument> {
+        if let Some(spp) = self.spp {
+            at_least_1("--spp", spp)?;
+        }
+        at_least_1("--chunk", self.chunk)?;
+        probability("--alpha", self.alpha)?;
+        writable_dir("--dir", &self.dir)
+    }
+}
+
+impl ReproduceArgs {
+    pub fn check(&self) -> Result<(), BadArgument> {
+        within("--size", self.size, 1..=16384)?;
+        at_least_1("--frames", self.frames)?;
+        at_least_1("--seeds", self.seeds)?;
+        if let Some(spp) = self.reference_spp {
+            at_least_1("--reference-spp", spp)?;
+        }
+        probability("--alpha", self.alpha)?;
+        for name in self.scenes.split(',').map(str::trim) {
+            reproduce_scene_exists(name)?;
+        }
+        writable_dir("--out", &self.out)?;
+        match (&self.reference_dir, self.make_reference) {
+            (Some(dir), true) => writable_dir("--reference-dir", dir),
+            _ => Ok(()),
+        }
+    }
+}
+
+impl GuideArgs {
+    pub fn check(&self) -> Result<(), BadArgument> {
+        if let (Some(v), Some(d)) = (self.voxel, self.dims) {
+            voxel_inside(v, d)?;
+        }
+        writable_dir("--out", &self.out)
+    }
+}
+
+/// `--voxel` names a voxel of the grid.
+pub fn voxel_inside(voxel: [u32; 3], dims: [u32; 3]) -> Result<(), BadArgument> {
+    if voxel.iter().zip(&dims).any(|(v, d)| v >= d) {
+        return Err(BadArgument(format!("--voxel {voxel:?} is outside the grid {dims:?}")));
+    }
+    Ok(())
+}
+
+/// The range of `max_depth` a scene's settings may give (`scene::settings`).
+const MAX_DEPTH: std::ops::RangeInclusive<u32> = 1..=1024;
+
+fn at_least_1(flag: &str, value: u32) -> Result<(), BadArgument> {
+    within(flag, value, 1..=u32::MAX)
+}
+
+fn within(flag: &str, value: u32, range: std::ops::RangeInclusive<u32>) -> Result<(), BadArgument> {
+    if range.contains(&value) {
+        return Ok(());
+    }
+    let (lo, hi) = (range.start(), range.end());
+    Err(BadArgument(match *hi {
+        u32::MAX => format!("{flag} must be at least {lo}, got {value}"),
+        _ => format!("{flag} must be in {lo}..={hi}, got {value}"),
+    }))
+}
+
+/// A probability: finite and in [0, 1] (NaN fails the range test too).
+fn probability(flag: &str, value: f32) -> Result<(), BadArgument> {
+    if (0.0..=1.0).contains(&value) {
+        Ok(())
+    } else {
+        Err(BadArgument(format!("{flag} must be a probability in [0, 1], got {value}")))
+    }
+}
+
+fn finite(flag: &str, value: f32) -> Result<(), BadArgument> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(BadArgument(format!("{flag} must be a finite number, got {value}")))
+    }
+}
+
+/// A scene of `reproduce --scenes`: a file as given, or `scenes/NAME.glb` (the two places
+/// reproduce looks), so that a typo ends here and not after the GPU is set up.
+fn reproduce_scene_exists(name: &str) -> Result<(), BadArgument> {
+    let shipped = PathBuf::from("scenes").join(format!("{name}.glb"));
+    if !name.is_empty() && (Path::new(name).is_file() || shipped.is_file()) {
+        return Ok(());
+    }
+    Err(BadArgument(format!("--scenes: no scene '{name}' (neither a file nor {})", shipped.display())))
+}
+
+/// An output file: not a folder, and its folder writable ([`writable_dir`]).
+fn writable_file(flag: &str, file: &Path) -> Result<(), BadArgument> {
+    if file.file_name().is_none() || file.is_dir() {
+        return Err(BadArgument(format!("{flag} {} must name a file, not a folder", file.display())));
+    }
+    writable_in(flag, file, file.parent().unwrap_or(Path::new("")))
+}
+
+/// An output folder that exists or can be made, and can be written: tried by creating and
+/// removing a file in its nearest existing ancestor (the folders below that are made when the
+/// output is written, so a failed check leaves nothing behind).
+fn writable_dir(flag: &str, dir: &Path) -> Result<(), BadArgument> {
+    writable_in(flag, dir, dir)
+}
+
+/// [`writable_dir`] for `dir`, naming `arg` (the argument as given) in the message.
+fn writable_in(flag: &str, arg: &Path, dir: &Path) -> Result<(), BadArgument> {
+    let here = |p: &'_ Path| if p.as_os_str().is_empty() { PathBuf::from(".") } else { p.to_path_buf() };
+    let existing = dir.ancestors().map(here).find(|p| p.exists()).unwrap_or_else(|| PathBuf::from("."));
+    let fail = |why: String| BadArgument(format!("{flag} {}: cannot write there: {why}", arg.display()));
+    if !existing.is_dir() {
+        return Err(fail(format!("{} is not a folder", existing.display())));
+    }
+    let probe = existing.join(format!(".voxguide-write-test-{}", std::process::id()));
+    std::fs::File::create(&probe).map_err(|e| fail(format!("{}: {e}", existing.display())))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
 }

@@ -43,3 +43,89 @@ fn bad_input_exits_2_with_one_line() {
     let (code, _, err) = xtask(&["info", "--scene", "scenes/cornell-wall.glb", "--dims", "0,1,1"]);
     assert_eq!(code, 2, "{err}");
 }
+
+/// glTF 1.0 has another schema; a file that declares it is bad input, not a scene.
+#[test]
+fn gltf_1_0_exits_2() {
+    let dir = scratch("gltf1");
+    let glb = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/cornell-wall.glb")).unwrap();
+    let at = glb.windows(15).position(|w| w == br#""version":"2.0""#).expect("the shipped scene says 2.0");
+    let mut old = glb.clone();
+    old[at..at + 15].copy_from_slice(br#""version":"1.0""#);
+    let file = dir.join("old.glb");
+    std::fs::write(&file, old).unwrap();
+    let (code, _, err) = xtask(&["info", "--scene", file.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("old.glb") && err.contains("\"1.0\""), "{err}");
+}
+
+/// A fresh folder under the temporary directory.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("voxguide-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Every argument the program cannot use is refused at once, by name, with exit code 2: before
+/// the GPU is set up (no `adapter:` line), so never after a render or a guide build.
+#[test]
+fn bad_arguments_exit_2_before_any_gpu_work() {
+    let dir = scratch("args");
+    let file = dir.join("a-file");
+    std::fs::write(&file, b"not a folder").unwrap();
+    let p = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let (under_file, exr) = (p(&file.join("x.exr")), p(&dir.join("x.exr")));
+    let render = |extra: &[&str]| {
+        let mut a = vec!["render", "--scene", "scenes/cornell-wall.glb", "--size", "8x8"];
+        a.extend(extra);
+        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let with =
+        |base: &[&str], extra: &[&str]| base.iter().chain(extra).map(|s| s.to_string()).collect::<Vec<_>>();
+    let reference = ["reference", "--scene", "scenes/cornell-wall.glb", "--size", "8x8"];
+    let ref_dir = p(&dir.join("ref"));
+    let repro_out = p(&dir.join("repro"));
+    let reproduce = ["reproduce", "--out", &repro_out];
+    let guide = ["guide", "--scene", "scenes/cornell-wall.glb"];
+    let guide_out = p(&dir.join("guide"));
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (render(&["--out", &exr, "--spp", "0"]), "--spp"),
+        (render(&["--out", &exr, "--max-depth", "0"]), "--max-depth"),
+        (render(&["--out", &exr, "--alpha", "1.5"]), "--alpha"),
+        (render(&["--out", &exr, "--alpha", "NaN"]), "--alpha"),
+        (render(&["--out", &exr, "--exposure", "inf"]), "--exposure"),
+        (render(&["--out", &under_file]), "--out"),
+        (render(&["--out", &p(&dir)]), "--out"),
+        (render(&["--out", &p(&dir.join("x.png"))]), "--out"),
+        (with(&reference, &["--dir", &ref_dir, "--spp", "0"]), "--spp"),
+        (with(&reference, &["--dir", &ref_dir, "--chunk", "0"]), "--chunk"),
+        (with(&reference, &["--dir", &ref_dir, "--alpha=-0.1"]), "--alpha"),
+        (with(&reference, &["--dir", &p(&file.join("ref"))]), "--dir"),
+        (with(&reproduce, &["--size", "0"]), "--size"),
+        (with(&reproduce, &["--frames", "0"]), "--frames"),
+        (with(&reproduce, &["--seeds", "0"]), "--seeds"),
+        (with(&reproduce, &["--reference-spp", "0"]), "--reference-spp"),
+        (with(&reproduce, &["--alpha", "2"]), "--alpha"),
+        (with(&reproduce, &["--scenes", "cornell-wall,no-such-scene"]), "no-such-scene"),
+        (with(&["reproduce"], &["--out", &p(&file.join("out"))]), "--out"),
+        (with(&guide, &["--out", &p(&file.join("g"))]), "--out"),
+        (with(&guide, &["--out", &guide_out, "--dims", "4,4,4", "--voxel", "4,0,0"]), "--voxel"),
+        // Outside the scene's own 13 x 18 x 13 grid: known only once the scene is read.
+        (with(&guide, &["--out", &guide_out, "--voxel", "0,18,0"]), "--voxel"),
+    ];
+    for (args, needle) in &cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (code, _, err) = xtask(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?} should name {needle}: {err}");
+        assert!(!err.contains("adapter:") && !err.contains("panicked"), "{args:?}: {err}");
+    }
+    // A refused run leaves no output behind, not even the folders it would have made.
+    for out in [dir.join("x.exr"), dir.join("ref"), dir.join("repro"), dir.join("guide")] {
+        assert!(!out.exists(), "{} was created", out.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
