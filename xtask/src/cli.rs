@@ -47,6 +47,9 @@ pub enum Command {
     },
     /// Build the guide of a scene and write its files and pictures.
     Guide(GuideArgs),
+    /// Guided == unguided on the real pipeline (VCT guide, the scene's max depth), equal
+    /// time, with the detectable bias stated; run before every committed result.
+    Validate(crate::validate::ValidateArgs),
     /// Run the test suite (what CI runs).
     Test {
         /// Extra arguments passed to `cargo test`.
@@ -259,6 +262,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Report { out } => crate::reproduce::report(&out),
         Command::Guide(g) => g.check().map_err(Into::into).and_then(|()| crate::guide::run(&g)),
         Command::Test { rest } => crate::test::run(&rest),
+        Command::Validate(v) => crate::validate::run(&v),
     }
 }
 

@@ -9,6 +9,7 @@ mod render;
 mod reproduce;
 mod scenes;
 mod test;
+mod validate;
 
 use clap::Parser;
 use std::process::ExitCode;

@@ -1,0 +1,451 @@
+//! `cargo xtask validate`: guided == unguided on the real pipeline, with a stated power.
+//!
+//! The guide only changes which directions the path tracer samples and it divides by the exact
+//! mixture pdf, so the guided and the unguided estimators have the same expectation. This
+//! command checks that on the shipped scenes with everything real: the VCT guide built by the
+//! GPU passes (alpha 0.5, emitters in the records by `EmitterPolicy::Auto`, as `reproduce`
+//! uses them) and the scene's own max depth (66 for both shipped scenes).
+//!
+//! Protocol, fixed before looking at any image:
+//! - **Regions**: the whole image and its four quadrants (rows and columns split at the middle).
+//!   The statistic of a region is the mean Rec. 709 luminance of its pixels.
+//! - **Variance**: each frame (one path per pixel) is read back alone, so every region mean is
+//!   estimated from independent per-frame means and its variance from their spread. This
+//!   holds however the RNG correlates pixels within a frame, and it gives the variance of the
+//!   luminance, which the per-channel sums of squares of the accumulation cannot (they lack
+//!   the cross-channel covariances).
+//! - **Equal time**: the two renderers take turns, the one with less path-tracing GPU time so
+//!   far renders the next frame, until unguided has `--spp` frames and guided has spent at
+//!   least as much time. Both see the same machine load. The guide's build is not in the
+//!   budget: it is a fixed cost of the scene (seconds on lavapipe) that does not scale with
+//!   the image, so charging it to a 128 x 128 image would say nothing about the estimator.
+//! - **Test**: per region a two-sided z test of guided - unguided; the family of regions is at
+//!   level 0.01 with the Šidák per-test level.
+//! - **Power**: the smallest relative bias of a region mean that the test detects with 80 %
+//!   probability, `(z_{1 - a / 2} + z_{0.8}) * sqrt(var_u + var_g) / mean`, from the measured
+//!   variances. The run fails when the whole image's exceeds the scene's `--targets` entry, so
+//!   a run without the power it claims cannot pass.
+
+use crate::guide::{Builder, EmitterPolicy};
+use anyhow::Result;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Family-wise level of the tests of one scene.
+pub const FAMILY_LEVEL: f64 = 0.01;
+/// Probability of detecting a bias of the stated size.
+pub const POWER: f64 = 0.8;
+/// Fewest unguided frames of a run.
+pub const MIN_SPP: u32 = 100;
+
+#[derive(clap::Args, Clone)]
+pub struct ValidateArgs {
+    /// Scene names (scenes/<name>.glb) or files, comma-separated.
+    #[arg(long, default_value = "cornell-wall,underwater")]
+    pub scenes: String,
+    /// Unguided samples per pixel; guided gets the same path-tracing GPU time. The default
+    /// reaches the default targets with margin (README: about 7 min on lavapipe, 2 cores).
+    #[arg(long, default_value_t = 800)]
+    pub spp: u32,
+    /// Image side (square). On lavapipe a frame has a fixed cost of some 12 ms, so 128 x 128
+    /// gets several times more samples per second than 32 x 32.
+    #[arg(long, default_value_t = 128)]
+    pub size: u32,
+    /// Probability of sampling the guide at a vertex with a non-empty record.
+    #[arg(long, default_value_t = 0.5)]
+    pub alpha: f32,
+    /// Emitters' own radiance in the guide: auto (on when the scene has a dielectric), on, off.
+    #[arg(long, value_enum, default_value_t = EmitterPolicy::Auto)]
+    pub guide_emitters: EmitterPolicy,
+    /// Largest relative bias of the image mean that may go undetected (at 80 % power), per
+    /// scene as NAME=F, comma-separated; a scene not listed has no power requirement.
+    #[arg(long, default_value = "cornell-wall=0.01,underwater=0.03")]
+    pub targets: String,
+    /// Seed of the unguided renderer; the guided one uses the next.
+    #[arg(long, default_value_t = 7)]
+    pub seed: u32,
+}
+
+pub fn run(args: &ValidateArgs) -> Result<ExitCode> {
+    // Fewer frames would make the variance estimates, and the normal approximation of the
+    // z statistic, too rough for the stated level and power.
+    if args.spp < MIN_SPP || args.size < 2 {
+        let msg = format!("validate needs --spp >= {MIN_SPP} and --size >= 2");
+        return Err(crate::cli::BadArgument(msg).into());
+    }
+    let targets = parse_targets(&args.targets)?;
+    let ctx = gpu::GpuContext::new()?;
+    eprintln!("adapter: {}", ctx.info);
+    let builder = Builder::new(&ctx, args.guide_emitters)?;
+    let mut failures = Vec::new();
+    for s in args.scenes.split(',') {
+        let path = scene_path(s.trim());
+        let name = stem(&path);
+        let target = targets.iter().find(|(n, _)| *n == name).map(|(_, t)| *t);
+        let v = validate_scene(&ctx, &builder, &path, args)?;
+        print!("{}", v.table(&name, target));
+        failures.extend(v.failures(&name, target));
+    }
+    if failures.is_empty() {
+        println!("validate: pass");
+        return Ok(ExitCode::SUCCESS);
+    }
+    for f in &failures {
+        println!("validate: FAIL: {f}");
+    }
+    Ok(ExitCode::from(1))
+}
+
+/// A rectangle of pixels, `[x0, x1) x [y0, y1)`.
+#[derive(Clone, Copy, Debug)]
+struct Region {
+    name: &'static str,
+    x: (u32, u32),
+    y: (u32, u32),
+}
+
+/// The whole image and its quadrants (row 0 is the top of the image).
+fn regions(w: u32, h: u32) -> Vec<Region> {
+    let (mx, my) = (w / 2, h / 2);
+    let r = |name, x, y| Region { name, x, y };
+    vec![
+        r("image", (0, w), (0, h)),
+        r("top left", (0, mx), (0, my)),
+        r("top right", (mx, w), (0, my)),
+        r("bottom left", (0, mx), (my, h)),
+        r("bottom right", (mx, w), (my, h)),
+    ]
+}
+
+impl Region {
+    fn mean(&self, lum: &[f64], w: u32) -> f64 {
+        let mut s = 0.0;
+        for y in self.y.0..self.y.1 {
+            let row = (y * w) as usize;
+            s += lum[row + self.x.0 as usize..row + self.x.1 as usize].iter().sum::<f64>();
+        }
+        s / ((self.x.1 - self.x.0) * (self.y.1 - self.y.0)) as f64
+    }
+}
+
+/// Running mean and sum of squared deviations (Welford), in f64.
+#[derive(Clone, Copy, Debug, Default)]
+struct Moments {
+    n: f64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Moments {
+    fn push(&mut self, x: f64) {
+        self.n += 1.0;
+        let d = x - self.mean;
+        self.mean += d / self.n;
+        self.m2 += d * (x - self.mean);
+    }
+
+    /// Variance of the mean of the pushed values.
+    fn var_of_mean(&self) -> f64 {
+        self.m2 / (self.n - 1.0) / self.n
+    }
+}
+
+/// One estimator's renderer and what it has measured so far.
+struct Side<'a> {
+    r: tracer::Renderer<'a>,
+    moments: Vec<Moments>,
+    ms: f64,
+    nonfinite: u64,
+}
+
+impl<'a> Side<'a> {
+    fn new(r: tracer::Renderer<'a>, regions: usize) -> Self {
+        Side { r, moments: vec![Moments::default(); regions], ms: 0.0, nonfinite: 0 }
+    }
+
+    /// Renders one frame on its own (the accumulation cleared before it, the frame index
+    /// continuing the sequence) and adds its region means.
+    fn step(&mut self, regions: &[Region]) -> Result<()> {
+        self.r.restart_at(self.r.frames());
+        let f = self.r.render_frame()?;
+        self.ms += f.gpu_ms;
+        self.nonfinite += f.nonfinite as u64;
+        let acc = self.r.accumulation()?;
+        let lum: Vec<f64> = acc.sum.iter().map(|c| luminance(*c)).collect();
+        for (m, reg) in self.moments.iter_mut().zip(regions) {
+            m.push(reg.mean(&lum, acc.width));
+        }
+        Ok(())
+    }
+
+    fn frames(&self) -> u32 {
+        self.moments[0].n as u32
+    }
+}
+
+fn luminance(c: [f32; 3]) -> f64 {
+    0.2126 * c[0] as f64 + 0.7152 * c[1] as f64 + 0.0722 * c[2] as f64
+}
+
+/// What one scene's run measured.
+struct SceneValidation {
+    size: u32,
+    max_depth: u32,
+    guide_ms: f64,
+    regions: Vec<Region>,
+    unguided: (Vec<Moments>, f64, u64),
+    guided: (Vec<Moments>, f64, u64),
+}
+
+fn validate_scene(
+    ctx: &gpu::GpuContext,
+    builder: &Builder,
+    path: &std::path::Path,
+    args: &ValidateArgs,
+) -> Result<SceneValidation> {
+    let scene = scene::load(path, &Default::default())?;
+    let n = args.size;
+    let settings = |seed| {
+        let mut s = tracer::RenderSettings::new(n, n, scene.settings.max_depth);
+        s.seed = seed;
+        s
+    };
+    let regions = regions(n, n);
+    let mut u = Side::new(tracer::Renderer::new(ctx, &scene, settings(args.seed))?, regions.len());
+    let mut g = Side::new(tracer::Renderer::new(ctx, &scene, settings(args.seed + 1))?, regions.len());
+    let built = builder.build(ctx, &scene, &g.r, scene.settings.voxel_dims)?;
+    g.r.set_guiding(Some(&crate::guide::guiding(&built, args.alpha)))?;
+    let bar = crate::progress(args.spp as u64, "unguided spp");
+    bar.set_message(stem(path));
+    while u.frames() < args.spp || g.ms < u.ms {
+        if u.frames() < args.spp && u.ms <= g.ms {
+            u.step(&regions)?;
+            bar.inc(1);
+        } else {
+            g.step(&regions)?;
+        }
+    }
+    bar.finish_and_clear();
+    Ok(SceneValidation {
+        size: n,
+        max_depth: scene.settings.max_depth,
+        guide_ms: built.ms,
+        regions,
+        unguided: (u.moments, u.ms, u.nonfinite),
+        guided: (g.moments, g.ms, g.nonfinite),
+    })
+}
+
+/// One region's comparison.
+struct Comparison {
+    z: f64,
+    /// Relative bias of the region mean detected with probability `POWER`.
+    detectable: f64,
+}
+
+impl SceneValidation {
+    fn tests(&self) -> usize {
+        self.regions.len()
+    }
+
+    /// The two-sided bound on |z| of each test.
+    fn z_bound(&self) -> f64 {
+        normal_quantile(1.0 - gpu::stats::sidak(FAMILY_LEVEL, self.tests()) / 2.0)
+    }
+
+    fn compare(&self, i: usize) -> Comparison {
+        let (u, g) = (self.unguided.0[i], self.guided.0[i]);
+        let se = (u.var_of_mean() + g.var_of_mean()).sqrt();
+        let mean = 0.5 * (u.mean + g.mean);
+        Comparison {
+            z: match (se > 0.0, g.mean == u.mean) {
+                (true, _) => (g.mean - u.mean) / se,
+                (false, true) => 0.0,
+                (false, false) => f64::INFINITY,
+            },
+            detectable: (self.z_bound() + normal_quantile(POWER)) * se / mean,
+        }
+    }
+
+    /// The per-frame relative variance of the image mean, `frames * var / mean^2`: what
+    /// sizes the budget (the detectable bias falls as `sqrt` of it over the frames).
+    fn relative_frame_variance(m: &Moments) -> f64 {
+        m.n * m.var_of_mean() / (m.mean * m.mean)
+    }
+
+    fn table(&self, name: &str, target: Option<f64>) -> String {
+        let (u, g) = (&self.unguided, &self.guided);
+        let mut s = format!(
+            "{name}: {n}x{n}, max depth {d}; unguided {} spp in {:.1} s, guided {} spp in {:.1} s \
+             (GPU path tracing; guide build {:.1} s not counted); {} tests at family level {FAMILY_LEVEL} \
+             (Šidák), |z| bound {:.3}\n",
+            u.0[0].n,
+            u.1 / 1e3,
+            g.0[0].n,
+            g.1 / 1e3,
+            self.guide_ms / 1e3,
+            self.tests(),
+            self.z_bound(),
+            n = self.size,
+            d = self.max_depth,
+        );
+        s += &format!(
+            "  {:<13} {:>24} {:>24} {:>7} {:>16}\n",
+            "region", "unguided mean ± se", "guided mean ± se", "z", "detectable (80%)"
+        );
+        for (i, reg) in self.regions.iter().enumerate() {
+            let c = self.compare(i);
+            let pm = |m: &Moments| format!("{:.5e} ± {:.1e}", m.mean, m.var_of_mean().sqrt());
+            s += &format!(
+                "  {:<13} {:>24} {:>24} {:>7.2} {:>15.2}%\n",
+                reg.name,
+                pm(&u.0[i]),
+                pm(&g.0[i]),
+                c.z,
+                100.0 * c.detectable
+            );
+        }
+        let (ru, rg) = (Self::relative_frame_variance(&u.0[0]), Self::relative_frame_variance(&g.0[0]));
+        s += &format!(
+            "  per-frame relative variance of the image mean: unguided {ru:.3e}, guided {rg:.3e}; \
+             ms per frame: unguided {:.2}, guided {:.2}\n",
+            u.1 / u.0[0].n,
+            g.1 / g.0[0].n
+        );
+        let d = self.compare(0).detectable;
+        s += &format!("  detects a {:.2}% bias of the image mean with 80% power", 100.0 * d);
+        match target {
+            Some(t) => {
+                let need = (u.0[0].n * (d / t).powi(2)).ceil();
+                s += &format!(
+                    "; target {:.2}% (about {need} unguided spp would reach it exactly)\n",
+                    100.0 * t
+                )
+            }
+            None => s += "; no target\n",
+        }
+        s
+    }
+
+    fn failures(&self, name: &str, target: Option<f64>) -> Vec<String> {
+        let mut f = Vec::new();
+        for (side, (_, _, bad)) in [("unguided", &self.unguided), ("guided", &self.guided)] {
+            if *bad > 0 {
+                f.push(format!("{name}: {bad} {side} samples were NaN or infinite"));
+            }
+        }
+        for (i, reg) in self.regions.iter().enumerate() {
+            let c = self.compare(i);
+            if c.z.is_nan() || c.z.abs() >= self.z_bound() {
+                f.push(format!(
+                    "{name}: {}: guided and unguided differ, z = {:.2} (bound {:.3})",
+                    reg.name,
+                    c.z,
+                    self.z_bound()
+                ));
+            }
+        }
+        let d = self.compare(0).detectable;
+        if let Some(t) = target.filter(|t| d.is_nan() || d > *t) {
+            f.push(format!(
+                "{name}: underpowered: detects a {:.2}% bias of the image mean, the target is {:.2}%",
+                100.0 * d,
+                100.0 * t
+            ));
+        }
+        f
+    }
+}
+
+/// `NAME=F,NAME=F`.
+fn parse_targets(s: &str) -> Result<Vec<(String, f64)>> {
+    let bad = || crate::cli::BadArgument(format!("--targets must be NAME=F,NAME=F with F > 0, got '{s}'"));
+    let mut v = Vec::new();
+    for item in s.split(',').map(str::trim).filter(|i| !i.is_empty()) {
+        let (n, t) = item.split_once('=').ok_or_else(bad)?;
+        let t: f64 = t.trim().parse().map_err(|_| bad())?;
+        if t.is_nan() || t <= 0.0 {
+            return Err(bad().into());
+        }
+        v.push((n.trim().to_string(), t));
+    }
+    Ok(v)
+}
+
+fn stem(path: &std::path::Path) -> String {
+    path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// A scene by name (`cornell-wall`) or by path.
+fn scene_path(s: &str) -> PathBuf {
+    let p = PathBuf::from(s);
+    if p.extension().is_some() || p.exists() { p } else { PathBuf::from("scenes").join(format!("{s}.glb")) }
+}
+
+/// The standard normal quantile (Acklam's rational approximation, relative error below
+/// 1.2e-9: far below what a test level needs; xtask does without a statistics crate).
+pub fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.38357751867269e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549732539343734,
+        4.374664141464968,
+        2.938163982698783,
+    ];
+    const D: [f64; 4] = [7.784695709041462e-3, 3.224671290700398e-1, 2.445134137142996, 3.754408661907416];
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    if p < 0.02425 {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - 0.02425 {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_quantiles_match_the_tables() {
+        for (p, z) in
+            [(0.5, 0.0), (0.8, 0.841_621_2), (0.975, 1.959_964_0), (0.995, 2.575_829_3), (1e-4, -3.719_016_5)]
+        {
+            assert!((normal_quantile(p) - z).abs() < 1e-6, "{p}: {} vs {z}", normal_quantile(p));
+        }
+    }
+
+    #[test]
+    fn regions_split_the_image_into_quadrants() {
+        let r = regions(5, 4);
+        let area = |r: &Region| (r.x.1 - r.x.0) * (r.y.1 - r.y.0);
+        assert_eq!(area(&r[0]), 20);
+        assert_eq!(r[1..].iter().map(area).sum::<u32>(), 20);
+        let lum: Vec<f64> = (0..20).map(|i| i as f64).collect();
+        assert_eq!(r[0].mean(&lum, 5), 9.5);
+        assert_eq!(r[1].mean(&lum, 5), 3.0);
+    }
+}

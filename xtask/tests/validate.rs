@@ -1,0 +1,35 @@
+//! The CI version of `cargo xtask validate`: guided == unguided on both shipped scenes with the
+//! real pipeline (the VCT guide built by the GPU passes, alpha 0.5, `EmitterPolicy::Auto`, the
+//! scenes' own max depth 66), at an equal path-tracing GPU time per estimator, on fixed regions
+//! (the whole image and its quadrants) at family-wise level 0.01 (Šidák) per scene. The
+//! protocol is in `xtask/src/validate.rs`; `cargo xtask validate` is the full-strength run.
+use std::process::Command;
+
+/// The light budget: 200 unguided spp at 128 x 128 (guided: as many as fit in the same GPU
+/// time, about 175 on cornell-wall, 190 on underwater), about 1 min 45 s for both scenes on
+/// lavapipe with 2 cores.
+///
+/// Its power, measured there: the smallest relative bias of the image mean (Rec. 709
+/// luminance) it detects with 80 % probability is about 0.75 % on cornell-wall and about
+/// 4.5 % on underwater (per-frame relative variance of the image mean 3.3e-4 unguided and
+/// 3.2e-4 guided on cornell-wall at 160 and 183 ms a frame; 2.1e-2 and 5.3e-3 on underwater
+/// at 90 and 95 ms). The test asserts those with margin for the noise of the variance
+/// estimates (the underwater one rests on caustic fireflies): at most 1 % and at most 6 %,
+/// so a run that lacks that power fails instead of passing vacuously. The full-strength
+/// `cargo xtask validate` (800 spp) reaches about 0.4 % and 2.3 %.
+#[test]
+fn guided_equals_unguided_with_the_vct_guide_on_the_shipped_scenes() {
+    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["validate", "--spp", "200", "--size", "128", "--targets", "cornell-wall=0.01,underwater=0.06"])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .expect("run xtask validate");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}");
+    eprintln!("{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "validate failed ({}):\n{stdout}", out.status);
+    for scene in ["cornell-wall", "underwater"] {
+        assert!(stdout.contains(&format!("{scene}: 128x128, max depth 66;")), "{scene} missing:\n{stdout}");
+    }
+    assert!(stdout.contains("validate: pass"));
+}
