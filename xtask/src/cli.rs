@@ -158,6 +158,11 @@ pub struct ReproduceArgs {
     pub guide_emitters: crate::guide::EmitterPolicy,
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
+    /// A first look in about 2 minutes on lavapipe: 256 x 256, 8 frames, 1 seed, 128-spp
+    /// references made on the fly; writes results-quick/ (not the committed results/) and
+    /// overrides --size, --frames, --seeds, --make-reference and --reference-spp.
+    #[arg(long)]
+    pub quick: bool,
 }
 
 #[derive(Args, Clone)]
@@ -258,7 +263,10 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Info { scene, dims } => crate::info::run(&scene, dims),
         Command::Render(r) => r.check().map_err(Into::into).and_then(|()| crate::render::run(&r)),
         Command::Reference(r) => r.check().map_err(Into::into).and_then(|()| crate::reference::run(&r)),
-        Command::Reproduce(r) => r.check().map_err(Into::into).and_then(|()| crate::reproduce::run(&r)),
+        Command::Reproduce(r) => {
+            let r = r.resolved();
+            r.check().map_err(Into::into).and_then(|()| crate::reproduce::run(&r))
+        }
         Command::Report { out } => crate::reproduce::report(&out),
         Command::Guide(g) => g.check().map_err(Into::into).and_then(|()| crate::guide::run(&g)),
         Command::Test { rest } => crate::test::run(&rest),

@@ -94,6 +94,20 @@ impl Builder {
 }
 
 impl Built {
+    /// Which clock timed each pass, without the times (they differ per scene): for a report's
+    /// methods line, e.g. `wall clock (voxelize, rsm, cone, totals)`.
+    pub fn clocks(&self) -> String {
+        let mut by_clock: Vec<(&str, Vec<&str>)> = Vec::new();
+        for p in &self.guide.timings {
+            let clock = if p.ms.is_some() { p.source.label() } else { "the submission's wall clock" };
+            match by_clock.iter_mut().find(|(c, _)| *c == clock) {
+                Some((_, names)) => names.push(p.name),
+                None => by_clock.push((clock, vec![p.name])),
+            }
+        }
+        by_clock.iter().map(|(c, n)| format!("{c} ({})", n.join(", "))).collect::<Vec<_>>().join("; ")
+    }
+
     /// Each pass's time and the clock that measured it, for logs and reports:
     /// `voxelize 12.3 ms (wall clock), ...`.
     pub fn passes(&self) -> String {

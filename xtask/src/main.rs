@@ -4,6 +4,7 @@
 mod cli;
 mod guide;
 mod info;
+mod progress;
 mod reference;
 mod render;
 mod reproduce;
@@ -56,12 +57,7 @@ pub fn revision() -> String {
     env!("VOXGUIDE_REVISION").to_string()
 }
 
-/// A progress bar on stderr that stays quiet when stderr is not a terminal.
-pub fn progress(len: u64, unit: &str) -> indicatif::ProgressBar {
-    indicatif::ProgressBar::new(len).with_style(
-        indicatif::ProgressStyle::with_template(&format!(
-            "{{bar:40}} {{pos}}/{{len}} {unit}  {{elapsed}} < {{eta}}  {{msg}}"
-        ))
-        .expect("progress template"),
-    )
+/// Progress on stderr: a bar on a terminal, a plain line every few seconds in a log.
+pub fn progress(len: u64, unit: &str) -> progress::Progress {
+    progress::Progress::new(len, unit)
 }

@@ -54,7 +54,8 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
     settings.seed = args.seed;
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
     let _guide = crate::guide::attach(&ctx, &scene, &mut r, args.guide, args.alpha, args.guide_emitters)?;
-    let bar = crate::progress(spp, "spp");
+    let label = format!("reference {} guide {:?} seed {}", args.scene.scene.display(), args.guide, args.seed);
+    let bar = crate::progress(spp, "spp").with_label(label.to_lowercase());
     bar.set_position(meta.spp_done);
     while meta.spp_done < spp {
         let t0 = Instant::now();

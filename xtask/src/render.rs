@@ -16,7 +16,8 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
     let built = crate::guide::attach(&ctx, &scene, &mut r, args.guide, args.alpha, args.guide_emitters)?;
 
-    let bar = crate::progress(args.spp as u64, "spp");
+    let label = format!("render {} guide {:?} seed {}", args.scene.scene.display(), args.guide, args.seed);
+    let bar = crate::progress(args.spp as u64, "spp").with_label(label.to_lowercase());
     let t0 = Instant::now();
     let (mut gpu_ms, mut rays, mut bad) = (0.0, 0u64, 0u64);
     for _ in 0..args.spp {

@@ -12,6 +12,32 @@ use eval::{FrameRow, Mode, RgbImage};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+impl ReproduceArgs {
+    /// The arguments with `--quick`'s preset applied: small enough to finish in about two
+    /// minutes on lavapipe, every output still written, into its own folder so a first look
+    /// never overwrites the committed run.
+    pub fn resolved(&self) -> ReproduceArgs {
+        if !self.quick {
+            return self.clone();
+        }
+        let out =
+            if self.out == Path::new("results") { PathBuf::from("results-quick") } else { self.out.clone() };
+        ReproduceArgs {
+            size: 256,
+            frames: 8,
+            seeds: 1,
+            make_reference: true,
+            reference_spp: Some(QUICK_REFERENCE_SPP),
+            out,
+            ..self.clone()
+        }
+    }
+}
+
+/// Samples per pixel of the references `--quick` makes: 16 times the run's 8 frames, so their
+/// noise floor (subtracted in the report) is a sixteenth of the unguided error.
+const QUICK_REFERENCE_SPP: u32 = 128;
+
 pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     let ctx = gpu::GpuContext::new()?;
     eprintln!("adapter: {}", ctx.info);
@@ -57,7 +83,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     }
 
     let total = (scenes.len() * Mode::ALL.len() * seeds.len()) as u64 * args.frames as u64;
-    let bar = crate::progress(total, "frames");
+    let bar = crate::progress(total, "frames").with_label("reproduce".into());
     let builder = crate::guide::Builder::new(&ctx, args.guide_emitters)?;
     let mut all_rows = Vec::new();
     let mut ref_noise = Vec::new();
@@ -70,7 +96,6 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
         ref_noise.push((name.clone(), meta.spp_done, meta.guide.clone(), meta.noise_floor));
         let mut rows: Vec<Vec<FrameRow>> = vec![Vec::new(); Mode::ALL.len()];
         for &seed in &seeds {
-            bar.set_message(format!("{name} seed {seed}"));
             let run = SeedRun { ctx: &ctx, scene: &scene, name: &name, seed, frames: args.frames, reference };
             let mut modes = Vec::new();
             for mode in Mode::ALL {
@@ -80,6 +105,10 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
             // lands on all modes alike.
             for frame in 1..=args.frames {
                 for (m, state) in modes.iter_mut().enumerate() {
+                    bar.set_message(format!(
+                        "{name} {} seed {seed} frame {frame}/{}",
+                        state.mode, args.frames
+                    ));
                     let row = run.frame(state, frame, &mut clocks)?;
                     rows[m].push(row);
                     bar.inc(1);
@@ -108,6 +137,9 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
         }
     }
     extra.insert("alpha".into(), args.alpha.to_string());
+    if args.quick {
+        extra.insert("preset".into(), "quick".into());
+    }
     extra.insert("clock.frames".into(), clocks.frames());
     extra.insert("clock.guide".into(), clocks.guide.clone());
     extra.insert("guide_emitters".into(), format!("{:?}", args.guide_emitters).to_lowercase());
@@ -185,7 +217,7 @@ impl<'a> SeedRun<'a> {
             Mode::Unguided => None,
         };
         if let Some(b) = &guide {
-            clocks.guide = b.passes();
+            clocks.guide = b.clocks();
         }
         let guide_ms = guide.as_ref().map_or(0.0, |b| b.ms);
         Ok(ModeState { mode, renderer, _guide: guide, guide_ms, cum_gpu: 0.0, cum_wall: 0.0 })

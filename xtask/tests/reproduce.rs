@@ -13,7 +13,7 @@ fn png_size(path: &Path) -> (u32, u32) {
 #[test]
 fn tiny_reproduce_writes_every_output() {
     let out = std::env::temp_dir().join(format!("voxguide-repro-{}", std::process::id()));
-    let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
+    let run = Command::new(env!("CARGO_BIN_EXE_xtask"))
         .args([
             "reproduce",
             "--size",
@@ -29,9 +29,18 @@ fn tiny_reproduce_writes_every_output() {
         .arg("--out")
         .arg(&out)
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .status()
+        .output()
         .unwrap();
-    assert!(status.success());
+    let log = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{log}");
+    // stderr is a pipe here, as in a log file: plain progress lines stand in for the bar, with
+    // scene, mode, seed, frame of total, elapsed and time left, and the last one says all is done.
+    let lines: Vec<&str> = log.lines().filter(|l| l.starts_with("progress: reproduce ")).collect();
+    assert!(!lines.is_empty(), "no progress lines in a redirected run:\n{log}");
+    let last = lines.last().unwrap();
+    assert!(last.contains("seed 0 frame 3/3") && last.contains("12 of 12 frames"), "{last}");
+    assert!(lines.iter().all(|l| l.contains("elapsed") && l.contains("left")), "{lines:?}");
+    assert!(log.lines().any(|l| l.starts_with("progress: reference ")), "references show progress too");
 
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -47,11 +56,13 @@ fn tiny_reproduce_writes_every_output() {
             .find(|s| s["scene"] == scene)
             .expect("scene in summary");
         assert!(s["unguided"]["final_mse"]["mean"].as_f64().unwrap() > 0.0, "{s}");
+        assert_eq!(s["by_metric"].as_array().map(Vec::len), Some(4), "four error metrics: {s}");
         let dir = out.join(scene);
         for mode in ["unguided", "guided"] {
             let rows = eval::csv::read_rows(&dir.join(format!("{mode}.csv"))).unwrap();
             assert_eq!(rows.len(), 3, "{scene} {mode}: one row per frame");
             assert!(rows.iter().all(|r| r.mse.is_finite() && r.mse > 0.0 && r.nonfinite == 0));
+            assert!(rows.last().unwrap().flip.is_some_and(|f| f > 0.0), "FLIP at the final frame");
             assert_eq!(png_size(&dir.join(format!("{mode}.png"))), (64, 64));
             let (img, _) = eval::read_exr(&dir.join(format!("{mode}.exr"))).unwrap();
             assert_eq!((img.width, img.height), (64, 64));
@@ -77,9 +88,9 @@ fn tiny_reproduce_writes_every_output() {
         .args(["report", "--out"])
         .arg(&out)
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .status()
+        .output()
         .unwrap();
-    assert!(status.success());
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
     assert_eq!(std::fs::read_to_string(out.join("summary.json")).unwrap(), before);
     assert!(out.join("report.md").exists());
     let _ = std::fs::remove_dir_all(&out);

@@ -223,6 +223,14 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
     if !refs.is_empty() {
         let _ = writeln!(out, "References: {}.\n", refs.join("; "));
     }
+    if meta.extra.get("preset").is_some_and(|p| p == "quick") {
+        let _ = writeln!(
+            out,
+            "> **Quick run** (`cargo xtask reproduce --quick`): a first look at small size, few frames and \
+             one seed against low-spp references made on the fly; no interval over seeds. The experiment \
+             is `cargo xtask reproduce`.\n"
+        );
+    }
 
     headline(&mut out, summary);
 
