@@ -1,4 +1,4 @@
-// Caustics (DESIGN.md, method step 4): an RSM texel that landed on a dielectric follows the
+// Caustics (ARCHITECTURE.md § 3.5): an RSM texel that landed on a dielectric follows the
 // light through it with the tracer's BVH (`intersect_scene`) to the next diffuse surface, which
 // is tagged CAUSTIC and receives the transmitted flux times its albedo. Rust side:
 // crates/gpu/src/guide/inject.rs.

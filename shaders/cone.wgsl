@@ -1,4 +1,4 @@
-// Cone tracing into irradiance records (DESIGN.md, method steps 6-7). Rust side:
+// Cone tracing into irradiance records (ARCHITECTURE.md § 3.8). Rust side:
 // crates/gpu/src/guide/cone.rs (the cone table, the choices and their reasons).
 //
 // One workgroup per voxel, one invocation per direction bin (128). A voxel with any tag traces

@@ -1,4 +1,4 @@
-// Flux injection (DESIGN.md, method step 4): every reflective-shadow-map texel tags its voxel
+// Flux injection (ARCHITECTURE.md § 3.4): every reflective-shadow-map texel tags its voxel
 // LIT and adds the flux its surface reflects into the flux volume; every emitter triangle adds
 // its emitted flux. Rust side: crates/gpu/src/guide/inject.rs. caustics.wgsl (the refracted
 // texels) imports this file for the bindings and `deposit`.

@@ -1,4 +1,4 @@
-// The radiance volume and its mip chain (DESIGN.md, method step 5). Rust side:
+// The radiance volume and its mip chain (ARCHITECTURE.md § 3.6-3.7). Rust side:
 // crates/gpu/src/guide/volume.rs.
 //
 // A cell holds, per axis and side, the radiance leaving it towards that side and the opacity

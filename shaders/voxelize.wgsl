@@ -1,4 +1,4 @@
-// Voxelization by rasterization (DESIGN.md, method step 3); the Rust side is
+// Voxelization by rasterization (ARCHITECTURE.md § 3.1); the Rust side is
 // crates/gpu/src/guide/voxelize.rs, the oracle `voxel::voxelize`.
 //
 // One draw of 6 vertices per triangle, pulled from `triangles` by vertex index

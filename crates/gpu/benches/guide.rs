@@ -1,6 +1,6 @@
 //! The whole guide build and each of its passes on the shipped scenes, min and median over
 //! repeated builds (GPU timestamps on GPUs, wall clock per pass on software adapters; see
-//! `PassTiming`). Nothing is asserted: timings live here (DESIGN.md).
+//! `PassTiming`). Nothing is asserted: timings live here (ARCHITECTURE.md § 7).
 //!
 //! `cargo bench -p gpu --bench guide [-- REPEATS]`
 

@@ -2,7 +2,7 @@
 //! queries; wall clock where the adapter has none), at the scenes' own dims
 //! and at 32^3 and 64^3, for several supersampling factors, with the f32 and
 //! (where the device has it) the f64 triangle/box test. Prints min and median
-//! over repeated runs; nothing is asserted (DESIGN.md: timings live here).
+//! over repeated runs; nothing is asserted (ARCHITECTURE.md § 7: timings live here).
 //!
 //! `cargo bench -p gpu --bench voxelize [-- REPEATS]`
 

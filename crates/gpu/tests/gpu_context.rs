@@ -17,7 +17,7 @@ fn opens_an_adapter_and_reports_it() {
     // Exactly the optional features the adapter has: nothing else requested.
     assert_eq!(c.features, c.adapter.features() & gpu::OPTIONAL_FEATURES);
     if c.info.name.contains("llvmpipe") {
-        // DESIGN.md counts on these on lavapipe.
+        // ARCHITECTURE.md (§ 2, the platform) counts on these on lavapipe.
         assert!(c.has_timestamps(), "lavapipe should grant TIMESTAMP_QUERY");
     }
 }

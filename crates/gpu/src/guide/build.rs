@@ -1,4 +1,4 @@
-//! The guide after voxelization, end to end (DESIGN.md, method steps 4-7): reflective shadow
+//! The guide after voxelization, end to end (ARCHITECTURE.md § 3.2-3.8): reflective shadow
 //! maps ([`super::rsm`]), flux injection and caustics ([`super::inject`]), the radiance volume
 //! and its mip chain ([`super::volume`]), cone tracing into the packed 4-bit records
 //! ([`super::cone`]). On a GPU the passes are recorded into one command encoder, submitted

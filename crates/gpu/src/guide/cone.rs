@@ -1,4 +1,4 @@
-//! Cone tracing into the packed irradiance records (DESIGN.md, method steps 6-7):
+//! Cone tracing into the packed irradiance records (ARCHITECTURE.md § 3.8):
 //! `shaders/cone.wgsl`.
 //!
 //! # Which voxels

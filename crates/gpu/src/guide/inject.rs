@@ -1,4 +1,4 @@
-//! Flux injection and caustics (DESIGN.md, method step 4): `shaders/inject.wgsl` and
+//! Flux injection and caustics (ARCHITECTURE.md § 3.4-3.5): `shaders/inject.wgsl` and
 //! `shaders/caustics.wgsl`.
 //!
 //! - `inject_emitters`: every emissive triangle (all of them, not only those with an RSM) is

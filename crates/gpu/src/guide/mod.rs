@@ -1,4 +1,4 @@
-//! The guide-building GPU passes (DESIGN.md, method steps 3-7). So far:
+//! The guide-building GPU passes (ARCHITECTURE.md § 3). So far:
 //! [`voxelize`], voxel tags by rasterization, checked against the exact CPU
 //! oracle `voxel::voxelize`.
 

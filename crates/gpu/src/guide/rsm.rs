@@ -1,4 +1,4 @@
-//! Reflective shadow maps (DESIGN.md, method step 4; Dachsbacher & Stamminger 2005): one per
+//! Reflective shadow maps (ARCHITECTURE.md § 3.3; Dachsbacher & Stamminger 2005): one per
 //! emitter side, rasterized from the emitter's centre, storing per texel the world position,
 //! normal, flux and a dielectric flag of the nearest surface (`shaders/rsm.wgsl`).
 //!

@@ -1,4 +1,4 @@
-//! The radiance volume and its mip chain (DESIGN.md, method step 5): `shaders/mip.wgsl`.
+//! The radiance volume and its mip chain (ARCHITECTURE.md § 3.6-3.7): `shaders/mip.wgsl`.
 //!
 //! A storage buffer of [`VolumeCell`]s, all levels one after the other (level 0 = the voxel
 //! grid, x fastest then y then z, as [`voxel::linear_index`]). A buffer rather than a 3D

@@ -1,4 +1,4 @@
-//! Voxelization by rasterization (DESIGN.md, method step 3): a render pass
+//! Voxelization by rasterization (ARCHITECTURE.md § 3.1): a render pass
 //! that tags every voxel a triangle overlaps OCCUPIED, plus EMITTER for
 //! emissive triangles, into a `u32`-per-voxel storage buffer ([`GpuTags`],
 //! the layout of [`voxel::VoxelTags`]), kept on the GPU for the later passes.
