@@ -50,6 +50,9 @@ pub enum Command {
     /// Guided == unguided on the real pipeline (VCT guide, the scene's max depth), equal
     /// time, with the detectable bias stated; run before every committed result.
     Validate(crate::validate::ValidateArgs),
+    /// Interactive progressive viewer: a window with the accumulating image, guide switch,
+    /// voxel overlays, orbit / fly camera (H prints the keys); --frames N for scripts.
+    View(crate::view::ViewArgs),
     /// Run the test suite (what CI runs).
     Test {
         /// Extra arguments passed to `cargo test`.
@@ -270,6 +273,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Report { out } => crate::reproduce::report(&out),
         Command::Guide(g) => g.check().map_err(Into::into).and_then(|()| crate::guide::run(&g)),
         Command::Test { rest } => crate::test::run(&rest),
+        Command::View(v) => v.check().map_err(Into::into).and_then(|()| crate::view::run(&v)),
         Command::Validate(v) => crate::validate::run(&v),
     }
 }

@@ -11,6 +11,7 @@ mod reproduce;
 mod scenes;
 mod test;
 mod validate;
+mod view;
 
 use clap::Parser;
 use std::process::ExitCode;

@@ -216,15 +216,8 @@ impl<'a> Renderer<'a> {
         let accum = gpu::storage_buffer_zeroed(ctx, "accumulation", pixels * 32)?;
         let counters = gpu::storage_buffer_zeroed(ctx, "counters", 16)?;
 
-        let cam = settings.camera.unwrap_or(scene.camera);
-        let right = cam.forward.cross(cam.up).normalize();
         let base = FrameParams {
-            cam_pos: cam.position.into(),
-            tan_half_fov: (cam.yfov * 0.5).tan(),
-            cam_forward: cam.forward.into(),
             aspect: settings.width as f32 / settings.height as f32,
-            cam_right: right.into(),
-            cam_up: cam.up.into(),
             seed: settings.seed,
             width: settings.width,
             height: settings.height,
@@ -234,6 +227,7 @@ impl<'a> Renderer<'a> {
             flags: if settings.jitter { 0 } else { FLAG_NO_JITTER },
             ..Default::default()
         };
+        let base = with_camera(base, &settings.camera.unwrap_or(scene.camera));
         let (guide_bg, base, _) = guide_binding(ctx, &pipeline, base, guiding)?;
         let tile = workgroup_tile(settings.tile);
         let mut tiles = Vec::new();
@@ -344,6 +338,16 @@ impl<'a> Renderer<'a> {
         Ok(totals_time)
     }
 
+    /// Moves the camera, keeping the uploaded scene, the pipeline and the guide: an interactive
+    /// viewer moves it many times a second, and rebuilding the BVH each time would be slow. The
+    /// frame parameters are exactly those [`Renderer::new`] makes with this camera in
+    /// `settings.camera`; the accumulation restarts at frame 0, since it saw another view.
+    pub fn set_camera(&mut self, camera: Camera) {
+        self.settings.camera = Some(camera);
+        self.base = with_camera(self.base, &camera);
+        self.restart_at(0);
+    }
+
     /// The uploaded scene, for passes that trace the same BVH (the guide builder).
     pub fn scene_buffers(&self) -> &GpuScene {
         &self.scene
@@ -362,6 +366,19 @@ impl<'a> Renderer<'a> {
         self.ctx.queue.submit([enc.finish()]);
         self.frame = frame;
         self.accumulated = 0;
+    }
+}
+
+/// The camera fields of the frame parameters (one place, so that [`Renderer::set_camera`]
+/// gives the bits that a new renderer with that camera gives).
+fn with_camera(base: FrameParams, cam: &Camera) -> FrameParams {
+    FrameParams {
+        cam_pos: cam.position.into(),
+        tan_half_fov: (cam.yfov * 0.5).tan(),
+        cam_forward: cam.forward.into(),
+        cam_right: cam.forward.cross(cam.up).normalize().into(),
+        cam_up: cam.up.into(),
+        ..base
     }
 }
 
@@ -457,4 +474,28 @@ fn record_totals(ctx: &GpuContext, g: &Guiding) -> Result<(wgpu::Buffer, PassTim
     }
     let time = gpu::time_submission(ctx, "totals", enc)?;
     Ok((totals, time))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A moved camera must give the image a renderer made with that camera gives: the same
+    /// frame parameters, bit for bit, and a restarted accumulation.
+    #[test]
+    fn set_camera_gives_a_new_renderers_parameters() {
+        let ctx = GpuContext::new().unwrap_or_else(|e| panic!("needs a GPU adapter (lavapipe in CI): {e}"));
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/cornell-wall.glb");
+        let scene = scene::load(std::path::Path::new(path), &Default::default()).unwrap();
+        let (eye, target) = (glam::Vec3::new(0.3, 1.2, 3.0), glam::Vec3::new(-0.2, 0.8, 0.0));
+        let cam = Camera::look_at(eye, target, glam::Vec3::Y, 0.7);
+        let settings = RenderSettings::new(16, 8, 4);
+        let mut moved = Renderer::new(&ctx, &scene, settings).unwrap();
+        moved.render_frame().unwrap();
+        moved.set_camera(cam);
+        let fresh = Renderer::new(&ctx, &scene, RenderSettings { camera: Some(cam), ..settings }).unwrap();
+        assert_eq!(bytemuck::bytes_of(&moved.base), bytemuck::bytes_of(&fresh.base));
+        assert_eq!((moved.frames(), moved.accumulation().unwrap().frames), (0, 0));
+        assert_eq!(moved.settings, fresh.settings);
+    }
 }
