@@ -388,11 +388,10 @@ fn finite(flag: &str, value: f32) -> Result<(), BadArgument> {
 /// A scene of `reproduce --scenes`: a file as given, or `scenes/NAME.glb` (the two places
 /// reproduce looks), so that a typo ends here and not after the GPU is set up.
 fn reproduce_scene_exists(name: &str) -> Result<(), BadArgument> {
-    let shipped = PathBuf::from("scenes").join(format!("{name}.glb"));
-    if !name.is_empty() && (Path::new(name).is_file() || shipped.is_file()) {
+    if !name.is_empty() && crate::scenes::scene_path(name).is_file() {
         return Ok(());
     }
-    Err(BadArgument(format!("--scenes: no scene '{name}' (neither a file nor {})", shipped.display())))
+    Err(BadArgument(format!("--scenes: no scene '{name}' (neither a file nor scenes/{name}.glb)")))
 }
 
 /// An output file: not a folder, and its folder writable ([`writable_dir`]).

@@ -44,7 +44,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     let (w, h) = (args.size, args.size);
     let out = &args.out;
     let ref_dir = args.reference_dir.clone().unwrap_or_else(|| out.join("reference"));
-    let scenes: Vec<PathBuf> = args.scenes.split(',').map(|s| scene_path(s.trim())).collect();
+    let scenes: Vec<PathBuf> = args.scenes.split(',').map(|s| crate::scenes::scene_path(s.trim())).collect();
     let seeds: Vec<u64> = (0..args.seeds as u64).collect();
 
     // References first: missing ones are an error naming the command, or made now.
@@ -90,7 +90,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     let mut clocks = Clocks::default();
     for (path, (reference, meta)) in scenes.iter().zip(&refs) {
         let scene = scene::load(path, &Default::default())?;
-        let name = stem(path);
+        let name = crate::scenes::scene_name(path);
         let dir = out.join(&name);
         std::fs::create_dir_all(&dir)?;
         ref_noise.push((name.clone(), meta.spp_done, meta.guide.clone(), meta.noise_floor));
@@ -155,7 +155,7 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
         extra,
         reference_floor,
     };
-    let names: Vec<String> = scenes.iter().map(|p| stem(p)).collect();
+    let names: Vec<String> = scenes.iter().map(|p| crate::scenes::scene_name(p)).collect();
     write_outputs(out, meta, &all_rows, &names)?;
     Ok(ExitCode::SUCCESS)
 }
@@ -341,16 +341,6 @@ fn scene_images(dir: &Path) -> Vec<(String, PathBuf)> {
     }
     v.retain(|(_, p)| p.exists());
     v
-}
-
-fn stem(path: &Path) -> String {
-    path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
-}
-
-/// A scene by name (`cornell-wall`) or by path.
-fn scene_path(s: &str) -> PathBuf {
-    let p = PathBuf::from(s);
-    if p.extension().is_some() || p.exists() { p } else { PathBuf::from("scenes").join(format!("{s}.glb")) }
 }
 
 /// The final image of a mode (EXR + PNG) and its error map against the reference.

@@ -1,8 +1,24 @@
 //! `cargo xtask scenes`: writes (or checks) the generated scenes.
 
 use anyhow::{Context, Result};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// A scene named on the command line: a file as given, else a shipped one (`cornell-wall` ->
+/// `scenes/cornell-wall.glb`).
+pub fn scene_path(name: &str) -> PathBuf {
+    let p = PathBuf::from(name);
+    if p.extension().is_some() || p.exists() {
+        p
+    } else {
+        PathBuf::from("scenes").join(format!("{name}.glb"))
+    }
+}
+
+/// The name a scene's results go under: its file stem.
+pub fn scene_name(path: &Path) -> String {
+    path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
+}
 
 pub fn run(dir: &Path, check: bool) -> Result<ExitCode> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;

@@ -28,7 +28,6 @@
 
 use crate::guide::{Builder, EmitterPolicy};
 use anyhow::Result;
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Family-wise level of the tests of one scene.
@@ -61,6 +60,11 @@ pub struct ValidateArgs {
     /// scene as NAME=F, comma-separated; a scene not listed has no power requirement.
     #[arg(long, default_value = "cornell-wall=0.01,underwater=0.03")]
     pub targets: String,
+    /// A fixed guided sample count instead of equal time: the run is then the same bits every
+    /// time (the schedule no longer follows the clock), so CI cannot fail by the chance of
+    /// timing. Set it to what equal time gives (`validate` prints it).
+    #[arg(long)]
+    pub guided_spp: Option<u32>,
     /// Seed of the unguided renderer; the guided one uses the next.
     #[arg(long, default_value_t = 7)]
     pub seed: u32,
@@ -79,8 +83,8 @@ pub fn run(args: &ValidateArgs) -> Result<ExitCode> {
     let builder = Builder::new(&ctx, args.guide_emitters)?;
     let mut failures = Vec::new();
     for s in args.scenes.split(',') {
-        let path = scene_path(s.trim());
-        let name = stem(&path);
+        let path = crate::scenes::scene_path(s.trim());
+        let name = crate::scenes::scene_name(&path);
         let target = targets.iter().find(|(n, _)| *n == name).map(|(_, t)| *t);
         let v = validate_scene(&ctx, &builder, &path, args)?;
         print!("{}", v.table(&name, target));
@@ -213,12 +217,21 @@ fn validate_scene(
     let regions = regions(n, n);
     let mut u = Side::new(tracer::Renderer::new(ctx, &scene, settings(args.seed))?, regions.len());
     let mut g = Side::new(tracer::Renderer::new(ctx, &scene, settings(args.seed + 1))?, regions.len());
-    let built = builder.build(ctx, &scene, &g.r, scene.settings.voxel_dims)?;
-    g.r.set_guiding(Some(&crate::guide::guiding(&built, args.alpha)))?;
+    let built = builder.attach(ctx, &scene, &mut g.r, args.alpha)?;
     let bar = crate::progress(args.spp as u64, "unguided spp");
-    bar.set_message(stem(path));
-    while u.frames() < args.spp || g.ms < u.ms {
-        if u.frames() < args.spp && u.ms <= g.ms {
+    bar.set_message(crate::scenes::scene_name(path));
+    // Equal time: the one behind in GPU time renders next. A fixed guided count alternates
+    // by frames instead, so the schedule (and so the bits) do not depend on the clock.
+    let guided_done = |g: &Side, u: &Side| match args.guided_spp {
+        Some(n) => g.frames() >= n,
+        None => g.ms >= u.ms && u.frames() >= args.spp,
+    };
+    while u.frames() < args.spp || !guided_done(&g, &u) {
+        let u_behind = match args.guided_spp {
+            Some(n) => u.frames() * n <= g.frames() * args.spp,
+            None => u.ms <= g.ms,
+        };
+        if u.frames() < args.spp && (u_behind || guided_done(&g, &u)) {
             u.step(&regions)?;
             bar.inc(1);
         } else {
@@ -372,57 +385,10 @@ fn parse_targets(s: &str) -> Result<Vec<(String, f64)>> {
     Ok(v)
 }
 
-fn stem(path: &std::path::Path) -> String {
-    path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
-}
-
-/// A scene by name (`cornell-wall`) or by path.
-fn scene_path(s: &str) -> PathBuf {
-    let p = PathBuf::from(s);
-    if p.extension().is_some() || p.exists() { p } else { PathBuf::from("scenes").join(format!("{s}.glb")) }
-}
-
-/// The standard normal quantile (Acklam's rational approximation, relative error below
-/// 1.2e-9: far below what a test level needs; xtask does without a statistics crate).
+/// The standard normal quantile.
 pub fn normal_quantile(p: f64) -> f64 {
-    const A: [f64; 6] = [
-        -3.969683028665376e1,
-        2.209460984245205e2,
-        -2.759285104469687e2,
-        1.38357751867269e2,
-        -3.066479806614716e1,
-        2.506628277459239,
-    ];
-    const B: [f64; 5] = [
-        -5.447609879822406e1,
-        1.615858368580409e2,
-        -1.556989798598866e2,
-        6.680131188771972e1,
-        -1.328068155288572e1,
-    ];
-    const C: [f64; 6] = [
-        -7.784894002430293e-3,
-        -3.223964580411365e-1,
-        -2.400758277161838,
-        -2.549732539343734,
-        4.374664141464968,
-        2.938163982698783,
-    ];
-    const D: [f64; 4] = [7.784695709041462e-3, 3.224671290700398e-1, 2.445134137142996, 3.754408661907416];
-    let tail = |q: f64| {
-        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
-            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
-    };
-    if p < 0.02425 {
-        tail((-2.0 * p.ln()).sqrt())
-    } else if p > 1.0 - 0.02425 {
-        -tail((-2.0 * (1.0 - p).ln()).sqrt())
-    } else {
-        let q = p - 0.5;
-        let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
-            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
-    }
+    use statrs::distribution::{ContinuousCDF, Normal};
+    Normal::standard().inverse_cdf(p)
 }
 
 #[cfg(test)]

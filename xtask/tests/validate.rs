@@ -5,9 +5,10 @@
 //! protocol is in `xtask/src/validate.rs`; `cargo xtask validate` is the full-strength run.
 use std::process::Command;
 
-/// The light budget: 200 unguided spp at 128 x 128 (guided: as many as fit in the same GPU
-/// time, about 175 on cornell-wall, 190 on underwater), about 1 min 45 s for both scenes on
-/// lavapipe with 2 cores.
+/// The light budget: 200 unguided and 180 guided spp at 128 x 128 (what equal GPU time gave on
+/// lavapipe: about 175 on cornell-wall, 190 on underwater), about 1 min 45 s for both scenes
+/// with 2 cores. The counts are fixed rather than timed so that the test gives the same bits
+/// on every run: it cannot fail by the chance of the clock, only by a change of the code.
 ///
 /// Its power, measured there: the smallest relative bias of the image mean (Rec. 709
 /// luminance) it detects with 80 % probability is about 0.75 % on cornell-wall and about
@@ -20,7 +21,8 @@ use std::process::Command;
 #[test]
 fn guided_equals_unguided_with_the_vct_guide_on_the_shipped_scenes() {
     let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["validate", "--spp", "200", "--size", "128", "--targets", "cornell-wall=0.01,underwater=0.06"])
+        .args(["validate", "--spp", "200", "--guided-spp", "180", "--size", "128"])
+        .args(["--targets", "cornell-wall=0.01,underwater=0.06"])
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
         .output()
         .expect("run xtask validate");
