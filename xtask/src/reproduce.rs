@@ -41,99 +41,118 @@ const QUICK_REFERENCE_SPP: u32 = 128;
 pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     let ctx = gpu::GpuContext::new()?;
     eprintln!("adapter: {}", ctx.info);
-    let (w, h) = (args.size, args.size);
-    let out = &args.out;
-    let ref_dir = args.reference_dir.clone().unwrap_or_else(|| out.join("reference"));
     let scenes: Vec<PathBuf> = args.scenes.split(',').map(|s| crate::scenes::scene_path(s.trim())).collect();
-    let seeds: Vec<u64> = (0..args.seeds as u64).collect();
+    let refs = scenes.iter().map(|path| reference_for(args, path)).collect::<Result<Vec<_>>>()?;
 
-    // References first: missing ones are an error naming the command, or made now.
-    let mut refs = Vec::new();
-    for path in &scenes {
-        let exr = eval::reference::reference_path(&ref_dir, path, w, h);
-        if !exr.exists() && args.make_reference {
-            // Guided where the light that matters comes through a dielectric (underwater: the
-            // seabed sees the sun only through the water, where next-event estimation cannot
-            // reach it); both estimators are unbiased, the guided one is several times less
-            // noisy there.
-            let guide = if crate::guide::EmitterPolicy::Auto.resolve(&scene::load(path, &Default::default())?)
-            {
-                crate::cli::GuideMode::Vct
-            } else {
-                crate::cli::GuideMode::Off
-            };
-            let r = crate::cli::ReferenceArgs {
-                scene: crate::cli::SceneArgs { scene: path.clone(), camera: None, lenient: false },
-                spp: args.reference_spp,
-                size: (w, h),
-                seed: 1_000_000,
-                chunk: 32,
-                dir: ref_dir.clone(),
-                guide,
-                alpha: args.alpha,
-                guide_emitters: args.guide_emitters,
-                force_resume: false,
-            };
-            crate::reference::run(&r)?;
-        }
-        let (img, meta) = eval::reference::load_reference(&exr, path, w, h).map_err(|e| {
-            anyhow::anyhow!("{e} (or pass --make-reference to make missing references first)")
-        })?;
-        refs.push((img, meta));
-    }
-
-    let total = (scenes.len() * Mode::ALL.len() * seeds.len()) as u64 * args.frames as u64;
+    let total = (scenes.len() * Mode::ALL.len()) as u64 * args.seeds as u64 * args.frames as u64;
     let bar = crate::progress(total, "frames").with_label("reproduce".into());
     let builder = crate::guide::Builder::new(&ctx, args.guide_emitters)?;
-    let mut all_rows = Vec::new();
-    let mut ref_noise = Vec::new();
     let mut clocks = Clocks::default();
-    for (path, (reference, meta)) in scenes.iter().zip(&refs) {
-        let scene = scene::load(path, &Default::default())?;
-        let name = crate::scenes::scene_name(path);
-        let dir = out.join(&name);
-        std::fs::create_dir_all(&dir)?;
-        ref_noise.push((name.clone(), meta.spp_done, meta.guide.clone(), meta.noise_floor));
-        let mut rows: Vec<Vec<FrameRow>> = vec![Vec::new(); Mode::ALL.len()];
-        for &seed in &seeds {
-            let run = SeedRun { ctx: &ctx, scene: &scene, name: &name, seed, frames: args.frames, reference };
-            let mut modes = Vec::new();
-            for mode in Mode::ALL {
-                modes.push(run.start(mode, &builder, args.alpha, (w, h), &mut clocks)?);
-            }
-            // Frame k of every mode before frame k + 1 of any: drift in the machine's speed
-            // lands on all modes alike.
-            for frame in 1..=args.frames {
-                for (m, state) in modes.iter_mut().enumerate() {
-                    bar.set_message(format!(
-                        "{name} {} seed {seed} frame {frame}/{}",
-                        state.mode, args.frames
-                    ));
-                    let row = run.frame(state, frame, &mut clocks)?;
-                    rows[m].push(row);
-                    bar.inc(1);
-                    if frame == args.frames && seed == seeds[0] {
-                        let img = RgbImage::new(w, h, state.renderer.accumulation()?.mean());
-                        final_images(&dir, state.mode, &img, reference)?;
-                    }
-                }
-            }
-        }
-        for (mode, rows) in Mode::ALL.into_iter().zip(rows) {
-            eval::csv::write_rows(&dir.join(format!("{mode}.csv")), &rows)?;
-            all_rows.extend(rows);
-        }
-        eval::write_png_preview(&dir.join("reference.png"), reference, 0.0)?;
+    let mut rows = Vec::new();
+    for (path, (reference, _)) in scenes.iter().zip(&refs) {
+        rows.extend(run_scene(&ctx, args, &builder, path, reference, &bar, &mut clocks)?);
     }
     bar.finish_and_clear();
 
+    let names: Vec<String> = scenes.iter().map(|p| crate::scenes::scene_name(p)).collect();
+    let metas: Vec<&eval::ReferenceMeta> = refs.iter().map(|(_, m)| m).collect();
+    write_outputs(&args.out, run_meta(&ctx, args, &names, &metas, &clocks), &rows, &names)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A scene's reference at the run's size: loaded, or (with `--make-reference`) made first;
+/// a missing one is an error naming the command that makes it.
+fn reference_for(args: &ReproduceArgs, path: &Path) -> Result<(RgbImage, eval::ReferenceMeta)> {
+    let ref_dir = reference_dir(args);
+    let exr = eval::reference::reference_path(&ref_dir, path, args.size, args.size);
+    if !exr.exists() && args.make_reference {
+        // Guided where the light that matters comes through a dielectric (underwater: the
+        // seabed sees the sun only through the water, where next-event estimation cannot
+        // reach it); both estimators are unbiased, the guided one is several times less
+        // noisy there.
+        let guided = scene::load(path, &Default::default())?.has_dielectric();
+        let r = crate::cli::ReferenceArgs {
+            scene: crate::cli::SceneArgs { scene: path.to_path_buf(), camera: None, lenient: false },
+            spp: args.reference_spp,
+            size: (args.size, args.size),
+            seed: 1_000_000,
+            chunk: 32,
+            dir: ref_dir,
+            guide: if guided { crate::cli::GuideMode::Vct } else { crate::cli::GuideMode::Off },
+            alpha: args.alpha,
+            guide_emitters: args.guide_emitters,
+            force_resume: false,
+        };
+        crate::reference::run(&r)?;
+    }
+    eval::reference::load_reference(&exr, path, args.size, args.size)
+        .map_err(|e| anyhow::anyhow!("{e} (or pass --make-reference to make missing references first)"))
+}
+
+fn reference_dir(args: &ReproduceArgs) -> PathBuf {
+    args.reference_dir.clone().unwrap_or_else(|| args.out.join("reference"))
+}
+
+/// Every seed of one scene, all modes interleaved frame by frame; writes the scene's CSVs,
+/// final images and reference preview, and returns its rows.
+fn run_scene(
+    ctx: &gpu::GpuContext,
+    args: &ReproduceArgs,
+    builder: &crate::guide::Builder,
+    path: &Path,
+    reference: &RgbImage,
+    bar: &crate::progress::Progress,
+    clocks: &mut Clocks,
+) -> Result<Vec<FrameRow>> {
+    let scene = scene::load(path, &Default::default())?;
+    let name = crate::scenes::scene_name(path);
+    let dir = args.out.join(&name);
+    std::fs::create_dir_all(&dir)?;
+    let mut rows: Vec<Vec<FrameRow>> = vec![Vec::new(); Mode::ALL.len()];
+    for seed in 0..args.seeds as u64 {
+        let run = SeedRun { ctx, scene: &scene, name: &name, seed, frames: args.frames, reference };
+        let mut modes = Vec::new();
+        for mode in Mode::ALL {
+            modes.push(run.start(mode, builder, args.alpha, (args.size, args.size), clocks)?);
+        }
+        // Frame k of every mode before frame k + 1 of any: drift in the machine's speed lands
+        // on all modes alike.
+        for frame in 1..=args.frames {
+            for (m, state) in modes.iter_mut().enumerate() {
+                bar.set_message(format!("{name} {} seed {seed} frame {frame}/{}", state.mode, args.frames));
+                rows[m].push(run.frame(state, frame, clocks)?);
+                bar.inc(1);
+                if frame == args.frames && seed == 0 {
+                    let img = RgbImage::new(args.size, args.size, state.renderer.accumulation()?.mean());
+                    final_images(&dir, state.mode, &img, reference)?;
+                }
+            }
+        }
+    }
+    for (mode, rows) in Mode::ALL.into_iter().zip(&rows) {
+        eval::csv::write_rows(&dir.join(format!("{mode}.csv")), rows)?;
+    }
+    eval::write_png_preview(&dir.join("reference.png"), reference, 0.0)?;
+    Ok(rows.into_iter().flatten().collect())
+}
+
+/// What the summary records about the run: adapter, revision, size, seeds, the references
+/// (spp, estimator, noise floor), the clocks and the guide settings.
+fn run_meta(
+    ctx: &gpu::GpuContext,
+    args: &ReproduceArgs,
+    names: &[String],
+    refs: &[&eval::ReferenceMeta],
+    clocks: &Clocks,
+) -> eval::RunMeta {
     let mut extra = std::collections::BTreeMap::new();
     let mut reference_floor = std::collections::BTreeMap::new();
-    for (name, spp, guide, floor) in &ref_noise {
-        extra.insert(format!("reference_spp.{name}"), spp.to_string());
-        extra.insert(format!("reference_mode.{name}"), guide.clone().unwrap_or_else(|| "unguided".into()));
-        if let Some(f) = floor {
-            reference_floor.insert(name.clone(), *f);
+    for (name, meta) in names.iter().zip(refs) {
+        extra.insert(format!("reference_spp.{name}"), meta.spp_done.to_string());
+        let mode = meta.guide.clone().unwrap_or_else(|| "unguided".into());
+        extra.insert(format!("reference_mode.{name}"), mode);
+        if let Some(f) = meta.noise_floor {
+            reference_floor.insert(name.clone(), f);
         }
     }
     extra.insert("alpha".into(), args.alpha.to_string());
@@ -143,21 +162,18 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     extra.insert("clock.frames".into(), clocks.frames());
     extra.insert("clock.guide".into(), clocks.guide.clone());
     extra.insert("guide_emitters".into(), format!("{:?}", args.guide_emitters).to_lowercase());
-    let meta = eval::RunMeta {
+    eval::RunMeta {
         adapter: ctx.info.to_string(),
         date: eval::summary::utc_date(std::time::SystemTime::now()),
         revision: crate::revision(),
         frames: args.frames,
-        width: w,
-        height: h,
-        seeds: seeds.clone(),
+        width: args.size,
+        height: args.size,
+        seeds: (0..args.seeds as u64).collect(),
         spp_per_frame: 1,
         extra,
         reference_floor,
-    };
-    let names: Vec<String> = scenes.iter().map(|p| crate::scenes::scene_name(p)).collect();
-    write_outputs(out, meta, &all_rows, &names)?;
-    Ok(ExitCode::SUCCESS)
+    }
 }
 
 /// One seed of one scene: every mode renders its frames against the same reference.

@@ -177,4 +177,10 @@ impl Scene {
     pub fn total_power(&self) -> f32 {
         self.emitters.iter().map(|e| e.power).sum()
     }
+
+    /// Whether any material is a smooth dielectric: light that crosses one cannot be reached
+    /// by next-event estimation, which decides how guides and references are made.
+    pub fn has_dielectric(&self) -> bool {
+        self.materials.iter().any(|m| m.kind == crate::MaterialKind::Dielectric)
+    }
 }
