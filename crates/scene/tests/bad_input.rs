@@ -175,7 +175,8 @@ fn gltf_versions_other_than_2_are_refused() {
         let (p, line) = problem(load_glb(&with_version(v)));
         assert!(matches!(p, Problem::UnsupportedVersion(_)) && line.contains(v), "{v}: {line}");
         let gltf = with_version(v).to_gltf_embedded();
-        let r = scene::load_bytes(gltf.as_bytes(), std::path::Path::new("test.gltf"), &LoadOptions::default());
+        let r =
+            scene::load_bytes(gltf.as_bytes(), std::path::Path::new("test.gltf"), &LoadOptions::default());
         let (p, line) = problem(r);
         assert!(matches!(p, Problem::UnsupportedVersion(_)) && line.contains(v), "{v}: {line}");
     }
@@ -185,6 +186,7 @@ fn gltf_versions_other_than_2_are_refused() {
     // A glTF 1.0 binary (KHR_binary_glTF) says so in its container header.
     let mut glb = minimal(true, true).to_glb();
     glb[4..8].copy_from_slice(&1u32.to_le_bytes());
-    let (p, line) = problem(scene::load_bytes(&glb, std::path::Path::new("test.glb"), &LoadOptions::default()));
+    let (p, line) =
+        problem(scene::load_bytes(&glb, std::path::Path::new("test.glb"), &LoadOptions::default()));
     assert!(matches!(p, Problem::UnsupportedVersion(_)) && line.contains("container version 1"), "{line}");
 }
