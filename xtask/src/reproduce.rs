@@ -159,6 +159,7 @@ fn run_meta(
     if args.quick {
         extra.insert("preset".into(), "quick".into());
     }
+    extra.insert("schedule".into(), "modes interleaved frame by frame within each seed".into());
     extra.insert("clock.frames".into(), clocks.frames());
     extra.insert("clock.guide".into(), clocks.guide.clone());
     extra.insert("guide_emitters".into(), format!("{:?}", args.guide_emitters).to_lowercase());

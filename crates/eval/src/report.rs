@@ -178,9 +178,17 @@ fn mode_row(out: &mut String, summary: &Summary, scene: &SceneSummary, m: &ModeS
     );
 }
 
-/// Which clock measured the frames and each guide pass, as the run recorded it (runs from before
-/// it did say so).
+/// Which clock measured the frames and each guide pass, and in what order the modes ran, as the
+/// run recorded it (runs from before it did say so).
 fn clocks(meta: &RunMeta) -> String {
+    let schedule = meta.extra.get("schedule").map_or(
+        "schedule not recorded: runs before it did ran all unguided seeds, then all guided ones",
+        String::as_str,
+    );
+    format!("{schedule}; {}", pass_clocks(meta))
+}
+
+fn pass_clocks(meta: &RunMeta) -> String {
     let frames = meta.extra.get("clock.frames").map_or("clock not recorded", String::as_str);
     match meta.extra.get("clock.guide").filter(|g| !g.is_empty()) {
         Some(guide) => format!("frames: {frames}; guide passes: {guide}"),
