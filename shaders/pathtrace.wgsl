@@ -85,8 +85,22 @@ struct PathResult {
     rays: u32,
 }
 
-fn trace_path(pixel: vec2u) -> PathResult {
-    var rays = 0u;
+// What a path carries from vertex to vertex: the current ray (o, d), the throughput and the
+// radiance so far.
+struct PathState {
+    o: vec3f,
+    d: vec3f,
+    throughput: vec3f,
+    radiance: vec3f,
+    // Solid-angle pdf of the BSDF sample that made the current segment; 0 after a delta
+    // (specular) event or at the camera, where emission is counted without MIS.
+    prev_pdf: f32,
+    // Rays traced (extension and shadow).
+    rays: u32,
+}
+
+// The camera ray through a jittered point of the pixel; it draws the path's first two numbers.
+fn camera_ray(pixel: vec2u) -> PathState {
     // flags bit 0: sample pixel centres (tests that aim rays exactly at edges and vertices).
     var jitter = rand_2f();
     if ((params.flags & FLAG_NO_JITTER) != 0u) {
@@ -96,139 +110,187 @@ fn trace_path(pixel: vec2u) -> PathResult {
         (2.0 * (f32(pixel.x) + jitter.x) / f32(params.width) - 1.0) * params.tan_half_fov * params.aspect,
         (1.0 - 2.0 * (f32(pixel.y) + jitter.y) / f32(params.height)) * params.tan_half_fov,
     );
-    var o = params.cam_pos;
-    var d = normalize(params.cam_forward + ndc.x * params.cam_right + ndc.y * params.cam_up);
-    var throughput = vec3f(1.0);
-    var radiance = vec3f(0.0);
-    // Solid-angle pdf of the BSDF sample that made the current segment; 0 after a delta
-    // (specular) event or at the camera, where emission is counted without MIS.
-    var prev_pdf = 0.0;
+    let d = normalize(params.cam_forward + ndc.x * params.cam_right + ndc.y * params.cam_up);
+    return PathState(params.cam_pos, d, vec3f(1.0), vec3f(0.0), 0.0, 0u);
+}
 
+// Emission of a surface the current ray hit at distance t, MIS-weighted against NEE unless the
+// segment came from the camera or a delta event.
+fn add_emission(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, t: f32, front: bool) {
+    if (s.light_pdf > 0.0 && (front || m.two_sided != 0u)) {
+        var w = 1.0;
+        if ((*st).prev_pdf > 0.0) {
+            let cos_l = abs(dot((*st).d, s.ng));
+            let pdf_light = s.light_pdf * t * t / max(cos_l, 1e-12);
+            w = power_heuristic((*st).prev_pdf, pdf_light);
+        }
+        (*st).radiance += (*st).throughput * m.emission * w;
+    }
+}
+
+// The guide at a diffuse vertex: its record, prepared for the normal, and the mixture weight.
+struct VertexGuide {
+    // alpha = 0 (pure BSDF sampling) without a record; rec and g are then unused.
+    a: f32,
+    rec: IrradianceRecord,
+    g: RecordGuide,
+}
+
+fn guide_at(p: vec3f, ns: vec3f) -> VertexGuide {
+    var vg: VertexGuide;
+    if ((params.flags & FLAG_GUIDED) != 0u) {
+        let vi = voxel_index(p);
+        if (vi >= 0) {
+            // The mask of ns' dominant axis (exact: sampling and pdf share it), whose total
+            // was computed once per voxel.
+            vg.rec = records[vi];
+            let axis = record_axis_of(ns);
+            vg.g = RecordGuide(record_axis_mask(axis), record_totals[8u * u32(vi) + axis], params.curve);
+            vg.a = record_effective_alpha(params.alpha, vg.g);
+        }
+    }
+    return vg;
+}
+
+// The density with which a diffuse vertex samples w, given the cosine lobe's pdf_bsdf there:
+// the one-sample mixture where guided, else the lobe alone.
+fn mixture_pdf(vg: VertexGuide, w: vec3f, pdf_bsdf: f32) -> f32 {
+    if (vg.a > 0.0) {
+        return record_mixture_pdf(vg.a, record_pdf(vg.rec, vg.g, w), pdf_bsdf);
+    }
+    return pdf_bsdf;
+}
+
+// Next-event estimation at a diffuse vertex p (normals ng, ns facing the ray, shadow rays
+// from po, BSDF value f): one emitter point, MIS-weighted against the vertex's own sampling.
+fn next_event(
+    st: ptr<function, PathState>, p: vec3f, ng: vec3f, ns: vec3f, po: vec3f, f: vec3f, vg: VertexGuide,
+) {
+    let u_pick = rand_2f();
+    let u_point = rand_2f();
+    let ls = sample_emitter(u_pick, u_point, params.emitter_count);
+    let to_l = ls.p - p;
+    let dist2 = dot(to_l, to_l);
+    let dist = sqrt(dist2);
+    let wi = to_l / dist;
+    let lm = materials[bvh_tris[ls.tri].material];
+    var cos_l = -dot(wi, ls.n);
+    if (lm.two_sided != 0u) {
+        cos_l = abs(cos_l);
+    }
+    let cos_s = dot(wi, ns);
+    if (ls.pdf_area > 0.0 && cos_l > 0.0 && cos_s > 0.0 && dot(wi, ng) > 0.0 && dist > 0.0) {
+        (*st).rays += 1u;
+        if (!occluded(po, wi, dist * 0.9999)) {
+            let pdf_light = ls.pdf_area * dist2 / cos_l;
+            let w = power_heuristic(pdf_light, mixture_pdf(vg, wi, cos_s * INV_PI));
+            (*st).radiance += (*st).throughput * f * lm.emission * (cos_s * w / pdf_light);
+        }
+    }
+}
+
+// Direction sampling: the guide with probability a (the coin is drawn only when a > 0), else
+// the cosine lobe.
+fn sample_diffuse(ns: vec3f, vg: VertexGuide) -> vec3f {
+    if (vg.a > 0.0 && rand_f32() < vg.a) {
+        let u_bin = rand_f32();
+        let u_dir = rand_2f();
+        return record_sample(vg.rec, vg.g, vec3f(u_bin, u_dir)).dir;
+    }
+    return onb(ns) * cosine_hemisphere(rand_2f());
+}
+
+// A diffuse vertex: NEE, then the next segment. False when the path ends here.
+fn diffuse_step(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, ng: vec3f, ns: vec3f) -> bool {
+    let po = offset_ray(s.p, ng);
+    let f = m.albedo * INV_PI;
+    let vg = guide_at(s.p, ns);
+    if (params.emitter_count > 0u) {
+        next_event(st, s.p, ng, ns, po, f, vg);
+    }
+    let wo = sample_diffuse(ns, vg);
+    let cos_o = dot(wo, ns);
+    // Below the shading or the true surface: the integrand is 0 there.
+    if (cos_o <= 0.0 || dot(wo, ng) <= 0.0) {
+        return false;
+    }
+    // The estimator divides by the exact mixture density; unguided, f cos / pdf is the albedo.
+    let pdf = mixture_pdf(vg, wo, cos_o * INV_PI);
+    if (vg.a > 0.0) {
+        (*st).throughput *= f * (cos_o / pdf);
+    } else {
+        (*st).throughput *= m.albedo;
+    }
+    (*st).prev_pdf = pdf;
+    (*st).o = po;
+    (*st).d = wo;
+    return true;
+}
+
+// A smooth dielectric vertex: reflect or refract. False when the path ends here.
+fn dielectric_step(
+    st: ptr<function, PathState>, s: Surface, m: GpuMaterial, ng: vec3f, ns: vec3f, front: bool,
+) -> bool {
+    // Shading normal for smooth refraction; it must face the ray too.
+    var n = ns;
+    if (dot(n, (*st).d) >= 0.0) {
+        n = ng;
+    }
+    let eta = select(m.ior, 1.0 / m.ior, front);
+    let ds = sample_dielectric((*st).d, n, eta, rand_f32());
+    // A shading normal can send the ray to the wrong side of the true surface.
+    if ((dot(ds.wo, ng) > 0.0) == ds.refracted) {
+        return false;
+    }
+    (*st).throughput *= ds.weight;
+    (*st).o = offset_ray(s.p, select(ng, -ng, ds.refracted));
+    (*st).d = ds.wo;
+    (*st).prev_pdf = 0.0;
+    return true;
+}
+
+// Russian roulette: survive with probability q and reweight by 1 / q. False when killed.
+fn survives_roulette(st: ptr<function, PathState>) -> bool {
+    let q = min(max3((*st).throughput), 0.95);
+    if (!(rand_f32() < q)) {
+        return false;
+    }
+    (*st).throughput /= q;
+    return true;
+}
+
+fn trace_path(pixel: vec2u) -> PathResult {
+    var st = camera_ray(pixel);
     for (var segments = 1u; segments <= params.max_depth; segments++) {
-        rays += 1u;
-        let hit = intersect_scene(o, d, F32_MAX);
+        st.rays += 1u;
+        let hit = intersect_scene(st.o, st.d, F32_MAX);
         if (hit.prim == 0xffffffffu) {
             break;
         }
-        let s = surface_at(o, d, hit);
+        let s = surface_at(st.o, st.d, hit);
         let m = materials[s.material];
-        let front = dot(d, s.ng) < 0.0;
-
-        if (s.light_pdf > 0.0 && (front || m.two_sided != 0u)) {
-            var w = 1.0;
-            if (prev_pdf > 0.0) {
-                let cos_l = abs(dot(d, s.ng));
-                let pdf_light = s.light_pdf * hit.t * hit.t / max(cos_l, 1e-12);
-                w = power_heuristic(prev_pdf, pdf_light);
-            }
-            radiance += throughput * m.emission * w;
-        }
+        let front = dot(st.d, s.ng) < 0.0;
+        add_emission(&st, s, m, hit.t, front);
         if (segments == params.max_depth) {
             break;
         }
-
         // Normals on the side the ray arrives from.
         let ng = select(-s.ng, s.ng, front);
         let ns = select(-s.ns, s.ns, front);
-
+        var alive: bool;
         if (m.kind == MAT_DIELECTRIC) {
-            // Shading normal for smooth refraction; it must face the ray too.
-            var n = ns;
-            if (dot(n, d) >= 0.0) {
-                n = ng;
-            }
-            let eta = select(m.ior, 1.0 / m.ior, front);
-            let ds = sample_dielectric(d, n, eta, rand_f32());
-            // A shading normal can send the ray to the wrong side of the true surface.
-            if ((dot(ds.wo, ng) > 0.0) == ds.refracted) {
-                break;
-            }
-            throughput *= ds.weight;
-            o = offset_ray(s.p, select(ng, -ng, ds.refracted));
-            d = ds.wo;
-            prev_pdf = 0.0;
+            alive = dielectric_step(&st, s, m, ng, ns, front);
         } else {
-            let po = offset_ray(s.p, ng);
-            let f = m.albedo * INV_PI;
-            // The guide at this vertex: alpha = 0 (pure BSDF sampling) without a record.
-            var a = 0.0;
-            var rec: IrradianceRecord;
-            var g: RecordGuide;
-            if ((params.flags & FLAG_GUIDED) != 0u) {
-                let vi = voxel_index(s.p);
-                if (vi >= 0) {
-                    // The mask of ns' dominant axis (exact: sampling and pdf share it), whose
-                    // total was computed once per voxel.
-                    rec = records[vi];
-                    let axis = record_axis_of(ns);
-                    g = RecordGuide(record_axis_mask(axis), record_totals[8u * u32(vi) + axis], params.curve);
-                    a = record_effective_alpha(params.alpha, g);
-                }
-            }
-            // Next-event estimation.
-            if (params.emitter_count > 0u) {
-                let u_pick = rand_2f();
-                let u_point = rand_2f();
-                let ls = sample_emitter(u_pick, u_point, params.emitter_count);
-                let to_l = ls.p - s.p;
-                let dist2 = dot(to_l, to_l);
-                let dist = sqrt(dist2);
-                let wi = to_l / dist;
-                let lm = materials[bvh_tris[ls.tri].material];
-                var cos_l = -dot(wi, ls.n);
-                if (lm.two_sided != 0u) {
-                    cos_l = abs(cos_l);
-                }
-                let cos_s = dot(wi, ns);
-                if (ls.pdf_area > 0.0 && cos_l > 0.0 && cos_s > 0.0 && dot(wi, ng) > 0.0 && dist > 0.0) {
-                    rays += 1u;
-                    if (!occluded(po, wi, dist * 0.9999)) {
-                        let pdf_light = ls.pdf_area * dist2 / cos_l;
-                        var pdf_bsdf = cos_s * INV_PI;
-                        if (a > 0.0) {
-                            pdf_bsdf = record_mixture_pdf(a, record_pdf(rec, g, wi), pdf_bsdf);
-                        }
-                        let w = power_heuristic(pdf_light, pdf_bsdf);
-                        radiance += throughput * f * lm.emission * (cos_s * w / pdf_light);
-                    }
-                }
-            }
-            // Direction sampling: the guide with probability a, else the cosine lobe; either
-            // way the estimator divides by the exact one-sample mixture density.
-            var wo: vec3f;
-            if (a > 0.0 && rand_f32() < a) {
-                let u_bin = rand_f32();
-                let u_dir = rand_2f();
-                wo = record_sample(rec, g, vec3f(u_bin, u_dir)).dir;
-            } else {
-                wo = onb(ns) * cosine_hemisphere(rand_2f());
-            }
-            let cos_o = dot(wo, ns);
-            // Below the shading or the true surface: the integrand is 0 there.
-            if (cos_o <= 0.0 || dot(wo, ng) <= 0.0) {
-                break;
-            }
-            if (a > 0.0) {
-                let pdf = record_mixture_pdf(a, record_pdf(rec, g, wo), cos_o * INV_PI);
-                throughput *= f * (cos_o / pdf);
-                prev_pdf = pdf;
-            } else {
-                throughput *= m.albedo;
-                prev_pdf = cos_o * INV_PI;
-            }
-            o = po;
-            d = wo;
+            alive = diffuse_step(&st, s, m, ng, ns);
         }
-
-        if (segments >= params.rr_depth) {
-            let q = min(max3(throughput), 0.95);
-            if (!(rand_f32() < q)) {
-                break;
-            }
-            throughput /= q;
+        if (!alive) {
+            break;
+        }
+        if (segments >= params.rr_depth && !survives_roulette(&st)) {
+            break;
         }
     }
-    return PathResult(radiance, rays);
+    return PathResult(st.radiance, st.rays);
 }
 
 @compute @workgroup_size(8, 8, 1)
