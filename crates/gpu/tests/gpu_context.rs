@@ -102,18 +102,20 @@ fn timer_measures_passes() {
     for _frame in 0..2 {
         let mut enc = c.device.create_command_encoder(&Default::default());
         for pass in [0u32, 2] {
-            let mut p = enc.begin_compute_pass(&gpu::wgpu::ComputePassDescriptor {
-                label: Some("timed"),
-                timestamp_writes: timer.compute_pass_timestamp_writes(pass),
+            timer.compute_pass(&mut enc, Some("timed"), pass, |p| {
+                p.set_pipeline(&module);
+                p.set_bind_group(0, &bg, &[]);
+                p.dispatch_workgroups(n / 64, 1, 1);
             });
-            p.set_pipeline(&module);
-            p.set_bind_group(0, &bg, &[]);
-            p.dispatch_workgroups(n / 64, 1, 1);
         }
         timer.resolve(&mut enc);
         c.queue.submit([enc.finish()]);
         let t = timer.read(c).unwrap();
         eprintln!("timings: {t:?}");
+        // `compute_pass` keeps real timestamps wherever the device has them, lavapipe included
+        // (the bare descriptor writes fall back to the wall clock there, which had left the
+        // per-pass checks below unrun on the one adapter CI has).
+        assert_eq!(t.source == TimingSource::Timestamps, c.has_timestamps(), "{t:?}");
         match t.source {
             TimingSource::Timestamps => {
                 assert_eq!(t.passes.len(), 3);

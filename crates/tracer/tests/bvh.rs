@@ -468,14 +468,13 @@ fn single_triangle_hit_details() {
 
 #[test]
 fn project_scenes_match_brute_force() {
-    // The generated scenes, when present (`cargo xtask scenes`); rays from inside their bounds.
+    // The shipped scenes (committed; `cargo xtask scenes` makes them): a missing one is a
+    // failure, not a skip, so the test cannot pass without having traced them. Rays from inside
+    // their bounds.
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
     for (file, rays) in [("cornell-wall.glb", 1500), ("underwater.glb", 300)] {
         let path = dir.join(file);
-        if !path.exists() {
-            eprintln!("{file} not found; skipped");
-            continue;
-        }
+        assert!(path.exists(), "{} is missing: run `cargo xtask scenes`", path.display());
         let scene = scene::load(&path, &scene::LoadOptions::default()).expect("scene loads");
         let tris = scene.triangles;
         let bvh = Bvh::build(&tris);
