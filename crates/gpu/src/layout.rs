@@ -60,6 +60,76 @@ pub fn shader_struct_layout(shader: &str, struct_name: &str) -> Result<StructLay
     layout_in_module(&validated.module, struct_name, &composed.name)
 }
 
+/// A module-scope WGSL `const` as naga evaluated it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WgslConst {
+    U32(u32),
+    I32(i32),
+    F32(f32),
+}
+
+impl WgslConst {
+    /// Equal to a Rust twin bit for bit (so `0.1` in WGSL and Rust, or `-0.0`, compare exactly).
+    pub fn same_bits(self, rust: WgslConst) -> bool {
+        match (self, rust) {
+            (WgslConst::U32(a), WgslConst::U32(b)) => a == b,
+            (WgslConst::I32(a), WgslConst::I32(b)) => a == b,
+            (WgslConst::F32(a), WgslConst::F32(b)) => a.to_bits() == b.to_bits(),
+            _ => false,
+        }
+    }
+}
+
+impl From<u32> for WgslConst {
+    fn from(v: u32) -> Self {
+        WgslConst::U32(v)
+    }
+}
+impl From<i32> for WgslConst {
+    fn from(v: i32) -> Self {
+        WgslConst::I32(v)
+    }
+}
+impl From<f32> for WgslConst {
+    fn from(v: f32) -> Self {
+        WgslConst::F32(v)
+    }
+}
+
+/// The value of `const name` in the embedded shader `shader` (composed with its imports), as
+/// naga's constant evaluation gives it: the one way to read a constant shared with Rust, so a
+/// twin is checked against what the GPU compiles, not against a line of text.
+pub fn shader_constant(shader: &str, name: &str) -> Result<WgslConst, ShaderError> {
+    let composed = shader::compose_from(shader::sources(), shader)?;
+    let validated = shader::validate_composed(&composed, shader::default_capabilities())?;
+    let m = &validated.module;
+    let fail = |message: String| ShaderError::Reflection { shader: composed.name.clone(), message };
+    let (_, c) = m
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .ok_or_else(|| fail(format!("no const {name}")))?;
+    match m.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(x)) => Ok(WgslConst::U32(x)),
+        naga::Expression::Literal(naga::Literal::I32(x)) => Ok(WgslConst::I32(x)),
+        naga::Expression::Literal(naga::Literal::F32(x)) => Ok(WgslConst::F32(x)),
+        ref e => Err(fail(format!("const {name} is not a u32, i32 or f32 scalar: {e:?}"))),
+    }
+}
+
+/// Every `(shader, name, Rust value)` of `twins` against the compiled WGSL; the mismatches, one
+/// line each (empty when all agree).
+pub fn constant_mismatches(twins: &[(&str, &str, WgslConst)]) -> Vec<String> {
+    twins
+        .iter()
+        .filter_map(|&(shader, name, rust)| match shader_constant(shader, name) {
+            Ok(w) if w.same_bits(rust) => None,
+            Ok(w) => Some(format!("{shader}.wgsl {name} = {w:?}, Rust {rust:?}")),
+            Err(e) => Some(e.to_string()),
+        })
+        .collect()
+}
+
 /// The layout of struct `struct_name` in a parsed naga module.
 pub fn layout_in_module(
     module: &naga::Module,

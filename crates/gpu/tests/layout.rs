@@ -120,3 +120,33 @@ fn embedded_shader_struct() {
     let l = layout::shader_struct_layout("test_sampling", "TestParams").unwrap();
     assert_eq!(l.offsets().0, 16);
 }
+
+/// Constants shared by Rust and WGSL, read back through naga: the platform's own twins
+/// (`gpu::sampling` of `constants.wgsl`) agree bit for bit, and a wrong or missing one is
+/// reported by name.
+#[test]
+fn shared_constants_are_read_through_naga() {
+    use gpu::layout::{WgslConst, constant_mismatches, shader_constant};
+    use gpu::sampling as s;
+    let twins: Vec<(&str, &str, WgslConst)> = [
+        ("PI", s::PI),
+        ("TWO_PI", s::TWO_PI),
+        ("FOUR_PI", s::FOUR_PI),
+        ("INV_PI", s::INV_PI),
+        ("INV_TWO_PI", s::INV_TWO_PI),
+        ("INV_FOUR_PI", s::INV_FOUR_PI),
+        ("PI_OVER_2", s::PI_OVER_2),
+        ("PI_OVER_4", s::PI_OVER_4),
+        ("F32_MAX", s::F32_MAX),
+        ("INV_2_POW_24", s::INV_2_POW_24),
+    ]
+    .into_iter()
+    .map(|(name, v)| ("constants", name, v.into()))
+    .collect();
+    assert_eq!(constant_mismatches(&twins), Vec::<String>::new());
+    let wrong =
+        constant_mismatches(&[("constants", "PI", 3.0f32.into()), ("constants", "NOPE", 1u32.into())]);
+    assert_eq!(wrong.len(), 2, "{wrong:?}");
+    assert!(wrong[0].contains("PI") && wrong[1].contains("NOPE"), "{wrong:?}");
+    assert_eq!(shader_constant("constants", "PI").unwrap(), WgslConst::F32(std::f32::consts::PI));
+}
