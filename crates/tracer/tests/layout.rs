@@ -3,7 +3,6 @@
 //! Rust twin. No GPU needed.
 
 use gpu::layout::shader_struct_layout;
-use gpu::naga;
 use tracer::bvh::{BvhNode, DIR_EPS, GpuTriangle, NO_HIT, SLAB_EXIT_SCALE, STACK_SIZE};
 use tracer::emitters::AliasEntry;
 use tracer::gpu_scene::{GpuMaterial, MAT_DIELECTRIC, MAT_DIFFUSE, TriNormals};
@@ -111,52 +110,18 @@ fn a_wrong_twin_is_caught() {
     assert!(gpu::layout::compare(&wgsl, &rust).is_err());
 }
 
-enum Value {
-    F32(f32),
-    U32(u32),
-}
-
-/// The value of the module-scope `const name` in the composed shader `shader`.
-fn wgsl_const(shader: &str, name: &str) -> Value {
-    let (_, v) = gpu::shader::validate_shader(shader).unwrap_or_else(|e| panic!("{e}"));
-    let m = &v.module;
-    let (_, c) = m
-        .constants
-        .iter()
-        .find(|(_, c)| c.name.as_deref() == Some(name))
-        .unwrap_or_else(|| panic!("{shader}.wgsl has no const {name}"));
-    match m.global_expressions[c.init] {
-        naga::Expression::Literal(naga::Literal::F32(x)) => Value::F32(x),
-        naga::Expression::Literal(naga::Literal::U32(x)) => Value::U32(x),
-        ref e => panic!("const {name}: not an f32 / u32 literal: {e:?}"),
-    }
-}
-
-fn assert_f32(shader: &str, name: &str, rust: f32) {
-    match wgsl_const(shader, name) {
-        Value::F32(x) => {
-            assert_eq!(x.to_bits(), rust.to_bits(), "{shader}.wgsl {name} = {x:e}, Rust {rust:e}")
-        }
-        Value::U32(_) => panic!("{name} is a u32 in WGSL"),
-    }
-}
-
-fn assert_u32(shader: &str, name: &str, rust: u32) {
-    match wgsl_const(shader, name) {
-        Value::U32(x) => assert_eq!(x, rust, "{shader}.wgsl {name}"),
-        Value::F32(_) => panic!("{name} is an f32 in WGSL"),
-    }
-}
-
 #[test]
 fn constants_match_rust_twins() {
-    assert_u32("bvh", "BVH_STACK_SIZE", STACK_SIZE as u32);
-    assert_f32("bvh", "DIR_EPS", DIR_EPS);
-    assert_f32("bvh", "SLAB_EXIT_SCALE", SLAB_EXIT_SCALE);
-    assert_f32("bvh", "NO_HIT", NO_HIT);
-    assert_f32("bvh", "F32_MAX", f32::MAX);
-    assert_u32("scene", "MAT_DIFFUSE", MAT_DIFFUSE);
-    assert_u32("scene", "MAT_DIELECTRIC", MAT_DIELECTRIC);
+    let twins = [
+        ("bvh", "BVH_STACK_SIZE", (STACK_SIZE as u32).into()),
+        ("bvh", "DIR_EPS", DIR_EPS.into()),
+        ("bvh", "SLAB_EXIT_SCALE", SLAB_EXIT_SCALE.into()),
+        ("bvh", "NO_HIT", NO_HIT.into()),
+        ("bvh", "F32_MAX", f32::MAX.into()),
+        ("scene", "MAT_DIFFUSE", MAT_DIFFUSE.into()),
+        ("scene", "MAT_DIELECTRIC", MAT_DIELECTRIC.into()),
+    ];
+    assert_eq!(gpu::layout::constant_mismatches(&twins), Vec::<String>::new());
 }
 
 #[test]

@@ -161,12 +161,9 @@ mod gamma_tests {
     /// The WGSL constants `GAMMA_2/3/5` in shaders/bvh.wgsl are these values.
     #[test]
     fn gamma_matches_the_wgsl_constants() {
-        let wgsl = gpu::shader::source("bvh").expect("bvh.wgsl");
-        for n in [2, 3, 5] {
-            let line = wgsl.lines().find(|l| l.starts_with(&format!("const GAMMA_{n}:"))).expect("constant");
-            let lit: f32 = line.split('=').nth(1).unwrap().trim().trim_end_matches(';').parse().unwrap();
-            assert_eq!(lit.to_bits(), super::gamma(n).to_bits(), "GAMMA_{n}");
-        }
+        let names = [(2, "GAMMA_2"), (3, "GAMMA_3"), (5, "GAMMA_5")];
+        let twins: Vec<_> = names.iter().map(|&(n, name)| ("bvh", name, super::gamma(n).into())).collect();
+        assert_eq!(gpu::layout::constant_mismatches(&twins), Vec::<String>::new());
     }
 }
 
