@@ -1,4 +1,4 @@
-//! `cargo xtask render`: the unguided path tracer on any scene in the README's encoding.
+//! `cargo xtask render`: the path tracer, unguided or guided, on any scene in the README's encoding.
 
 use crate::cli::RenderArgs;
 use anyhow::{Context, Result};

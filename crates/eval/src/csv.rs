@@ -160,11 +160,3 @@ pub fn read_rows(path: &Path) -> Result<Vec<FrameRow>, CsvError> {
     rd.deserialize().collect::<Result<Vec<FrameRow>, _>>().map_err(csv_err)
 }
 
-/// Reads and concatenates several CSV files (e.g. one per scene and mode).
-pub fn read_all(paths: &[PathBuf]) -> Result<Vec<FrameRow>, CsvError> {
-    let mut rows = Vec::new();
-    for p in paths {
-        rows.extend(read_rows(p)?);
-    }
-    Ok(rows)
-}
