@@ -198,8 +198,21 @@ fn pass_clocks(meta: &RunMeta) -> String {
 
 /// The report's Markdown.
 pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
-    let meta = &summary.meta;
     let mut out = String::new();
+    run_header(&mut out, summary);
+    headline(&mut out, summary);
+    frame_table(&mut out, summary);
+    guided_table(&mut out, summary);
+    by_metric(&mut out, summary);
+    warnings(&mut out, summary);
+    figures(&mut out, links);
+    out
+}
+
+/// Title, the run (adapter, date, revision, size, seeds), the poster's set-up, the references
+/// and the quick-run banner.
+fn run_header(out: &mut String, summary: &Summary) {
+    let meta = &summary.meta;
     let _ = writeln!(
         out,
         "# voxguide: reproduction of \"An Unbiased Hybrid Rendering Approach to Path Guiding\"\n"
@@ -239,9 +252,11 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
              is `cargo xtask reproduce`.\n"
         );
     }
+}
 
-    headline(&mut out, summary);
-
+/// Per scene and mode: frame rate, every error and the efficiency ratio.
+fn frame_table(out: &mut String, summary: &Summary) {
+    let meta = &summary.meta;
     let _ = writeln!(out, "## Frame rate and error after the last frame\n");
     let clocks = clocks(meta);
     let _ = writeln!(
@@ -261,12 +276,15 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
     for scene in &summary.scenes {
         for mode in Mode::ALL {
             if let Some(m) = scene.mode(mode) {
-                mode_row(&mut out, summary, scene, m);
+                mode_row(out, summary, scene, m);
             }
         }
     }
     out.push('\n');
+}
 
+/// Guided against unguided by linear MSE, with the poster's ratios and the floor-corrected ones.
+fn guided_table(out: &mut String, summary: &Summary) {
     let _ = writeln!(out, "## Guided against unguided\n");
     let _ = writeln!(
         out,
@@ -315,8 +333,10 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
         );
     }
     out.push('\n');
-    by_metric(&mut out, summary);
+}
 
+/// Non-finite pixels, where a mode had any.
+fn warnings(out: &mut String, summary: &Summary) {
     let warnings: Vec<String> = summary
         .scenes
         .iter()
@@ -332,7 +352,10 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
     if !warnings.is_empty() {
         let _ = writeln!(out, "## Warnings\n\n{}\n", warnings.join("\n"));
     }
+}
 
+/// Each scene's plots and images, then the data files.
+fn figures(out: &mut String, links: &ReportLinks) {
     for s in &links.scenes {
         let _ = writeln!(out, "## {}\n", s.scene);
         for f in s.plots.iter().chain(&s.images) {
@@ -346,7 +369,6 @@ pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
         }
         out.push('\n');
     }
-    out
 }
 
 /// One line per scene: the efficiency ratio under every metric, each named.
