@@ -159,4 +159,3 @@ pub fn read_rows(path: &Path) -> Result<Vec<FrameRow>, CsvError> {
     }
     rd.deserialize().collect::<Result<Vec<FrameRow>, _>>().map_err(csv_err)
 }
-
