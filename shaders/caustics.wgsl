@@ -1,7 +1,7 @@
 // Caustics (ARCHITECTURE.md § 3.5): an RSM texel that landed on a dielectric follows the
 // light through it with the tracer's BVH (`intersect_scene`) to the next diffuse surface, which
 // is tagged CAUSTIC and receives the transmitted flux times its albedo. Rust side:
-// crates/gpu/src/guide/inject.rs.
+// crates/guide/src/inject.rs.
 //
 // The path is deterministic: at each dielectric interface it refracts, keeping the Fresnel
 // transmittance 1 - F of the flux (the reflected part F is not followed), or reflects with

@@ -1,8 +1,8 @@
 // Cone tracing into irradiance records (ARCHITECTURE.md § 3.8). Rust side:
-// crates/gpu/src/guide/cone.rs (the cone table, the choices and their reasons).
+// crates/guide/src/cone.rs (the cone table, the choices and their reasons).
 //
 // One workgroup per voxel, one invocation per direction bin (128). A voxel with any tag traces
-// the cones of each bin from its centre through the radiance volume (mip.wgsl) and averages
+// the cones of each bin from its centre through the radiance volume (volume.wgsl) and averages
 // them: the bin's incoming radiance. The 128 values are then quantised relative to the
 // voxel's brightest bin with the record crate's curve (`record_quantize`) and packed, 8
 // nibbles per word (record.wgsl's layout). Voxels without tags get the empty record.

@@ -1,6 +1,6 @@
 // Flux injection (ARCHITECTURE.md § 3.4): every reflective-shadow-map texel tags its voxel
 // LIT and adds the flux its surface reflects into the flux volume; every emitter triangle adds
-// its emitted flux. Rust side: crates/gpu/src/guide/inject.rs. caustics.wgsl (the refracted
+// its emitted flux. Rust side: crates/guide/src/inject.rs. caustics.wgsl (the refracted
 // texels) imports this file for the bindings and `deposit`.
 //
 // The flux volume holds 6 directional channels per voxel, channel 2 * axis + (1 if the light

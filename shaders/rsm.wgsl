@@ -1,4 +1,4 @@
-// Reflective shadow maps (ARCHITECTURE.md § 3.3). Rust side: crates/gpu/src/guide/rsm.rs,
+// Reflective shadow maps (ARCHITECTURE.md § 3.3). Rust side: crates/guide/src/rsm.rs,
 // where the projection and the flux normalisation are derived.
 //
 // One RSM per emitter side ("view") is a hemicube: a front face looking along the emitter's

@@ -1,5 +1,5 @@
 // Encoding of the reflective-shadow-map texels, shared by the RSM pass (rsm.wgsl) and its
-// readers (inject.wgsl, caustics.wgsl). Rust twins: `gpu::guide::rsm::{RSM_VALID,
+// readers (inject.wgsl, caustics.wgsl). Rust twins: `guide::rsm::{RSM_VALID,
 // RSM_DIELECTRIC, pack_normal, unpack_normal}`.
 
 const RSM_DIELECTRIC: u32 = 0x40000000u;

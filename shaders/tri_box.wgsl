@@ -3,7 +3,7 @@
 // (crates/voxel/src/overlap.rs), written the same way test for test, in the
 // precision `tb_real`: f32 as written here, f64 where the device has
 // SHADER_F64 (the Rust side swaps the `alias tb_real` line below, see
-// `gpu::guide::voxelize::Precision`).
+// `guide::voxelize::Precision`).
 //
 // Both shapes are closed (touching is overlap). The box-normal tests and the
 // "vertex inside" test are comparisons of the inputs, so they are exact; so is

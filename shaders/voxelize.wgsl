@@ -1,5 +1,5 @@
 // Voxelization by rasterization (ARCHITECTURE.md § 3.1); the Rust side is
-// crates/gpu/src/guide/voxelize.rs, the oracle `voxel::voxelize`.
+// crates/guide/src/voxelize.rs, the oracle `voxel::voxelize`.
 //
 // One draw of 6 vertices per triangle, pulled from `triangles` by vertex index
 // (no vertex buffers). Each triangle is projected along its dominant axis d

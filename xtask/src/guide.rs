@@ -1,123 +1,12 @@
-//! Building the guide for a renderer's scene, and `cargo xtask guide`: the guide's files and
-//! pictures (tag slices, per-voxel record heat maps, a slice's record atlas).
+//! `cargo xtask guide`: the guide's files and pictures (tag slices, per-voxel record heat maps,
+//! a slice's record atlas), and `attach`, the commands' `--guide` switch over the guide crate's
+//! `Builder::attach` (the one path from a scene to a guided renderer).
 
 use anyhow::Result;
 use gpu::GpuContext;
-use gpu::guide::build::{GuideBuilder, GuideSettings, SceneBuffers};
-use gpu::guide::{GpuVoxelizer, VoxelizeSettings};
 
-/// A built guide and its GPU cost (all passes, voxelization included).
-pub struct Built {
-    pub guide: gpu::guide::build::Guide,
-    pub ms: f64,
-}
-
-/// Whether the emitters' own radiance goes into the records (see
-/// `GuideSettings::emitter_radiance`).
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq)]
-pub enum EmitterPolicy {
-    /// On exactly when the scene has a dielectric: without one, next-event estimation reaches
-    /// every emitter a vertex can see, and guiding towards emitters only competes with it.
-    Auto,
-    On,
-    Off,
-}
-
-impl EmitterPolicy {
-    pub fn resolve(self, scene: &scene::Scene) -> bool {
-        match self {
-            EmitterPolicy::On => true,
-            EmitterPolicy::Off => false,
-            EmitterPolicy::Auto => scene.materials.iter().any(|m| m.kind == scene::MaterialKind::Dielectric),
-        }
-    }
-}
-
-/// Pipelines compiled once (per emitter setting), reused for every build of a run.
-pub struct Builder {
-    with_emitters: std::cell::OnceCell<GuideBuilder>,
-    without_emitters: std::cell::OnceCell<GuideBuilder>,
-    voxelizer: GpuVoxelizer,
-    pub policy: EmitterPolicy,
-}
-
-impl Builder {
-    pub fn new(ctx: &GpuContext, policy: EmitterPolicy) -> Result<Builder> {
-        Ok(Builder {
-            with_emitters: Default::default(),
-            without_emitters: Default::default(),
-            voxelizer: GpuVoxelizer::new(ctx, VoxelizeSettings::default())?,
-            policy,
-        })
-    }
-
-    /// Voxelizes `scene` on `dims` and builds the records from the renderer's own buffers.
-    pub fn build(
-        &self,
-        ctx: &GpuContext,
-        scene: &scene::Scene,
-        renderer: &tracer::Renderer,
-        dims: [u32; 3],
-    ) -> Result<Built> {
-        let grid = voxel::VoxelGrid::padded(scene.bounds, dims)?;
-        let s = renderer.scene_buffers();
-        let buffers = SceneBuffers::new(&s.nodes, &s.triangles, &s.normals, &s.materials);
-        let emitters = self.policy.resolve(scene);
-        let cell = if emitters { &self.with_emitters } else { &self.without_emitters };
-        if cell.get().is_none() {
-            let settings = GuideSettings { emitter_radiance: emitters, ..GuideSettings::default() };
-            let _ = cell.set(GuideBuilder::new(ctx, settings)?);
-        }
-        let builder = cell.get().expect("just set");
-        let guide =
-            gpu::guide::build::build_guide_voxelized(ctx, builder, &self.voxelizer, scene, buffers, &grid)?;
-        Ok(Built { ms: guide.total_ms, guide })
-    }
-
-    /// Builds the guide on the scene's own voxel dims and hands it to `renderer`: the one path
-    /// from a scene to a guided renderer. The record-totals pass that `set_guiding` runs is
-    /// counted in the returned cost, beside the build's passes.
-    pub fn attach(
-        &self,
-        ctx: &GpuContext,
-        scene: &scene::Scene,
-        renderer: &mut tracer::Renderer,
-        alpha: f32,
-    ) -> Result<Built> {
-        let mut b = self.build(ctx, scene, renderer, scene.settings.voxel_dims)?;
-        if let Some(totals) = renderer.set_guiding(Some(&guiding(&b, alpha)))? {
-            b.guide.count_pass(totals, false);
-            b.ms = b.guide.total_ms;
-        }
-        Ok(b)
-    }
-}
-
-impl Built {
-    /// Which clock timed each pass, without the times (they differ per scene): for a report's
-    /// methods line, e.g. `wall clock (voxelize, rsm, cone, totals)`.
-    pub fn clocks(&self) -> String {
-        let mut by_clock: Vec<(&str, Vec<&str>)> = Vec::new();
-        for p in &self.guide.timings {
-            let clock = if p.ms.is_some() { p.source.label() } else { "the submission's wall clock" };
-            match by_clock.iter_mut().find(|(c, _)| *c == clock) {
-                Some((_, names)) => names.push(p.name),
-                None => by_clock.push((clock, vec![p.name])),
-            }
-        }
-        by_clock.iter().map(|(c, n)| format!("{c} ({})", n.join(", "))).collect::<Vec<_>>().join("; ")
-    }
-
-    /// Each pass's time and the clock that measured it, for logs and reports:
-    /// `voxelize 12.3 ms (wall clock), ...`.
-    pub fn passes(&self) -> String {
-        let pass = |p: &gpu::PassTime| match p.ms {
-            Some(ms) => format!("{} {ms:.1} ms ({})", p.name, p.source.label()),
-            None => format!("{} in the total ({} fell back)", p.name, p.source.label()),
-        };
-        self.guide.timings.iter().map(pass).collect::<Vec<_>>().join(", ")
-    }
-}
+// The guide crate's path from a scene to a guided renderer, under the names the commands use.
+pub use ::guide::{Builder, Built, EmitterPolicy, guiding};
 
 /// Builds the guide for `renderer`'s scene and hands it to the renderer when `mode` asks for
 /// one; the returned guide owns the records the renderer reads.
@@ -135,11 +24,6 @@ pub fn attach(
     let b = Builder::new(ctx, policy)?.attach(ctx, scene, renderer, alpha)?;
     eprintln!("guide: {:.1} ms ({})", b.ms, b.passes());
     Ok(Some(b))
-}
-
-/// The tracer's view of a built guide.
-pub fn guiding(b: &Built, alpha: f32) -> tracer::Guiding<'_> {
-    tracer::Guiding { records: &b.guide.records, grid: b.guide.grid, alpha, curve: b.guide.settings.curve }
 }
 
 /// `cargo xtask guide`: builds the guide and writes guide.json, tags.bin, records.bin and the

@@ -40,6 +40,9 @@ fn main() -> ExitCode {
 /// for the adapter, bad settings): exit code 2 like bad input.
 fn is_setup_error(e: &(dyn std::error::Error + 'static)) -> bool {
     use gpu::GpuError::*;
+    if let Some(g) = e.downcast_ref::<::guide::GuideError>() {
+        return is_setup_error(g.inner());
+    }
     let gpu =
         |g: &gpu::GpuError| matches!(g, NoAdapter { .. } | NoMatchingAdapter { .. } | BufferTooLarge { .. });
     match (e.downcast_ref::<gpu::GpuError>(), e.downcast_ref::<tracer::TracerError>()) {

@@ -4,12 +4,12 @@
 //! composition of `shaders/*.wgsl`, naga validation with file context, and
 //! naga-reflected struct layouts for checking `#[repr(C)]` twins.
 //!
-//! The guide-building passes live in [`guide`]: voxelization so far (RSM,
-//! inject, mip and cone trace will follow), on top of these pieces.
+//! Also the Rust twins of `rng.wgsl` / `sampling.wgsl` ([`sampling`]) and the chi-square
+//! statistics of the sampler tests ([`stats`]). The guide passes live in the `guide` crate,
+//! above `tracer`.
 
 pub mod context;
 pub mod error;
-pub mod guide;
 pub mod layout;
 pub mod readback;
 pub mod sampling;

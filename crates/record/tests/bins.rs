@@ -6,9 +6,9 @@ mod common;
 
 use std::f64::consts::{PI, TAU};
 
+use common::Rng;
 use common::{edge_distance, uniform_dir};
 use glam::{Vec2, Vec3};
-use gpu::sampling::Rng;
 use record::bins::{
     BIN_COUNT, BIN_SOLID_ANGLE, SAMPLE_MARGIN, azimuth_sector, bin_bounds, bin_solid_angle,
     from_record_frame, polar_row, to_record_frame,
@@ -58,8 +58,7 @@ fn bin_centers_map_back_to_their_bins() {
 
 #[test]
 fn samples_in_a_bin_stay_in_it() {
-    let edges =
-        [0.0, 1e-7, SAMPLE_MARGIN, 0.25, 0.5, 0.75, 1.0 - 1e-7, 1.0 - gpu::sampling::INV_2_POW_24, 1.0];
+    let edges = [0.0, 1e-7, SAMPLE_MARGIN, 0.25, 0.5, 0.75, 1.0 - 1e-7, 1.0 - common::INV_2_POW_24, 1.0];
     let mut rng = Rng::new(0, 0, 11);
     for b in 0..BIN_COUNT {
         let (cl, ch, pl, ph) = bin_bounds(b);

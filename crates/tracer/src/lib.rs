@@ -15,4 +15,6 @@ pub mod materials;
 pub mod render;
 
 pub use error::TracerError;
-pub use render::{Accumulation, FrameStats, Guiding, RenderSettings, Renderer};
+pub use render::{
+    Accumulation, FrameStats, Guiding, RenderSettings, Renderer, UploadedGuide, record_totals_cpu,
+};

@@ -5,7 +5,7 @@ use crate::bvh::Bvh;
 use crate::error::TracerError;
 use crate::gpu_scene::{GpuScene, SceneData};
 use bytemuck::{Pod, Zeroable};
-use gpu::{GpuContext, GpuError, GpuTimer, PassTime};
+use gpu::{GpuContext, GpuError, GpuTimer};
 use scene::{Camera, Scene};
 use std::time::Instant;
 
@@ -61,22 +61,57 @@ pub const FLAG_NO_JITTER: u32 = 1;
 pub const FLAG_GUIDED: u32 = 2;
 
 /// What guided rendering needs: the records (on the GPU, one per voxel of `grid`, x fastest),
-/// the grid they belong to, the mixture weight and the records' quantisation curve.
+/// their axis-masked totals (8 f32 per voxel: the masked weight total of each of the six axis
+/// masks, then two unused; the guide's record-totals pass computes them on the GPU, and
+/// [`Guiding::upload`] on the CPU), the grid they belong to, the mixture weight and the
+/// records' quantisation curve.
 pub struct Guiding<'g> {
     pub records: &'g wgpu::Buffer,
+    pub totals: &'g wgpu::Buffer,
     pub grid: voxel::VoxelGrid,
     /// Probability of sampling the guide at a vertex whose record is not empty.
     pub alpha: f32,
     pub curve: record::Curve,
 }
 
+/// The axis-masked totals of one record (the CPU twin of `shaders/record_totals.wgsl`): for
+/// each axis mask, the masked weights summed in bin order in f32, as the WGSL scan sums them;
+/// then two unused zeros.
+pub fn record_totals_cpu(record: &record::IrradianceRecord, curve: record::Curve) -> [f32; 8] {
+    let w = record::quantize::weights(record, curve);
+    let mut out = [0.0f32; 8];
+    for (axis, total) in out.iter_mut().take(6).enumerate() {
+        let mask = record::axis_mask(axis as u32);
+        for (b, &wb) in w.iter().enumerate() {
+            *total += if mask.contains(b as u32) { wb } else { 0.0 };
+        }
+    }
+    out
+}
+
+/// Uploaded CPU records and their totals (tests and tools; the guide builds its records and
+/// totals on the GPU). [`UploadedGuide::guiding`] is the tracer's view of them.
+pub struct UploadedGuide {
+    pub records: wgpu::Buffer,
+    pub totals: wgpu::Buffer,
+    pub grid: voxel::VoxelGrid,
+    pub curve: record::Curve,
+}
+
+impl UploadedGuide {
+    pub fn guiding(&self, alpha: f32) -> Guiding<'_> {
+        Guiding { records: &self.records, totals: &self.totals, grid: self.grid, alpha, curve: self.curve }
+    }
+}
+
 impl Guiding<'_> {
-    /// Uploads CPU records (tests and tools; the guide builder leaves its records on the GPU).
+    /// Uploads CPU records with their totals ([`record_totals_cpu`]) for `curve`.
     pub fn upload(
         ctx: &GpuContext,
         grid: &voxel::VoxelGrid,
         records: &[record::IrradianceRecord],
-    ) -> Result<wgpu::Buffer, TracerError> {
+        curve: record::Curve,
+    ) -> Result<UploadedGuide, TracerError> {
         if records.len() != grid.count() {
             return Err(TracerError::Settings(format!(
                 "{} records for a grid of {} voxels",
@@ -84,7 +119,13 @@ impl Guiding<'_> {
                 grid.count()
             )));
         }
-        Ok(gpu::storage_buffer(ctx, "irradiance records", records)?)
+        let totals: Vec<[f32; 8]> = records.iter().map(|r| record_totals_cpu(r, curve)).collect();
+        Ok(UploadedGuide {
+            records: gpu::storage_buffer(ctx, "irradiance records", records)?,
+            totals: gpu::storage_buffer(ctx, "record totals", &totals)?,
+            grid: *grid,
+            curve,
+        })
     }
 }
 
@@ -180,9 +221,7 @@ impl<'a> Renderer<'a> {
         Self::build(ctx, scene, settings, None)
     }
 
-    /// The guided path tracer: directions from `guiding`'s records mixed with the BSDF. Runs
-    /// that count the guide's cost use [`Renderer::set_guiding`], which returns the time of
-    /// the record-totals pass.
+    /// The guided path tracer: directions from `guiding`'s records mixed with the BSDF.
     pub fn guided(
         ctx: &'a GpuContext,
         scene: &Scene,
@@ -234,7 +273,7 @@ impl<'a> Renderer<'a> {
             flags: if settings.jitter { 0 } else { FLAG_NO_JITTER },
             ..Default::default()
         };
-        let (guide_bg, base, _) = guide_binding(ctx, &pipeline, base, guiding)?;
+        let (guide_bg, base) = guide_binding(ctx, &pipeline, base, guiding)?;
         let tile = workgroup_tile(settings.tile);
         let mut tiles = Vec::new();
         for ty in (0..settings.height).step_by(tile as usize) {
@@ -334,14 +373,13 @@ impl<'a> Renderer<'a> {
     }
 
     /// Switches guiding on (with these records) or off, keeping the uploaded scene; the
-    /// accumulation is cleared since its samples came from another estimator. With guiding,
-    /// returns the time of the record-totals pass it ran: part of the guide's cost.
-    pub fn set_guiding(&mut self, guiding: Option<&Guiding>) -> Result<Option<PassTime>, TracerError> {
-        let (bg, base, totals_time) = guide_binding(self.ctx, &self.pipeline, self.base, guiding)?;
+    /// accumulation is cleared since its samples came from another estimator.
+    pub fn set_guiding(&mut self, guiding: Option<&Guiding>) -> Result<(), TracerError> {
+        let (bg, base) = guide_binding(self.ctx, &self.pipeline, self.base, guiding)?;
         self.guide_bg = bg;
         self.base = base;
         self.restart_at(0);
-        Ok(totals_time)
+        Ok(())
     }
 
     /// The uploaded scene, for passes that trace the same BVH (the guide builder).
@@ -365,16 +403,6 @@ impl<'a> Renderer<'a> {
     }
 }
 
-/// WGSL `TotalsParams` of shaders/record_totals.wgsl.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct TotalsParams {
-    pub voxel_count: u32,
-    pub curve: u32,
-    pub pad0: u32,
-    pub pad1: u32,
-}
-
 /// The tile side actually dispatched: a multiple of the kernel's 8 x 8 workgroup. The kernel
 /// only checks the image's bounds, so a tile that is not a multiple of 8 would overrun into the
 /// next tile and trace its seam pixels twice, with the same random numbers.
@@ -383,16 +411,15 @@ fn workgroup_tile(requested: u32) -> u32 {
 }
 
 /// Group 2 and the guide fields of the frame parameters; an unguided renderer binds one empty
-/// record and clears the guided flag. With guiding, each voxel's six axis-masked totals are
-/// computed here once (shaders/record_totals.wgsl), so a path vertex needs one load for them.
+/// record and clears the guided flag. With guiding, each voxel's six axis-masked totals come
+/// with the records ([`Guiding::totals`]), so a path vertex needs one load for them.
 fn guide_binding(
     ctx: &GpuContext,
     pipeline: &wgpu::ComputePipeline,
     mut base: FrameParams,
     guiding: Option<&Guiding>,
-) -> Result<(wgpu::BindGroup, FrameParams, Option<PassTime>), TracerError> {
-    let (dummy, totals, mut time);
-    time = None;
+) -> Result<(wgpu::BindGroup, FrameParams), TracerError> {
+    let dummy;
     let (records, totals) = match guiding {
         Some(g) => {
             if !(0.0..=1.0).contains(&g.alpha) {
@@ -404,9 +431,15 @@ fn guide_binding(
             base.grid_dims = g.grid.dims;
             base.alpha = g.alpha;
             base.curve = g.curve.id();
-            let (buffer, t) = record_totals(ctx, g)?;
-            (totals, time) = (buffer, Some(t));
-            (g.records, &totals)
+            if g.records.size() < g.grid.count() as u64 * 64 || g.totals.size() < g.grid.count() as u64 * 32 {
+                return Err(TracerError::Settings(format!(
+                    "records ({} B) or totals ({} B) too small for a grid of {} voxels",
+                    g.records.size(),
+                    g.totals.size(),
+                    g.grid.count()
+                )));
+            }
+            (g.records, g.totals)
         }
         None => {
             base.flags &= !FLAG_GUIDED;
@@ -425,36 +458,5 @@ fn guide_binding(
             wgpu::BindGroupEntry { binding: 1, resource: totals.as_entire_binding() },
         ],
     });
-    Ok((bg, base, time))
-}
-
-/// Runs shaders/record_totals.wgsl over the guide's records: 8 f32 per voxel, and its time.
-fn record_totals(ctx: &GpuContext, g: &Guiding) -> Result<(wgpu::Buffer, PassTime), TracerError> {
-    let count = g.grid.count() as u32;
-    let totals = gpu::storage_buffer_zeroed(ctx, "record totals", count as u64 * 32)?;
-    let params = gpu::uniform_buffer(
-        ctx,
-        "totals params",
-        &TotalsParams { voxel_count: count, curve: g.curve.id(), ..Default::default() },
-    );
-    let pipeline = gpu::shader::compute_pipeline(ctx, "record_totals", "main")?;
-    let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("record totals"),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: g.records.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 2, resource: totals.as_entire_binding() },
-        ],
-    });
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bg, &[]);
-        let groups = count.div_ceil(64);
-        pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
-    }
-    let time = gpu::time_submission(ctx, "totals", enc)?;
-    Ok((totals, time))
+    Ok((bg, base))
 }

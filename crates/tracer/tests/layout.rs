@@ -158,12 +158,3 @@ fn constants_match_rust_twins() {
     assert_u32("scene", "MAT_DIFFUSE", MAT_DIFFUSE);
     assert_u32("scene", "MAT_DIELECTRIC", MAT_DIELECTRIC);
 }
-
-#[test]
-fn totals_params() {
-    use tracer::render::TotalsParams;
-    gpu::assert_wgsl_layout!(
-        shader_struct_layout("record_totals", "TotalsParams"),
-        TotalsParams { voxel_count, curve, pad0, pad1 }
-    );
-}

@@ -374,9 +374,8 @@ fn render_guided(
     alpha: f32,
 ) -> Accumulation {
     let _g = lock();
-    let buf = Guiding::upload(ctx(), grid, records).expect("upload");
-    let guiding = Guiding { records: &buf, grid: *grid, alpha, curve: Curve::DEFAULT };
-    let mut r = Renderer::guided(ctx(), scene, settings, &guiding).expect("renderer");
+    let uploaded = Guiding::upload(ctx(), grid, records, Curve::DEFAULT).expect("upload");
+    let mut r = Renderer::guided(ctx(), scene, settings, &uploaded.guiding(alpha)).expect("renderer");
     for _ in 0..spp {
         assert_eq!(r.render_frame().expect("frame").nonfinite, 0, "the kernel counted NaN/Inf samples");
     }

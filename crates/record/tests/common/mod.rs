@@ -1,119 +1,64 @@
-//! Shared helpers of the record tests: the GPU context (a missing adapter
-//! fails, it does not skip), Pearson's chi-square with pooled low-count
-//! cells (as in crates/gpu/tests/common), Šidák correction, the fine
-//! direction cells of the guide chi-square tests, and the test cases.
+//! Shared helpers of record's CPU tests: bin-edge distance, uniform sphere directions, and a
+//! small deterministic generator (the same PCG4D stream as `gpu::sampling::Rng`, copied here
+//! so that record's tests need no crate above record).
 
 #![allow(dead_code)]
 
 use std::f64::consts::{PI, TAU};
-use std::sync::OnceLock;
 
-use glam::Vec3;
-use gpu::GpuContext;
-use gpu::sampling::Rng;
-use record::measure::{SphereQuadrature, synthetic_fields};
-use record::{Curve, Guide, IrradianceRecord, quantize_bins};
+use glam::{Vec2, Vec3};
 
-/// The GPU context of this test binary. lavapipe is required in CI, so a
-/// missing adapter fails the test (with how to install one) instead of
-/// skipping it.
-pub fn ctx() -> &'static GpuContext {
-    static CTX: OnceLock<GpuContext> = OnceLock::new();
-    CTX.get_or_init(|| {
-        let _ = env_logger::builder().is_test(true).try_init();
-        match GpuContext::new() {
-            Ok(c) => c,
-            Err(e) => panic!(
-                "GPU tests need an adapter (lavapipe, Debian package mesa-vulkan-drivers, is \
-                 required in CI; they do not skip): {e}"
-            ),
+pub const INV_2_POW_24: f32 = 1.0 / 16_777_216.0;
+
+/// 4D PCG hash (Jarzynski & Olano 2020): a bijection on 128 bits, so distinct keys give
+/// distinct blocks. Twin of `pcg4d` in `rng.wgsl`.
+pub fn pcg4d(key: [u32; 4]) -> [u32; 4] {
+    let mut v = key.map(|k| k.wrapping_mul(1_664_525).wrapping_add(1_013_904_223));
+    let mix = |v: &mut [u32; 4]| {
+        v[0] = v[0].wrapping_add(v[1].wrapping_mul(v[3]));
+        v[1] = v[1].wrapping_add(v[2].wrapping_mul(v[0]));
+        v[2] = v[2].wrapping_add(v[0].wrapping_mul(v[1]));
+        v[3] = v[3].wrapping_add(v[1].wrapping_mul(v[2]));
+    };
+    mix(&mut v);
+    v = v.map(|x| x ^ (x >> 16));
+    mix(&mut v);
+    v
+}
+
+/// The WGSL per-invocation generator (`rng_init`, `rand_u32`, `rand_f32`): number `n` of the
+/// stream of (pixel, frame, seed) is lane `n % 4` of `pcg4d([pixel, frame, seed, n / 4])`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rng {
+    key: [u32; 3],
+    counter: u32,
+    block: [u32; 4],
+}
+
+impl Rng {
+    pub fn new(pixel: u32, frame: u32, seed: u32) -> Self {
+        Self { key: [pixel, frame, seed], counter: 0, block: [0; 4] }
+    }
+
+    pub fn next_u32(&mut self) -> u32 {
+        let lane = (self.counter & 3) as usize;
+        if lane == 0 {
+            let [p, f, s] = self.key;
+            self.block = pcg4d([p, f, s, self.counter >> 2]);
         }
-    })
-}
-
-// The chi-square test and the Šidák correction are the ones every sampler test uses.
-#[allow(unused_imports)]
-pub use gpu::stats::{chi_square, sidak};
-
-/// Fine cells: 64 azimuth x 32 polar, uniform in phi and cos(theta) (so
-/// equal solid angle, 4 x 4 per record bin).
-pub const CELL_PHI: usize = 64;
-pub const CELL_COS: usize = 32;
-pub const CELLS: usize = CELL_PHI * CELL_COS;
-
-/// Fine cell of a world direction, in f64 (acos / atan2 are fine on the CPU side), in the
-/// record frame (pole +y' = world +Z).
-pub fn cell_of(d: Vec3) -> usize {
-    let d = record::bins::to_record_frame(d).as_dvec3();
-    let c = d.y / d.length();
-    let row = (((1.0 - c) * CELL_COS as f64 / 2.0) as usize).min(CELL_COS - 1);
-    let mut phi = d.z.atan2(d.x);
-    if phi < 0.0 {
-        phi += TAU;
+        self.counter = self.counter.wrapping_add(1);
+        self.block[lane]
     }
-    let col = ((phi / TAU * CELL_PHI as f64) as usize).min(CELL_PHI - 1);
-    row * CELL_PHI + col
-}
 
-/// The record bin that holds fine cell `cell`.
-pub fn bin_of_cell(cell: usize) -> u32 {
-    let (row, col) = (cell / CELL_PHI, cell % CELL_PHI);
-    ((row / 4) * 16 + col / 4) as u32
-}
-
-/// Expected counts of `n` guide samples per fine cell: the pdf is constant
-/// over each bin, so a cell gets exactly `n * P(bin) / 16`.
-pub fn expected_cells(guide: &Guide, n: u64) -> Vec<f64> {
-    (0..CELLS).map(|c| n as f64 * guide.bin_probability(bin_of_cell(c)) as f64 / 16.0).collect()
-}
-
-/// Counts directions per fine cell.
-pub fn count_cells(dirs: impl Iterator<Item = Vec3>) -> Vec<u64> {
-    let mut counts = vec![0u64; CELLS];
-    for d in dirs {
-        counts[cell_of(d)] += 1;
+    pub fn next_f32(&mut self) -> f32 {
+        (self.next_u32() >> 8) as f32 * INV_2_POW_24
     }
-    counts
-}
 
-/// The named records the sampler tests run on.
-pub fn test_records() -> Vec<(&'static str, IrradianceRecord)> {
-    let q = SphereQuadrature::fibonacci(1 << 16);
-    let fields = synthetic_fields();
-    let (_, lamp) = &fields[6];
-    let peaked = quantize_bins(&q.bin_means(&q.eval(lamp)), Curve::Log);
-    let mut single = IrradianceRecord::EMPTY;
-    single.set(37, 9);
-    let mut one_saturated = IrradianceRecord::filled(1);
-    one_saturated.set(70, 15);
-    let mut rng = Rng::new(1, 2, 3);
-    let mut random = IrradianceRecord::EMPTY;
-    for b in 0..128 {
-        random.set(b, (rng.next_u32() % 16) as u8);
+    pub fn next_2f(&mut self) -> Vec2 {
+        let x = self.next_f32();
+        let y = self.next_f32();
+        Vec2::new(x, y)
     }
-    vec![
-        ("uniform", IrradianceRecord::filled(7)),
-        ("peaked", peaked),
-        ("single bin", single),
-        ("saturated", IrradianceRecord::filled(15)),
-        ("one saturated bin", one_saturated),
-        ("random", random),
-        ("empty", IrradianceRecord::EMPTY),
-    ]
-}
-
-/// The shading normals of the sampler tests: the axes and one that cuts bins
-/// at the horizon.
-pub fn test_normals() -> Vec<(&'static str, Vec3)> {
-    vec![
-        ("+x", Vec3::X),
-        ("-x", -Vec3::X),
-        ("+y", Vec3::Y),
-        ("-y", -Vec3::Y),
-        ("+z", Vec3::Z),
-        ("-z", -Vec3::Z),
-        ("oblique", Vec3::new(1.0, 0.3, -0.7).normalize()),
-    ]
 }
 
 /// Angular distance (radians, f64) from `d` to the nearest bin edge (polar

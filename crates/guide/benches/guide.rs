@@ -2,11 +2,11 @@
 //! repeated builds (GPU timestamps on GPUs, wall clock per pass on software adapters; see
 //! `PassTiming`). Nothing is asserted: timings live here (ARCHITECTURE.md § 7).
 //!
-//! `cargo bench -p gpu --bench guide [-- REPEATS]`
+//! `cargo bench -p guide --bench guide [-- REPEATS]`
 
 use gpu::GpuContext;
-use gpu::guide::build::{GuideBuilder, GuideSettings, SceneBuffers, build_guide_voxelized};
-use gpu::guide::{GpuVoxelizer, VoxelizeSettings};
+use guide::build::{GuideBuilder, GuideSettings, SceneBuffers, build_guide_voxelized};
+use guide::{GpuVoxelizer, VoxelizeSettings};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use tracer::bvh::Bvh;
@@ -32,7 +32,7 @@ fn main() {
         let grid = VoxelGrid::for_scene(&scene).expect("grid");
         let data = SceneData::new(&scene, &Bvh::build(&scene.triangles));
         let gs = GpuScene::upload(&ctx, &data).expect("upload");
-        let buffers = SceneBuffers::new(&gs.nodes, &gs.triangles, &gs.normals, &gs.materials);
+        let buffers = SceneBuffers::of(&gs);
         let builder = GuideBuilder::new(&ctx, GuideSettings::default()).expect("pipelines");
         let mut passes: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
         let mut total = Vec::new();

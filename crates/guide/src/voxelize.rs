@@ -33,11 +33,11 @@ use glam::Vec3;
 use scene::Scene;
 use voxel::{VoxelGrid, VoxelTags};
 
-use crate::context::GpuContext;
-use crate::error::GpuError;
-use crate::readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
-use crate::shader::{self, ShaderError};
-use crate::timer::{GpuTimer, GpuTimings};
+use gpu::GpuContext;
+use gpu::GpuError;
+use gpu::readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
+use gpu::shader::{self, ShaderError};
+use gpu::timer::{GpuTimer, GpuTimings};
 
 /// The shader (`shaders/voxelize.wgsl`) and its entry points.
 pub const SHADER: &str = "voxelize";

@@ -71,10 +71,10 @@ use glam::Vec3;
 use record::{BIN_COUNT, BIN_SOLID_ANGLE, bin_center, dir_to_bin};
 use voxel::VoxelGrid;
 
-use super::volume::{LevelInfo, MAX_LEVELS};
-use crate::context::GpuContext;
-use crate::error::GpuError;
-use crate::shader;
+use crate::volume::{LevelInfo, MAX_LEVELS};
+use gpu::GpuContext;
+use gpu::GpuError;
+use gpu::shader;
 
 pub const SHADER: &str = "cone";
 pub const TRACE_ENTRY: &str = "cone_trace";
@@ -183,7 +183,7 @@ pub struct ConePipelines {
 impl ConePipelines {
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
         let module = shader::module(ctx, SHADER)?;
-        let buf = super::buffer_entry;
+        let buf = crate::buffer_entry;
         let ro = wgpu::BufferBindingType::Storage { read_only: true };
         let rw = wgpu::BufferBindingType::Storage { read_only: false };
         ctx.with_validation(|| {
@@ -200,7 +200,7 @@ impl ConePipelines {
                     buf(7, rw),
                 ],
             });
-            let [trace, pack] = crate::shader::compute_pipelines(
+            let [trace, pack] = gpu::shader::compute_pipelines(
                 ctx,
                 "cone",
                 &[&layout],

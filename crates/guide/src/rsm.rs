@@ -54,9 +54,9 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use scene::Scene;
 
-use crate::context::GpuContext;
-use crate::error::GpuError;
-use crate::shader;
+use gpu::GpuContext;
+use gpu::GpuError;
+use gpu::shader;
 
 /// The shader (`shaders/rsm.wgsl`) and its entry points.
 pub const SHADER: &str = "rsm";

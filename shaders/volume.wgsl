@@ -1,5 +1,5 @@
 // The radiance volume and its mip chain (ARCHITECTURE.md § 3.6-3.7). Rust side:
-// crates/gpu/src/guide/volume.rs.
+// crates/guide/src/volume.rs.
 //
 // A cell holds, per axis and side, the radiance leaving it towards that side and the opacity
 // seen from that side (anisotropic voxels, as in Crassin et al. 2011):

@@ -2,7 +2,8 @@
 //! the pdf and the mixture integrate to 1, the mask against brute force, and
 //! no NaN / Inf on hard cases.
 
-mod common;
+mod record_common;
+use record_common as common;
 
 use std::f64::consts::{PI, TAU};
 

@@ -1,4 +1,4 @@
-//! The radiance volume and its mip chain (ARCHITECTURE.md § 3.6-3.7): `shaders/mip.wgsl`.
+//! The radiance volume and its mip chain (ARCHITECTURE.md § 3.6-3.7): `shaders/volume.wgsl`.
 //!
 //! A storage buffer of [`VolumeCell`]s, all levels one after the other (level 0 = the voxel
 //! grid, x fastest then y then z, as [`voxel::linear_index`]). A buffer rather than a 3D
@@ -26,18 +26,18 @@
 use bytemuck::{Pod, Zeroable};
 use voxel::VoxelGrid;
 
-use crate::context::GpuContext;
-use crate::error::GpuError;
-use crate::shader;
+use gpu::GpuContext;
+use gpu::GpuError;
+use gpu::shader;
 
-pub const SHADER: &str = "mip";
+pub const SHADER: &str = "volume";
 pub const INIT_ENTRY: &str = "volume_init";
 pub const MIP_ENTRY: &str = "mip_down";
 
 /// Most mip levels (the cone tracer's uniform table has this many entries).
 pub const MAX_LEVELS: usize = 16;
 
-/// One cell of the radiance volume; WGSL `Cell` (in `mip.wgsl` and `cone.wgsl`).
+/// One cell of the radiance volume; WGSL `Cell` (in `volume.wgsl` and `cone.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct VolumeCell {
@@ -121,7 +121,7 @@ pub fn params(grid: &VoxelGrid, levels: &[LevelInfo], inv_flux_scale: f32) -> Ve
     out
 }
 
-/// The CPU twin of one `mip_down` cell (for tests): children in the order of `mip.wgsl`
+/// The CPU twin of one `mip_down` cell (for tests): children in the order of `volume.wgsl`
 /// (bit 0 = x, 1 = y, 2 = z).
 pub fn mip_cell(ch: &[VolumeCell; 8]) -> VolumeCell {
     let mut out = VolumeCell::default();
@@ -156,7 +156,7 @@ pub struct VolumePipelines {
 impl VolumePipelines {
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
         let module = shader::module(ctx, SHADER)?;
-        let buf = super::buffer_entry;
+        let buf = crate::buffer_entry;
         let ro = wgpu::BufferBindingType::Storage { read_only: true };
         ctx.with_validation(|| {
             let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -168,7 +168,7 @@ impl VolumePipelines {
                     buf(3, wgpu::BufferBindingType::Storage { read_only: false }),
                 ],
             });
-            let [init, mip] = crate::shader::compute_pipelines(
+            let [init, mip] = gpu::shader::compute_pipelines(
                 ctx,
                 "volume",
                 &[&layout],

@@ -1,4 +1,4 @@
-//! The GPU voxelizer (`gpu::guide::voxelize`, `shaders/voxelize.wgsl`)
+//! The GPU voxelizer (`guide::voxelize`, `shaders/voxelize.wgsl`)
 //! against the exact CPU oracle `voxel::voxelize`: the shipped scenes at their
 //! own dims and at 32^3, and hand-made hard cases (slivers, tiny and
 //! degenerate triangles, axis-aligned triangles, triangles in voxel faces and
@@ -29,10 +29,10 @@ use std::sync::OnceLock;
 use bytemuck::{Pod, Zeroable};
 use common::ctx;
 use glam::Vec3;
-use gpu::guide::voxelize::{DEFAULT_SUPERSAMPLE, VOX_TRI_EMISSIVE, pack_triangles};
-use gpu::guide::{GpuVoxelizer, Precision, VoxTriangle, VoxelizeParams, VoxelizeSettings, VoxelizeStats};
 use gpu::layout::shader_struct_layout;
 use gpu::sampling::Rng;
+use guide::voxelize::{DEFAULT_SUPERSAMPLE, VOX_TRI_EMISSIVE, pack_triangles};
+use guide::{GpuVoxelizer, Precision, VoxTriangle, VoxelizeParams, VoxelizeSettings, VoxelizeStats};
 use scene::Aabb;
 use voxel::{
     EMITTER, OCCUPIED, VoxelGrid, VoxelTags, describe, triangle_box_overlap, triangle_voxels, voxelize,
@@ -799,7 +799,7 @@ fn gpu_tri_box(tris: &[[Vec3; 3]], boxes: &[Aabb], precision: Precision) -> Vec<
         .zip(boxes)
         .map(|(t, b)| TriBoxCase { p0: w(t[0]), p1: w(t[1]), p2: w(t[2]), lo: w(b.min), hi: w(b.max) })
         .collect();
-    let composed = gpu::guide::voxelize::compose_with_precision("test_tri_box", precision).unwrap();
+    let composed = guide::voxelize::compose_with_precision("test_tri_box", precision).unwrap();
     let module = gpu::shader::module_from_composed(c, &composed).unwrap();
     let pipeline = c.device.create_compute_pipeline(&gpu::wgpu::ComputePipelineDescriptor {
         label: Some("tri_box_cases"),
@@ -1015,12 +1015,12 @@ fn shared_constants_match_wgsl() {
         assert!(src.lines().any(|l| l.trim() == line), "voxelize.wgsl lacks {line:?}");
     }
     // The f64 variant differs from the f32 one in the one precision line.
-    let f32_src = gpu::guide::voxelize::compose_with_precision("voxelize", Precision::F32).unwrap();
-    let f64_src = gpu::guide::voxelize::compose_with_precision("voxelize", Precision::F64).unwrap();
+    let f32_src = guide::voxelize::compose_with_precision("voxelize", Precision::F32).unwrap();
+    let f64_src = guide::voxelize::compose_with_precision("voxelize", Precision::F64).unwrap();
     assert_eq!(f32_src.source, src);
     let changed: Vec<(&str, &str)> =
         f32_src.source.lines().zip(f64_src.source.lines()).filter(|(a, b)| a != b).collect();
-    assert_eq!(changed, [(gpu::guide::voxelize::TRI_BOX_F32_LINE, gpu::guide::voxelize::TRI_BOX_F64_LINE)]);
+    assert_eq!(changed, [(guide::voxelize::TRI_BOX_F32_LINE, guide::voxelize::TRI_BOX_F64_LINE)]);
     assert_eq!(f32_src.origins.len(), f64_src.source.lines().count());
 }
 

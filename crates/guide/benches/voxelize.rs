@@ -4,12 +4,12 @@
 //! (where the device has it) the f64 triangle/box test. Prints min and median
 //! over repeated runs; nothing is asserted (ARCHITECTURE.md § 7: timings live here).
 //!
-//! `cargo bench -p gpu --bench voxelize [-- REPEATS]`
+//! `cargo bench -p guide --bench voxelize [-- REPEATS]`
 
 use std::path::PathBuf;
 
 use gpu::GpuContext;
-use gpu::guide::{GpuVoxelizer, Precision, VoxelizeSettings};
+use guide::{GpuVoxelizer, Precision, VoxelizeSettings};
 use voxel::VoxelGrid;
 
 fn main() {

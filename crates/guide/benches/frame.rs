@@ -1,12 +1,10 @@
 //! One 256 x 256 frame (1 path per pixel) of each shipped scene, unguided and guided: `cargo bench -p
-//! tracer --bench frame`. Criterion measures wall time per frame (submission to readback of
+//! guide --bench frame`. Criterion measures wall time per frame (submission to readback of
 //! the counters); the GPU timestamp time of the last frame is printed beside it.
 
 mod common;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use gpu::guide::build::{GuideBuilder, GuideSettings, SceneBuffers, build_guide_voxelized};
-use gpu::guide::{GpuVoxelizer, VoxelizeSettings};
 use std::time::Duration;
 use tracer::{RenderSettings, Renderer};
 
@@ -29,17 +27,8 @@ fn frame(c: &mut Criterion) {
 
         // Guided, with the records the guide passes build (emitters in the records only with
         // a dielectric, as `--guide-emitters auto`).
-        let emitters = scene.materials.iter().any(|m| m.kind == scene::MaterialKind::Dielectric);
-        let settings = GuideSettings { emitter_radiance: emitters, ..GuideSettings::default() };
-        let builder = GuideBuilder::new(&ctx, settings).expect("guide pipelines");
-        let voxelizer = GpuVoxelizer::new(&ctx, VoxelizeSettings::default()).expect("voxelizer");
-        let grid = voxel::VoxelGrid::padded(scene.bounds, scene.settings.voxel_dims).expect("grid");
-        let s = r.scene_buffers();
-        let buffers = SceneBuffers::new(&s.nodes, &s.triangles, &s.normals, &s.materials);
-        let guide = build_guide_voxelized(&ctx, &builder, &voxelizer, &scene, buffers, &grid).expect("guide");
-        let guiding =
-            tracer::Guiding { records: &guide.records, grid, alpha: 0.5, curve: guide.settings.curve };
-        r.set_guiding(Some(&guiding)).expect("guiding");
+        let builder = guide::Builder::new(&ctx, guide::EmitterPolicy::Auto).expect("guide pipelines");
+        let _built = builder.attach(&ctx, &scene, &mut r, 0.5).expect("guide");
         g.bench_function(BenchmarkId::new("guided", name), |b| b.iter(|| r.render_frame().expect("frame")));
         let f = r.render_frame().expect("frame");
         eprintln!("{name} guided: last frame {:.1} ms GPU", f.gpu_ms);

@@ -16,8 +16,8 @@
 //! for (pass, ms) in &guide.timings { println!("{pass}: {ms:.3} ms"); }
 //! ```
 //!
-//! The scene buffers are the tracer's (`tracer::gpu_scene::GpuScene`), passed by reference
-//! because this crate sits below the tracer; the CPU [`Scene`] supplies the emitters'
+//! The scene buffers are the tracer's (`tracer::gpu_scene::GpuScene`, [`SceneBuffers::of`]);
+//! the CPU [`Scene`] supplies the emitters'
 //! geometry (grouping, RSM eyes, emission samples). Triangle indices in the RSM are in the
 //! buffers' (BVH) order; the emitter list is independent of that order.
 
@@ -26,23 +26,24 @@ use record::IrradianceRecord;
 use scene::{MaterialKind, Scene};
 use voxel::{VoxelGrid, VoxelTags};
 
-use super::cone::{self, ConePipelines, DEFAULT_CONES_PER_BIN, MAX_CONES_PER_BIN};
-use super::inject::{self, COUNTERS, DEFAULT_MAX_CAUSTIC_BOUNCES, EmitterTri, InjectPipelines};
-use super::rsm::{
+use crate::cone::{self, ConePipelines, DEFAULT_CONES_PER_BIN, MAX_CONES_PER_BIN};
+use crate::inject::{self, COUNTERS, DEFAULT_MAX_CAUSTIC_BOUNCES, EmitterTri, InjectPipelines};
+use crate::rsm::{
     self, DEFAULT_MAX_RSM, DEFAULT_RESOLUTION, EmitterGroup, RsmAtlas, RsmFace, RsmPipeline, RsmView,
 };
-use super::volume::{self, LevelInfo, MAX_LEVELS, VolumeCell, VolumePipelines};
-use super::voxelize::{GpuTags, GpuVoxelizer, VoxelizeSettings};
-use crate::context::GpuContext;
-use crate::error::GpuError;
-use crate::readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
-use crate::timer::{GpuTimer, PassTime, TimingSource};
+use crate::volume::{self, LevelInfo, MAX_LEVELS, VolumeCell, VolumePipelines};
+use crate::voxelize::{GpuTags, GpuVoxelizer, VoxelizeSettings};
+use gpu::GpuContext;
+use gpu::GpuError;
+use gpu::readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
+use gpu::timer::{GpuTimer, PassTime, TimingSource};
 
-/// Bytes of one WGSL `GpuTriangle` (shaders/bvh.wgsl).
-pub const GPU_TRIANGLE_BYTES: u64 = 48;
+/// Bytes of one WGSL `GpuTriangle` (shaders/bvh.wgsl): the tracer's [`tracer::GpuTriangle`].
+pub const GPU_TRIANGLE_BYTES: u64 = std::mem::size_of::<tracer::GpuTriangle>() as u64;
 
-/// The tracer's scene buffers (group 0 of `shaders/scene.wgsl`, bindings 0..=3). The emitter
-/// alias table (binding 4) is not needed.
+/// The tracer's scene buffers (group 0 of `shaders/scene.wgsl`, bindings 0..=3, as
+/// [`tracer::gpu_scene::GpuScene`] uploads them). The emitter alias table (binding 4) is not
+/// needed.
 #[derive(Clone, Copy, Debug)]
 pub struct SceneBuffers<'a> {
     pub nodes: &'a wgpu::Buffer,
@@ -59,6 +60,11 @@ impl<'a> SceneBuffers<'a> {
         materials: &'a wgpu::Buffer,
     ) -> Self {
         SceneBuffers { nodes, triangles, normals, materials }
+    }
+
+    /// The buffers of an uploaded scene (a renderer's `scene_buffers()`).
+    pub fn of(s: &'a tracer::gpu_scene::GpuScene) -> Self {
+        SceneBuffers::new(&s.nodes, &s.triangles, &s.normals, &s.materials)
     }
 
     /// Triangles in the buffer (its size over 48 bytes; an empty scene's 4-byte placeholder
@@ -766,9 +772,4 @@ pub fn build_guide_voxelized(
     };
     guide.count_pass(PassTime { name: "voxelize", ms: Some(ms), source }, true);
     Ok(guide)
-}
-
-/// A voxelizer with the default settings (for [`build_guide_voxelized`]).
-pub fn default_voxelizer(ctx: &GpuContext) -> Result<GpuVoxelizer, GpuError> {
-    GpuVoxelizer::new(ctx, VoxelizeSettings::default())
 }

@@ -1,4 +1,4 @@
-//! The guide passes after voxelization (`gpu::guide::{rsm, inject, volume, cone, build}`) on
+//! The guide passes after voxelization (`guide::{rsm, inject, volume, cone, build}`) on
 //! analytic set-ups: LIT voxels of a plane under an emitter and the shadow of an occluder, the
 //! flux a floor reflects against the point-to-square form factor, caustics under a glass
 //! slab, the brightest bin of a voxel that sees an emitter and the same bin behind an
@@ -16,13 +16,13 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use common::ctx;
 use glam::Vec3;
-use gpu::guide::build::{Guide, GuideBuilder, GuideSettings, PassTiming, SceneBuffers};
-use gpu::guide::cone::{self, ConeParams};
-use gpu::guide::inject::{self, Counter, EmitterTri, InjectParams};
-use gpu::guide::rsm::{self, RsmFace};
-use gpu::guide::volume::{self, LevelInfo, VolumeCell, VolumeParams};
-use gpu::guide::{GpuVoxelizer, VoxelizeSettings};
 use gpu::layout::shader_struct_layout;
+use guide::build::{Guide, GuideBuilder, GuideSettings, PassTiming, SceneBuffers};
+use guide::cone::{self, ConeParams};
+use guide::inject::{self, Counter, EmitterTri, InjectParams};
+use guide::rsm::{self, RsmFace};
+use guide::volume::{self, LevelInfo, VolumeCell, VolumeParams};
+use guide::{GpuVoxelizer, VoxelizeSettings};
 use record::{Curve, IrradianceRecord, bin_bounds, dir_to_bin, quantize_bins};
 use scene::{Aabb, Camera, Material, MaterialKind, Scene, Settings, Triangle};
 use tracer::Bvh;
@@ -122,7 +122,7 @@ fn build_on(scene: &Scene, grid: &VoxelGrid, settings: GuideSettings) -> Guide {
     let gs = GpuScene::upload(c, &data).unwrap_or_else(|e| panic!("upload: {e}"));
     let (tags, _) = voxelizer().run_scene(c, grid, scene).unwrap_or_else(|e| panic!("voxelize: {e}"));
     builder(settings)
-        .build(c, scene, SceneBuffers::new(&gs.nodes, &gs.triangles, &gs.normals, &gs.materials), grid, tags)
+        .build(c, scene, SceneBuffers::of(&gs), grid, tags)
         .unwrap_or_else(|e| panic!("build_guide: {e}"))
 }
 
@@ -906,10 +906,10 @@ fn guide_structs_match_wgsl() {
         EmitterTri { p0, samples_side, p1, two_sided, p2, sample_flux }
     );
     gpu::assert_wgsl_layout!(
-        shader_struct_layout("mip", "VolumeParams"),
+        shader_struct_layout("volume", "VolumeParams"),
         VolumeParams { src_dims, src_offset, dst_dims, dst_offset, face_area, inv_flux_scale }
     );
-    gpu::assert_wgsl_layout!(shader_struct_layout("mip", "Cell"), VolumeCell { lp, ln, ap, an });
+    gpu::assert_wgsl_layout!(shader_struct_layout("volume", "Cell"), VolumeCell { lp, ln, ap, an });
     gpu::assert_wgsl_layout!(shader_struct_layout("cone", "Cell"), VolumeCell { lp, ln, ap, an });
     gpu::assert_wgsl_layout!(shader_struct_layout("cone", "LevelInfo"), LevelInfo { dims, offset });
     gpu::assert_wgsl_layout!(
@@ -931,7 +931,7 @@ fn guide_structs_match_wgsl() {
     );
     assert_eq!(
         std::mem::size_of::<tracer::GpuTriangle>() as u64,
-        gpu::guide::build::GPU_TRIANGLE_BYTES,
+        guide::build::GPU_TRIANGLE_BYTES,
         "SceneBuffers::triangle_count divides by the tracer's triangle size"
     );
     gpu::assert_wgsl_layout!(shader_struct_layout("cone", "IrradianceRecord"), IrradianceRecord { words });

@@ -3,7 +3,8 @@
 //! floats to 1e-6, the mask, quantisation, pdf and sampler, and chi-square
 //! of GPU-drawn guided samples against the pdf.
 
-mod common;
+mod record_common;
+use record_common as common;
 
 use bytemuck::{Pod, Zeroable};
 use common::{

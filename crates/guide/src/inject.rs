@@ -32,9 +32,9 @@ use bytemuck::{Pod, Zeroable};
 use scene::Scene;
 use voxel::VoxelGrid;
 
-use crate::context::GpuContext;
-use crate::error::GpuError;
-use crate::shader;
+use gpu::GpuContext;
+use gpu::GpuError;
+use gpu::shader;
 
 pub const SHADER: &str = "inject";
 pub const CAUSTICS_SHADER: &str = "caustics";
@@ -225,7 +225,7 @@ impl InjectPipelines {
                     storage(7, false),
                 ],
             });
-            let [emitters, rsm, caustics] = crate::shader::compute_pipelines(
+            let [emitters, rsm, caustics] = gpu::shader::compute_pipelines(
                 ctx,
                 "inject",
                 &[scene_layout, &layout],

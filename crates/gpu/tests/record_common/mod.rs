@@ -1,0 +1,151 @@
+//! Shared helpers of the record tests that need the GPU or `gpu::stats` (moved here from
+//! crates/record/tests so that record has no dev-dependency above it): the GPU context (a missing adapter
+//! fails, it does not skip), Pearson's chi-square with pooled low-count
+//! cells (as in crates/gpu/tests/common), Šidák correction, the fine
+//! direction cells of the guide chi-square tests, and the test cases.
+
+#![allow(dead_code)]
+
+use std::f64::consts::{PI, TAU};
+use std::sync::OnceLock;
+
+use glam::Vec3;
+use gpu::GpuContext;
+use gpu::sampling::Rng;
+use record::measure::{SphereQuadrature, synthetic_fields};
+use record::{Curve, Guide, IrradianceRecord, quantize_bins};
+
+/// The GPU context of this test binary. lavapipe is required in CI, so a
+/// missing adapter fails the test (with how to install one) instead of
+/// skipping it.
+pub fn ctx() -> &'static GpuContext {
+    static CTX: OnceLock<GpuContext> = OnceLock::new();
+    CTX.get_or_init(|| {
+        let _ = env_logger::builder().is_test(true).try_init();
+        match GpuContext::new() {
+            Ok(c) => c,
+            Err(e) => panic!(
+                "GPU tests need an adapter (lavapipe, Debian package mesa-vulkan-drivers, is \
+                 required in CI; they do not skip): {e}"
+            ),
+        }
+    })
+}
+
+// The chi-square test and the Šidák correction are the ones every sampler test uses.
+#[allow(unused_imports)]
+pub use gpu::stats::{chi_square, sidak};
+
+/// Fine cells: 64 azimuth x 32 polar, uniform in phi and cos(theta) (so
+/// equal solid angle, 4 x 4 per record bin).
+pub const CELL_PHI: usize = 64;
+pub const CELL_COS: usize = 32;
+pub const CELLS: usize = CELL_PHI * CELL_COS;
+
+/// Fine cell of a world direction, in f64 (acos / atan2 are fine on the CPU side), in the
+/// record frame (pole +y' = world +Z).
+pub fn cell_of(d: Vec3) -> usize {
+    let d = record::bins::to_record_frame(d).as_dvec3();
+    let c = d.y / d.length();
+    let row = (((1.0 - c) * CELL_COS as f64 / 2.0) as usize).min(CELL_COS - 1);
+    let mut phi = d.z.atan2(d.x);
+    if phi < 0.0 {
+        phi += TAU;
+    }
+    let col = ((phi / TAU * CELL_PHI as f64) as usize).min(CELL_PHI - 1);
+    row * CELL_PHI + col
+}
+
+/// The record bin that holds fine cell `cell`.
+pub fn bin_of_cell(cell: usize) -> u32 {
+    let (row, col) = (cell / CELL_PHI, cell % CELL_PHI);
+    ((row / 4) * 16 + col / 4) as u32
+}
+
+/// Expected counts of `n` guide samples per fine cell: the pdf is constant
+/// over each bin, so a cell gets exactly `n * P(bin) / 16`.
+pub fn expected_cells(guide: &Guide, n: u64) -> Vec<f64> {
+    (0..CELLS).map(|c| n as f64 * guide.bin_probability(bin_of_cell(c)) as f64 / 16.0).collect()
+}
+
+/// Counts directions per fine cell.
+pub fn count_cells(dirs: impl Iterator<Item = Vec3>) -> Vec<u64> {
+    let mut counts = vec![0u64; CELLS];
+    for d in dirs {
+        counts[cell_of(d)] += 1;
+    }
+    counts
+}
+
+/// The named records the sampler tests run on.
+pub fn test_records() -> Vec<(&'static str, IrradianceRecord)> {
+    let q = SphereQuadrature::fibonacci(1 << 16);
+    let fields = synthetic_fields();
+    let (_, lamp) = &fields[6];
+    let peaked = quantize_bins(&q.bin_means(&q.eval(lamp)), Curve::Log);
+    let mut single = IrradianceRecord::EMPTY;
+    single.set(37, 9);
+    let mut one_saturated = IrradianceRecord::filled(1);
+    one_saturated.set(70, 15);
+    let mut rng = Rng::new(1, 2, 3);
+    let mut random = IrradianceRecord::EMPTY;
+    for b in 0..128 {
+        random.set(b, (rng.next_u32() % 16) as u8);
+    }
+    vec![
+        ("uniform", IrradianceRecord::filled(7)),
+        ("peaked", peaked),
+        ("single bin", single),
+        ("saturated", IrradianceRecord::filled(15)),
+        ("one saturated bin", one_saturated),
+        ("random", random),
+        ("empty", IrradianceRecord::EMPTY),
+    ]
+}
+
+/// The shading normals of the sampler tests: the axes and one that cuts bins
+/// at the horizon.
+pub fn test_normals() -> Vec<(&'static str, Vec3)> {
+    vec![
+        ("+x", Vec3::X),
+        ("-x", -Vec3::X),
+        ("+y", Vec3::Y),
+        ("-y", -Vec3::Y),
+        ("+z", Vec3::Z),
+        ("-z", -Vec3::Z),
+        ("oblique", Vec3::new(1.0, 0.3, -0.7).normalize()),
+    ]
+}
+
+/// Angular distance (radians, f64) from `d` to the nearest bin edge (polar
+/// cone or azimuth half-plane); small values mark directions whose bin may
+/// legitimately differ between CPU and GPU rounding. `d` is a world direction.
+pub fn edge_distance(d: Vec3) -> f64 {
+    let d = record::bins::to_record_frame(d).as_dvec3().normalize();
+    let theta = d.y.clamp(-1.0, 1.0).acos();
+    let mut best = f64::INFINITY;
+    for k in 0..=8 {
+        let edge = (1.0 - k as f64 / 4.0).acos();
+        best = best.min((theta - edge).abs());
+    }
+    let s = (d.x * d.x + d.z * d.z).sqrt();
+    if s > 0.0 {
+        let mut phi = d.z.atan2(d.x);
+        if phi < 0.0 {
+            phi += TAU;
+        }
+        let step = PI / 8.0;
+        let off = phi - (phi / step).round() * step;
+        // Distance on the sphere to the half-plane is about s * |offset|.
+        best = best.min(s * off.abs());
+    }
+    best
+}
+
+/// Uniform direction on the sphere from two uniforms.
+pub fn uniform_dir(u: glam::Vec2) -> Vec3 {
+    let z = 1.0 - 2.0 * u.x;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = std::f32::consts::TAU * u.y;
+    Vec3::new(r * phi.cos(), z, r * phi.sin())
+}

@@ -1,0 +1,56 @@
+//! The record-totals pass (`guide::record_totals`, `shaders/record_totals.wgsl`): its
+//! parameters' layout (moved here from the tracer's layout tests with the pass) and its totals
+//! against the CPU twin `tracer::record_totals_cpu`, which the tracer's tests upload beside
+//! CPU records, bit for bit.
+
+#[allow(unused_imports)] // common re-exports helpers this file does not use
+mod common;
+
+use common::ctx;
+use gpu::layout::shader_struct_layout;
+use gpu::sampling::Rng;
+use guide::record_totals::{TotalsParams, record_totals};
+use record::{Curve, IrradianceRecord};
+use voxel::VoxelGrid;
+
+#[test]
+fn totals_params() {
+    gpu::assert_wgsl_layout!(
+        shader_struct_layout("record_totals", "TotalsParams"),
+        TotalsParams { voxel_count, curve, pad0, pad1 }
+    );
+}
+
+#[test]
+fn gpu_totals_are_the_cpu_twin_bit_for_bit() {
+    let c = ctx();
+    let grid = VoxelGrid::padded(scene::Aabb::new(glam::Vec3::ZERO, glam::Vec3::ONE), [5, 4, 3]).unwrap();
+    let mut rng = Rng::new(1, 2, 3);
+    let records: Vec<IrradianceRecord> = (0..grid.count())
+        .map(|i| match i {
+            0 => IrradianceRecord::default(),
+            1 => IrradianceRecord::filled(15),
+            _ => {
+                let mut levels = [0u8; 128];
+                for l in &mut levels {
+                    *l = (rng.next_u32() % 16) as u8;
+                }
+                IrradianceRecord::from_levels(&levels)
+            }
+        })
+        .collect();
+    let buf = gpu::storage_buffer(c, "records", &records).unwrap();
+    for curve in Curve::ALL {
+        let (totals, time) = record_totals(c, &buf, &grid, curve).unwrap();
+        assert_eq!(time.name, "totals");
+        let got: Vec<[f32; 8]> = gpu::read_buffer(c, &totals, ..).unwrap();
+        for (i, (g, r)) in got.iter().zip(&records).enumerate() {
+            let want = tracer::record_totals_cpu(r, curve);
+            assert_eq!(
+                g.map(f32::to_bits),
+                want.map(f32::to_bits),
+                "voxel {i}, {curve:?}: {g:?} vs {want:?}"
+            );
+        }
+    }
+}
