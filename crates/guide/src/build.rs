@@ -23,20 +23,26 @@
 
 use bytemuck::Zeroable;
 use record::IrradianceRecord;
-use scene::{MaterialKind, Scene};
+use scene::Scene;
 use voxel::{VoxelGrid, VoxelTags};
 
-use crate::cone::{self, ConePipelines, DEFAULT_CONES_PER_BIN, MAX_CONES_PER_BIN};
-use crate::inject::{self, COUNTERS, DEFAULT_MAX_CAUSTIC_BOUNCES, EmitterTri, InjectPipelines};
-use crate::rsm::{
-    self, DEFAULT_MAX_RSM, DEFAULT_RESOLUTION, EmitterGroup, RsmAtlas, RsmFace, RsmPipeline, RsmView,
+use crate::caustics::{CausticsPass, CausticsPipeline};
+use crate::cone::{self, ConeInputs, ConePass, ConePipelines, DEFAULT_CONES_PER_BIN, MAX_CONES_PER_BIN};
+use crate::inject::{
+    self, COUNTERS, DEFAULT_MAX_CAUSTIC_BOUNCES, EmitterTri, InjectInputs, InjectPass, InjectPipelines,
 };
-use crate::volume::{self, LevelInfo, MAX_LEVELS, VolumeCell, VolumePipelines};
-use crate::voxelize::{GpuTags, GpuVoxelizer, VoxelizeSettings};
+use crate::opacity::Opacity;
+use crate::rsm::{
+    self, DEFAULT_MAX_RSM, DEFAULT_RESOLUTION, EmitterGroup, RsmAtlas, RsmPass, RsmPipeline, RsmView,
+};
+use crate::schedule::{self, Pass};
+use crate::volume::{self, LevelInfo, MAX_LEVELS, VolumeCell, VolumePass, VolumePipelines};
+use crate::voxelize::{GpuTags, GpuVoxelizer};
+use crate::{grid2d, sized_binding};
 use gpu::GpuContext;
 use gpu::GpuError;
 use gpu::readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
-use gpu::timer::{GpuTimer, PassTime, TimingSource};
+use gpu::timer::{PassTime, TimingSource};
 
 /// Bytes of one WGSL `GpuTriangle` (shaders/bvh.wgsl): the tracer's [`tracer::GpuTriangle`].
 pub const GPU_TRIANGLE_BYTES: u64 = std::mem::size_of::<tracer::GpuTriangle>() as u64;
@@ -266,28 +272,67 @@ fn scene_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
     })
 }
 
-/// Workgroup grid for `groups` workgroups: x up to 65535, then rows.
-fn grid2d(groups: u64) -> (u32, u32) {
-    if groups == 0 {
-        return (0, 0);
+/// The CPU side of one build: emitter groups, the RSM views, the emitters' own samples and
+/// the flux volume's fixed-point scale.
+struct Lights {
+    groups: Vec<EmitterGroup>,
+    views: Vec<RsmView>,
+    emitter_tris: Vec<EmitterTri>,
+    total_power: f32,
+    flux_scale: f32,
+    /// The RSM eyes' offset from their emitters (1e-4 of the scene size).
+    eps: f32,
+}
+
+impl Lights {
+    fn new(scene: &Scene, grid: &VoxelGrid, s: &GuideSettings) -> Lights {
+        let groups = rsm::emitter_groups(scene);
+        let eps = rsm::EYE_OFFSET_REL * grid.bounds.extent().max_element();
+        let views = rsm::select_views(&groups, s.max_rsm as usize, eps);
+        let (emitter_tris, total_power) = inject::emitter_tris(scene, grid);
+        let flux_scale = inject::flux_scale(total_power);
+        if flux_scale == 0.0 && total_power != 0.0 {
+            log::warn!("guide: emitted power {total_power} is not finite; nothing is injected");
+        }
+        Lights { groups, views, emitter_tris, total_power, flux_scale, eps }
     }
-    let x = groups.min(65535);
-    (x as u32, groups.div_ceil(x) as u32)
+
+    fn inv_flux_scale(&self) -> f32 {
+        if self.flux_scale > 0.0 { 1.0 / self.flux_scale } else { 0.0 }
+    }
 }
 
-fn entries<'a>(list: &[(u32, wgpu::BindingResource<'a>)]) -> Vec<wgpu::BindGroupEntry<'a>> {
-    list.iter()
-        .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
-        .collect()
+/// The buffers a build leaves behind in its [`Guide`].
+struct Outputs {
+    flux: wgpu::Buffer,
+    counters: wgpu::Buffer,
+    volume: wgpu::Buffer,
+    records: wgpu::Buffer,
+    bin_radiance: Option<wgpu::Buffer>,
+    /// Bound in place of `bin_radiance` without [`GuideSettings::keep_radiance`].
+    bin_placeholder: wgpu::Buffer,
 }
 
-/// The bind groups of one build.
-struct BindGroups {
-    scene: wgpu::BindGroup,
-    faces: wgpu::BindGroup,
-    inject: wgpu::BindGroup,
-    volume: Vec<wgpu::BindGroup>,
-    cone: wgpu::BindGroup,
+impl Outputs {
+    fn new(
+        ctx: &GpuContext,
+        grid: &VoxelGrid,
+        levels: &[LevelInfo],
+        keep_radiance: bool,
+    ) -> Result<Self, GpuError> {
+        let voxel_count = grid.count() as u64;
+        Ok(Outputs {
+            flux: storage_buffer_zeroed(ctx, "flux volume", voxel_count * 24)?,
+            counters: storage_buffer_zeroed(ctx, "guide counters", COUNTERS as u64 * 4)?,
+            volume: storage_buffer_zeroed(ctx, "radiance volume", volume::total_cells(levels) * 64)?,
+            records: storage_buffer_zeroed(ctx, "irradiance records", voxel_count * 64)?,
+            bin_radiance: match keep_radiance {
+                true => Some(storage_buffer_zeroed(ctx, "bin radiance", voxel_count * 512)?),
+                false => None,
+            },
+            bin_placeholder: storage_buffer_zeroed(ctx, "bin radiance (unused)", 4)?,
+        })
+    }
 }
 
 /// The guide pipelines, compiled once per device and reused for every build.
@@ -295,10 +340,10 @@ pub struct GuideBuilder {
     scene_layout: wgpu::BindGroupLayout,
     rsm: RsmPipeline,
     inject: InjectPipelines,
+    caustics: CausticsPipeline,
     volume: VolumePipelines,
     cone: ConePipelines,
-    /// Voxelizes the non-dielectric triangles of scenes with dielectrics (opacity).
-    voxelizer: GpuVoxelizer,
+    opacity: Opacity,
     settings: GuideSettings,
     cones: (Vec<[f32; 4]>, Vec<[u32; 2]>),
 }
@@ -307,12 +352,14 @@ impl GuideBuilder {
     pub fn new(ctx: &GpuContext, settings: GuideSettings) -> Result<Self, GpuError> {
         settings.validate()?;
         let scene_layout = ctx.with_validation(|| scene_layout(ctx))?;
+        let inject = InjectPipelines::new(ctx, &scene_layout)?;
         Ok(GuideBuilder {
             rsm: RsmPipeline::new(ctx, &scene_layout)?,
-            inject: InjectPipelines::new(ctx, &scene_layout)?,
+            caustics: CausticsPipeline::new(ctx, &scene_layout, &inject.layout)?,
+            inject,
             volume: VolumePipelines::new(ctx)?,
             cone: ConePipelines::new(ctx)?,
-            voxelizer: GpuVoxelizer::new(ctx, VoxelizeSettings::default())?,
+            opacity: Opacity::new(ctx)?,
             scene_layout,
             settings,
             cones: cone::cone_table(settings.cones_per_bin),
@@ -324,7 +371,8 @@ impl GuideBuilder {
     }
 
     /// Builds the guide from voxel tags (the voxelizer's; they become [`Guide::tags`], with
-    /// LIT and CAUSTIC added). Waits for the GPU.
+    /// LIT and CAUSTIC added): opacity, then the timed passes rsm, inject, caustics, volume,
+    /// one mip pass per level and cone. Waits for the GPU.
     pub fn build(
         &self,
         ctx: &GpuContext,
@@ -334,350 +382,127 @@ impl GuideBuilder {
         tags: GpuTags,
     ) -> Result<Guide, GpuError> {
         let s = &self.settings;
-        if tags.dims != grid.dims {
-            return Err(GpuError::InvalidSetting(format!(
-                "voxel tags of dims {:?} for a grid of dims {:?}",
-                tags.dims, grid.dims
-            )));
-        }
-        let triangle_count = buffers.triangle_count();
-        if triangle_count > rsm::MAX_TRIANGLES {
-            return Err(GpuError::Unsupported {
-                what: format!("reflective shadow maps of {triangle_count} triangles"),
-                why: format!("triangle indices are stored as f32, exact up to {}", rsm::MAX_TRIANGLES),
-                adapter: ctx.info.name.clone(),
-            });
-        }
-        let triangle_count = triangle_count as u32;
-        let voxel_count = grid.count() as u64;
-
-        // Emitters, views, fixed point.
-        let groups = rsm::emitter_groups(scene);
-        let extent = grid.bounds.extent().max_element();
-        let eps = rsm::EYE_OFFSET_REL * extent;
-        let views = rsm::select_views(&groups, s.max_rsm as usize, eps);
-        let (emitter_tris, total_power) = inject::emitter_tris(scene, grid);
-        let flux_scale = inject::flux_scale(total_power);
-        if flux_scale == 0.0 && total_power != 0.0 {
-            log::warn!("guide: emitted power {total_power} is not finite; nothing is injected");
-        }
-        let n = s.rsm_resolution;
-        let flux_norm = (1.0 / rsm::form_factor_sum(n)) as f32;
-        let near = 0.1 * eps;
-        let faces: Vec<RsmFace> = views
-            .iter()
-            .enumerate()
-            .flat_map(|(i, v)| rsm::hemicube_faces(v, i as u32, n, near, flux_norm))
-            .collect();
-        let stride = (std::mem::size_of::<RsmFace>() as u32)
-            .next_multiple_of(ctx.limits.min_uniform_buffer_offset_alignment);
-        let mut face_bytes = vec![0u8; stride as usize * faces.len().max(1)];
-        for (i, f) in faces.iter().enumerate() {
-            let o = i * stride as usize;
-            face_bytes[o..o + std::mem::size_of::<RsmFace>()].copy_from_slice(bytemuck::bytes_of(f));
-        }
-        let atlas = RsmAtlas::new(ctx, n, views.len() as u32)?;
-
-        // Buffers.
+        let triangle_count = check_inputs(ctx, &buffers, grid, &tags)?;
+        let lights = Lights::new(scene, grid, s);
+        let atlas = RsmAtlas::new(ctx, s.rsm_resolution, lights.views.len() as u32)?;
         let levels = volume::mip_levels(grid.dims, s.max_mip_levels as usize);
-        let face_uniform = ctx.with_validation(|| {
-            use wgpu::util::DeviceExt;
-            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("rsm faces"),
-                contents: &face_bytes,
-                usage: wgpu::BufferUsages::UNIFORM,
-            })
-        })?;
-        let eyes: Vec<[f32; 4]> = if views.is_empty() {
-            vec![[0.0; 4]]
-        } else {
-            views.iter().map(|v| v.eye.extend(0.0).to_array()).collect()
-        };
-        let eye_buf = storage_buffer(ctx, "rsm eyes", &eyes)?;
-        let emitter_data =
-            if emitter_tris.is_empty() { vec![EmitterTri::zeroed()] } else { emitter_tris.clone() };
-        let emitter_buf = storage_buffer(ctx, "emitter triangles", &emitter_data)?;
-        let flux = storage_buffer_zeroed(ctx, "flux volume", voxel_count * 24)?;
-        let counters = storage_buffer_zeroed(ctx, "guide counters", COUNTERS as u64 * 4)?;
-        let cells = volume::total_cells(&levels);
-        let volume_buf = storage_buffer_zeroed(ctx, "radiance volume", cells * 64)?;
-        let records = storage_buffer_zeroed(ctx, "irradiance records", voxel_count * 64)?;
-        let bin_radiance = if s.keep_radiance {
-            Some(storage_buffer_zeroed(ctx, "bin radiance", voxel_count * 512)?)
-        } else {
-            None
-        };
-        let bin_placeholder = storage_buffer_zeroed(ctx, "bin radiance (unused)", 4)?;
-        let (cone_dirs, cone_ranges) = &self.cones;
-        let cone_buf = storage_buffer(ctx, "cone directions", cone_dirs)?;
-        let range_buf = storage_buffer(ctx, "bin cones", cone_ranges)?;
-
-        let inject_params = inject::params(
+        let out = Outputs::new(ctx, grid, &levels, s.keep_radiance)?;
+        let opacity = self.opacity.run(ctx, scene, grid)?;
+        let opaque = opacity.as_ref().map_or(&tags, |o| &o.tags);
+        let scene_group = self.scene_group(ctx, buffers)?;
+        let params = inject::params(
             grid,
-            flux_scale,
-            emitter_tris.len() as u32,
+            lights.flux_scale,
+            lights.emitter_tris.len() as u32,
             s.max_caustic_bounces,
             atlas.size,
-            n,
-            views.len() as u32,
+            s.rsm_resolution,
+            lights.views.len() as u32,
         );
-        let inject_uniform = uniform_buffer(ctx, "inject params", &inject_params);
-        let inv_flux_scale = if flux_scale > 0.0 { 1.0 / flux_scale } else { 0.0 };
-        let vol_uniforms: Vec<wgpu::Buffer> = volume::params(grid, &levels, inv_flux_scale)
-            .iter()
-            .map(|p| uniform_buffer(ctx, "volume params", p))
-            .collect();
-        let cone_params = cone::params(grid, &levels, s.curve, s.keep_radiance);
-        let cone_uniform = uniform_buffer(ctx, "cone params", &cone_params);
-        let level_uniform = uniform_buffer(ctx, "mip levels", &cone::level_table(&levels));
+        let inputs = InjectInputs {
+            params,
+            atlas: &atlas,
+            flux: &out.flux,
+            tags: &tags,
+            emitters: &lights.emitter_tris,
+            views: &lights.views,
+            counters: &out.counters,
+        };
+        let near = 0.1 * lights.eps;
+        let rsm = RsmPass::new(ctx, &self.rsm, &atlas, &scene_group, &lights.views, near, triangle_count)?;
+        let inject = InjectPass::new(ctx, &self.inject, &scene_group, &inputs, s.emitter_radiance)?;
+        let dielectric = opacity.is_some();
+        let caustics =
+            CausticsPass::new(ctx, &self.caustics, &self.inject.layout, &scene_group, &inputs, dielectric)?;
+        let volume_params = volume::params(grid, &levels, lights.inv_flux_scale());
+        let opaque_binding = sized_binding(&opaque.buffer, opaque.bytes());
+        let volume = VolumePass::levels(
+            ctx,
+            &self.volume,
+            &volume_params,
+            &levels,
+            &out.flux,
+            opaque_binding,
+            &out.volume,
+        )?;
+        let cone = ConePass::new(ctx, &self.cone, self.cone_inputs(grid, &levels, &tags, &out))?;
+        let mut passes: Vec<&dyn Pass> = vec![&rsm, &inject, &caustics];
+        passes.extend(volume.iter().map(|p| p as &dyn Pass));
+        passes.push(&cone);
+        let timed = schedule::run(ctx, &passes, s.pass_timing)?;
+        drop(passes);
+        Ok(self.guide(grid, tags, levels, lights, out, opacity.map(|o| o.time(timed.source)), timed))
+    }
 
-        // Opacity: dielectric surfaces let the guide see through them (glass and water pass
-        // ~96% of the light; refraction's bending is ignored), so in a scene with dielectrics
-        // the volume's opacity comes from a voxelization of the other triangles only.
-        let has_dielectric = scene.materials.iter().any(|m| m.kind == MaterialKind::Dielectric);
-        let opacity_start = std::time::Instant::now();
-        let opaque = if has_dielectric {
-            let solid = scene
-                .triangles
-                .iter()
-                .filter(|t| scene.materials[t.material as usize].kind != MaterialKind::Dielectric);
-            Some(self.voxelizer.run(ctx, grid, solid.map(|t| (t.p, scene.is_emissive(t))))?)
-        } else {
-            None
-        };
-        let opacity_wall_ms = opacity_start.elapsed().as_secs_f64() * 1e3;
-        let tags_binding = || {
-            wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                buffer: &tags.buffer,
-                offset: 0,
-                size: wgpu::BufferSize::new(tags.bytes().max(4)),
-            })
-        };
-        let opaque_binding = || match &opaque {
-            Some((t, _)) => wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                buffer: &t.buffer,
-                offset: 0,
-                size: wgpu::BufferSize::new(t.bytes().max(4)),
-            }),
-            None => tags_binding(),
-        };
-        let pos_view = atlas.pos.create_view(&Default::default());
-        let data_view = atlas.data.create_view(&Default::default());
-
-        let groups_gpu = ctx.with_validation(|| {
-            let dev = &ctx.device;
-            let scene = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+    /// Group 0 of the guide passes: the tracer's scene buffers.
+    fn scene_group(&self, ctx: &GpuContext, buffers: SceneBuffers<'_>) -> Result<wgpu::BindGroup, GpuError> {
+        ctx.with_validation(|| {
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("guide scene"),
                 layout: &self.scene_layout,
-                entries: &entries(&[
+                entries: &crate::entries(&[
                     (0, buffers.nodes.as_entire_binding()),
                     (1, buffers.triangles.as_entire_binding()),
                     (2, buffers.normals.as_entire_binding()),
                     (3, buffers.materials.as_entire_binding()),
                 ]),
-            });
-            let faces = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("rsm faces"),
-                layout: &self.rsm.face_layout,
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &face_uniform,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(std::mem::size_of::<RsmFace>() as u64),
-                    }),
-                }],
-            });
-            let inject = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("inject"),
-                layout: &self.inject.layout,
-                entries: &entries(&[
-                    (0, inject_uniform.as_entire_binding()),
-                    (1, wgpu::BindingResource::TextureView(&pos_view)),
-                    (2, wgpu::BindingResource::TextureView(&data_view)),
-                    (3, flux.as_entire_binding()),
-                    (4, tags_binding()),
-                    (5, emitter_buf.as_entire_binding()),
-                    (6, eye_buf.as_entire_binding()),
-                    (7, counters.as_entire_binding()),
-                ]),
-            });
-            let volume: Vec<wgpu::BindGroup> = vol_uniforms
-                .iter()
-                .map(|u| {
-                    dev.create_bind_group(&wgpu::BindGroupDescriptor {
-                        label: Some("volume"),
-                        layout: &self.volume.layout,
-                        entries: &entries(&[
-                            (0, u.as_entire_binding()),
-                            (1, flux.as_entire_binding()),
-                            (2, opaque_binding()),
-                            (3, volume_buf.as_entire_binding()),
-                        ]),
-                    })
-                })
-                .collect();
-            let cone = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("cone"),
-                layout: &self.cone.layout,
-                entries: &entries(&[
-                    (0, cone_uniform.as_entire_binding()),
-                    (1, level_uniform.as_entire_binding()),
-                    (2, volume_buf.as_entire_binding()),
-                    (3, tags_binding()),
-                    (4, cone_buf.as_entire_binding()),
-                    (5, range_buf.as_entire_binding()),
-                    (6, records.as_entire_binding()),
-                    (7, bin_radiance.as_ref().unwrap_or(&bin_placeholder).as_entire_binding()),
-                ]),
-            });
-            BindGroups { scene, faces, inject, volume, cone }
-        })?;
-        let bg = &groups_gpu;
+            })
+        })
+    }
 
-        // The passes in order: rsm, inject, caustics, volume, one per mip level, cone.
-        let pass_count = 4 + levels.len();
-        let name_of = |i: usize| match i {
-            0 => "rsm",
-            1 => "inject",
-            2 => "caustics",
-            3 => "volume",
-            i if i + 1 == pass_count => "cone",
-            _ => "mip",
-        };
-        let record = |enc: &mut wgpu::CommandEncoder, i: usize, timer: Option<&GpuTimer>| {
-            if i == 0 {
-                rsm::encode(
-                    enc,
-                    &self.rsm,
-                    &atlas,
-                    &bg.scene,
-                    &bg.faces,
-                    stride,
-                    faces.len(),
-                    triangle_count,
-                    timer.and_then(|t| t.render_pass_timestamp_writes(0)),
-                );
-                return;
-            }
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some(name_of(i)),
-                timestamp_writes: timer.and_then(|t| t.compute_pass_timestamp_writes(i as u32)),
-            });
-            let texels = (atlas.size[0].div_ceil(8), atlas.size[1].div_ceil(8));
-            match i {
-                1 => {
-                    pass.set_bind_group(0, &bg.scene, &[]);
-                    pass.set_bind_group(1, &bg.inject, &[]);
-                    if self.settings.emitter_radiance && !emitter_tris.is_empty() && flux_scale > 0.0 {
-                        pass.set_pipeline(&self.inject.emitters);
-                        let (x, y) = grid2d(emitter_tris.len() as u64);
-                        pass.dispatch_workgroups(x, y, 1);
-                    }
-                    if !views.is_empty() {
-                        pass.set_pipeline(&self.inject.rsm);
-                        pass.dispatch_workgroups(texels.0, texels.1, 1);
-                    }
-                }
-                2 => {
-                    if !views.is_empty() && has_dielectric {
-                        pass.set_bind_group(0, &bg.scene, &[]);
-                        pass.set_bind_group(1, &bg.inject, &[]);
-                        pass.set_pipeline(&self.inject.caustics);
-                        pass.dispatch_workgroups(texels.0, texels.1, 1);
-                    }
-                }
-                i if i + 1 == pass_count => {
-                    pass.set_pipeline(&self.cone.trace);
-                    pass.set_bind_group(0, &bg.cone, &[]);
-                    let (x, y) = grid2d(voxel_count);
-                    pass.dispatch_workgroups(x, y, 1);
-                }
-                i => {
-                    let l = i - 3;
-                    pass.set_pipeline(if l == 0 { &self.volume.init } else { &self.volume.mip });
-                    pass.set_bind_group(0, &bg.volume[l], &[]);
-                    let (x, y) = grid2d((levels[l].count() as u64).div_ceil(64));
-                    pass.dispatch_workgroups(x, y, 1);
-                }
-            }
-        };
+    fn cone_inputs<'a>(
+        &'a self,
+        grid: &VoxelGrid,
+        levels: &'a [LevelInfo],
+        tags: &'a GpuTags,
+        out: &'a Outputs,
+    ) -> ConeInputs<'a> {
+        ConeInputs {
+            params: cone::params(grid, levels, self.settings.curve, self.settings.keep_radiance),
+            levels,
+            volume: &out.volume,
+            tags: sized_binding(&tags.buffer, tags.bytes()),
+            cones: &self.cones,
+            records: &out.records,
+            bin_radiance: out.bin_radiance.as_ref().unwrap_or(&out.bin_placeholder),
+        }
+    }
 
-        let wall_clock = match s.pass_timing {
-            PassTiming::Auto => ctx.info.is_software() || !ctx.has_timestamps(),
-            PassTiming::Timestamps => !ctx.has_timestamps(),
-            PassTiming::WallClock => true,
-        };
-        let mut per_pass = vec![None; pass_count];
-        let (timing_source, total_ms) = if wall_clock {
-            // One submission per pass, each waited for: wall-clock times that include the
-            // work however the driver schedules it (see `PassTiming`).
-            let start = std::time::Instant::now();
-            for (i, slot) in per_pass.iter_mut().enumerate() {
-                let mut enc = ctx
-                    .device
-                    .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(name_of(i)) });
-                ctx.with_validation(|| record(&mut enc, i, None))?;
-                let t = std::time::Instant::now();
-                ctx.submit_and_wait(enc)?;
-                *slot = Some(t.elapsed().as_secs_f64() * 1e3);
-            }
-            (TimingSource::WallClock, start.elapsed().as_secs_f64() * 1e3)
-        } else {
-            let timer = GpuTimer::new(ctx, pass_count as u32);
-            let mut enc =
-                ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("guide") });
-            ctx.with_validation(|| {
-                for i in 0..pass_count {
-                    record(&mut enc, i, Some(&timer));
-                }
-                timer.resolve(&mut enc);
-            })?;
-            ctx.submit_and_wait(enc)?;
-            let t = timer.read(ctx)?;
-            // Timestamps the timer did not trust leave every pass `None`: the submission's
-            // wall-clock total still counts them.
-            for (i, slot) in per_pass.iter_mut().enumerate() {
-                *slot = t.pass_ms(i as u32);
-            }
-            (t.source, t.total_ms)
-        };
-        let mut timings: Vec<PassTime> = Vec::new();
-        if let Some((_, stats)) = &opaque {
-            let pass = match (timing_source, stats.pass_ms()) {
-                (TimingSource::Timestamps, Some(ms)) => (ms, TimingSource::Timestamps),
-                _ => (opacity_wall_ms, TimingSource::WallClock),
-            };
-            timings.push(PassTime { name: "opacity", ms: Some(pass.0), source: pass.1 });
-        }
-        let total_ms = total_ms + timings.first().and_then(|t| t.ms).unwrap_or(0.0);
-        for (i, ms) in per_pass.iter().enumerate() {
-            let name = name_of(i);
-            match timings.last_mut() {
-                Some(last) if last.name == name => last.ms = last.ms.zip(*ms).map(|(a, b)| a + b),
-                _ => timings.push(PassTime { name, ms: *ms, source: timing_source }),
-            }
-        }
-        drop(groups_gpu);
-        Ok(Guide {
-            records,
+    /// The built guide: the opacity pass (where there is one) leads the timings and counts in
+    /// the total.
+    #[allow(clippy::too_many_arguments)]
+    fn guide(
+        &self,
+        grid: &VoxelGrid,
+        tags: GpuTags,
+        levels: Vec<LevelInfo>,
+        lights: Lights,
+        out: Outputs,
+        opacity: Option<PassTime>,
+        timed: schedule::Timed,
+    ) -> Guide {
+        let mut timings: Vec<PassTime> = opacity.into_iter().collect();
+        let total_ms = timed.total_ms + timings.first().and_then(|t| t.ms).unwrap_or(0.0);
+        timings.extend(timed.timings);
+        Guide {
+            records: out.records,
             tags,
             grid: *grid,
-            volume: volume_buf,
+            volume: out.volume,
             levels,
-            flux,
-            counters,
-            bin_radiance,
-            groups,
-            views,
-            total_power,
-            flux_scale,
-            cone_count: cone_dirs.len(),
+            flux: out.flux,
+            counters: out.counters,
+            bin_radiance: out.bin_radiance,
+            groups: lights.groups,
+            views: lights.views,
+            total_power: lights.total_power,
+            flux_scale: lights.flux_scale,
+            cone_count: self.cones.0.len(),
             timings,
-            timing_source,
+            timing_source: timed.source,
             total_ms,
-            settings: *s,
-        })
+            settings: self.settings,
+        }
     }
 
     /// Runs only the quantise-and-pack half of the cone pass (`pack_bins`) on given bin
@@ -709,7 +534,7 @@ impl GuideBuilder {
             let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("pack"),
                 layout: &self.cone.layout,
-                entries: &entries(&[
+                entries: &crate::entries(&[
                     (0, uniform.as_entire_binding()),
                     (1, levels.as_entire_binding()),
                     (2, placeholder.as_entire_binding()),
@@ -736,6 +561,31 @@ impl GuideBuilder {
         ctx.submit_and_wait(encoder)?;
         read_buffer(ctx, &records, ..)
     }
+}
+
+/// The inputs' consistency: tags of the grid's dims, and few enough triangles for the RSM's
+/// f32 triangle indices. Returns the triangle count.
+fn check_inputs(
+    ctx: &GpuContext,
+    buffers: &SceneBuffers<'_>,
+    grid: &VoxelGrid,
+    tags: &GpuTags,
+) -> Result<u32, GpuError> {
+    if tags.dims != grid.dims {
+        return Err(GpuError::InvalidSetting(format!(
+            "voxel tags of dims {:?} for a grid of dims {:?}",
+            tags.dims, grid.dims
+        )));
+    }
+    let triangle_count = buffers.triangle_count();
+    if triangle_count > rsm::MAX_TRIANGLES {
+        return Err(GpuError::Unsupported {
+            what: format!("reflective shadow maps of {triangle_count} triangles"),
+            why: format!("triangle indices are stored as f32, exact up to {}", rsm::MAX_TRIANGLES),
+            adapter: ctx.info.name.clone(),
+        });
+    }
+    Ok(triangle_count as u32)
 }
 
 /// [`GuideBuilder::new`] + [`GuideBuilder::build`]: compiles the pipelines and builds once.

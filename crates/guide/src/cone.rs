@@ -210,3 +210,69 @@ impl ConePipelines {
         })
     }
 }
+
+/// What the cone pass reads and writes in one build.
+pub struct ConeInputs<'a> {
+    pub params: ConeParams,
+    pub levels: &'a [LevelInfo],
+    pub volume: &'a wgpu::Buffer,
+    pub tags: wgpu::BindingResource<'a>,
+    /// The cone table ([`cone_table`]): directions and each bin's range.
+    pub cones: &'a (Vec<[f32; 4]>, Vec<[u32; 2]>),
+    pub records: &'a wgpu::Buffer,
+    /// Where the unquantised bin radiances go (a placeholder without `keep_radiance`).
+    pub bin_radiance: &'a wgpu::Buffer,
+}
+
+/// The cone pass of one build, timed as `"cone"`: one workgroup per voxel, into the records.
+pub struct ConePass<'a> {
+    pipeline: &'a wgpu::ComputePipeline,
+    group: wgpu::BindGroup,
+    _buffers: [wgpu::Buffer; 4],
+    voxel_count: u64,
+}
+
+impl<'a> ConePass<'a> {
+    pub fn new(ctx: &GpuContext, pipes: &'a ConePipelines, i: ConeInputs<'_>) -> Result<Self, GpuError> {
+        let uniform = gpu::uniform_buffer(ctx, "cone params", &i.params);
+        let level_uniform = gpu::uniform_buffer(ctx, "mip levels", &level_table(i.levels));
+        let cone_buf = gpu::storage_buffer(ctx, "cone directions", &i.cones.0)?;
+        let range_buf = gpu::storage_buffer(ctx, "bin cones", &i.cones.1)?;
+        let group = ctx.with_validation(|| {
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("cone"),
+                layout: &pipes.layout,
+                entries: &crate::entries(&[
+                    (0, uniform.as_entire_binding()),
+                    (1, level_uniform.as_entire_binding()),
+                    (2, i.volume.as_entire_binding()),
+                    (3, i.tags.clone()),
+                    (4, cone_buf.as_entire_binding()),
+                    (5, range_buf.as_entire_binding()),
+                    (6, i.records.as_entire_binding()),
+                    (7, i.bin_radiance.as_entire_binding()),
+                ]),
+            })
+        })?;
+        Ok(ConePass {
+            pipeline: &pipes.trace,
+            group,
+            _buffers: [uniform, level_uniform, cone_buf, range_buf],
+            voxel_count: i.params.voxel_count as u64,
+        })
+    }
+}
+
+impl crate::schedule::Pass for ConePass<'_> {
+    fn name(&self) -> &'static str {
+        "cone"
+    }
+
+    fn encode(&self, encoder: &mut wgpu::CommandEncoder, span: crate::schedule::Span<'_>) {
+        let mut pass = span.begin_compute(encoder, self.name());
+        pass.set_pipeline(self.pipeline);
+        pass.set_bind_group(0, &self.group, &[]);
+        let (x, y) = crate::grid2d(self.voxel_count);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+}

@@ -1,5 +1,5 @@
-//! Flux injection and caustics (ARCHITECTURE.md § 3.4-3.5): `shaders/inject.wgsl` and
-//! `shaders/caustics.wgsl`.
+//! Flux injection (ARCHITECTURE.md § 3.4): `shaders/inject.wgsl`. The caustics pass
+//! ([`crate::caustics`]) shares its bindings and its fixed point.
 //!
 //! - `inject_emitters`: every emissive triangle (all of them, not only those with an RSM) is
 //!   sampled on a stratified `S x S` grid of equal-area pieces (`sample_triangle`), each
@@ -8,11 +8,6 @@
 //!   is what makes emitter (L) voxels bright in the radiance volume.
 //! - `inject_rsm`: every RSM texel that saw a surface tags its voxel LIT; a diffuse texel adds
 //!   its reflected flux.
-//! - `caustics`: a texel on a dielectric refracts (Fresnel transmittance; total internal
-//!   reflection reflects) through at most [`GuideSettings::max_caustic_bounces`] interfaces
-//!   to the next diffuse surface, traced with the tracer's BVH, which is tagged CAUSTIC and gets
-//!   the transmitted flux times its albedo. CAUSTIC voxels are not tagged LIT (unless an RSM
-//!   texel also landed there directly).
 //!
 //! # Fixed point
 //!
@@ -25,8 +20,6 @@
 //! resolution is then `Phi / 2^30` (1e-9 of the total): a texel of a 256-RSM carries about
 //! `5000 x` its form factor relative to the mean units, so rounding costs at most a few
 //! percent on the dimmest grazing texels and nothing measurable in total.
-//!
-//! [`GuideSettings::max_caustic_bounces`]: super::build::GuideSettings::max_caustic_bounces
 
 use bytemuck::{Pod, Zeroable};
 use scene::Scene;
@@ -34,16 +27,18 @@ use voxel::VoxelGrid;
 
 use gpu::GpuContext;
 use gpu::GpuError;
+use gpu::readback::{storage_buffer, uniform_buffer};
 use gpu::shader;
 
+use crate::rsm::{RsmAtlas, RsmView};
+use crate::voxelize::GpuTags;
+
 pub const SHADER: &str = "inject";
-pub const CAUSTICS_SHADER: &str = "caustics";
 pub const EMITTERS_ENTRY: &str = "inject_emitters";
 pub const RSM_ENTRY: &str = "inject_rsm";
-pub const CAUSTICS_ENTRY: &str = "caustics";
 
 /// Default limit on dielectric interfaces along a caustic path.
-pub const DEFAULT_MAX_CAUSTIC_BOUNCES: u32 = 4;
+pub use crate::caustics::DEFAULT_MAX_CAUSTIC_BOUNCES;
 
 /// Fixed-point headroom: the total power maps to `2^FLUX_SCALE_LOG2` units.
 pub const FLUX_SCALE_LOG2: i32 = 30;
@@ -164,11 +159,11 @@ pub fn params(
     }
 }
 
-/// The three injection pipelines and their group-1 layout (group 0 is the scene).
+/// The two injection pipelines and their group-1 layout (group 0 is the scene), which the
+/// caustics pass shares ([`crate::caustics`]).
 pub struct InjectPipelines {
     pub emitters: wgpu::ComputePipeline,
     pub rsm: wgpu::ComputePipeline,
-    pub caustics: wgpu::ComputePipeline,
     pub layout: wgpu::BindGroupLayout,
 }
 
@@ -201,7 +196,6 @@ fn texture(binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::BindGrou
 impl InjectPipelines {
     pub fn new(ctx: &GpuContext, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
         let inject = shader::module(ctx, SHADER)?;
-        let caustics = shader::module(ctx, CAUSTICS_SHADER)?;
         ctx.with_validation(|| {
             let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("inject"),
@@ -225,13 +219,126 @@ impl InjectPipelines {
                     storage(7, false),
                 ],
             });
-            let [emitters, rsm, caustics] = gpu::shader::compute_pipelines(
+            let [emitters, rsm] = gpu::shader::compute_pipelines(
                 ctx,
                 "inject",
                 &[scene_layout, &layout],
-                [(&inject, EMITTERS_ENTRY), (&inject, RSM_ENTRY), (&caustics, CAUSTICS_ENTRY)],
+                [(&inject, EMITTERS_ENTRY), (&inject, RSM_ENTRY)],
             );
-            InjectPipelines { emitters, rsm, caustics, layout }
+            InjectPipelines { emitters, rsm, layout }
         })
+    }
+}
+
+/// What injection and caustics read and write: group 1 of `inject.wgsl` and `caustics.wgsl`.
+pub struct InjectInputs<'a> {
+    pub params: InjectParams,
+    pub atlas: &'a RsmAtlas,
+    pub flux: &'a wgpu::Buffer,
+    pub tags: &'a GpuTags,
+    /// Empty uploads one zeroed placeholder.
+    pub emitters: &'a [EmitterTri],
+    /// The RSM views' eyes (empty uploads one zero placeholder).
+    pub views: &'a [RsmView],
+    pub counters: &'a wgpu::Buffer,
+}
+
+/// Group 1 of the injection and caustics pipelines, with the buffers it uploaded.
+pub struct InjectGroup {
+    pub group: wgpu::BindGroup,
+    _buffers: [wgpu::Buffer; 3],
+}
+
+impl InjectGroup {
+    pub fn new(
+        ctx: &GpuContext,
+        layout: &wgpu::BindGroupLayout,
+        i: &InjectInputs<'_>,
+    ) -> Result<Self, GpuError> {
+        let eyes: Vec<[f32; 4]> = if i.views.is_empty() {
+            vec![[0.0; 4]]
+        } else {
+            i.views.iter().map(|v| v.eye.extend(0.0).to_array()).collect()
+        };
+        let eye_buf = storage_buffer(ctx, "rsm eyes", &eyes)?;
+        let placeholder = [EmitterTri::zeroed()];
+        let emitters = if i.emitters.is_empty() { &placeholder[..] } else { i.emitters };
+        let emitter_buf = storage_buffer(ctx, "emitter triangles", emitters)?;
+        let uniform = uniform_buffer(ctx, "inject params", &i.params);
+        let pos_view = i.atlas.pos.create_view(&Default::default());
+        let data_view = i.atlas.data.create_view(&Default::default());
+        let group = ctx.with_validation(|| {
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("inject"),
+                layout,
+                entries: &crate::entries(&[
+                    (0, uniform.as_entire_binding()),
+                    (1, wgpu::BindingResource::TextureView(&pos_view)),
+                    (2, wgpu::BindingResource::TextureView(&data_view)),
+                    (3, i.flux.as_entire_binding()),
+                    (4, crate::sized_binding(&i.tags.buffer, i.tags.bytes())),
+                    (5, emitter_buf.as_entire_binding()),
+                    (6, eye_buf.as_entire_binding()),
+                    (7, i.counters.as_entire_binding()),
+                ]),
+            })
+        })?;
+        Ok(InjectGroup { group, _buffers: [uniform, emitter_buf, eye_buf] })
+    }
+}
+
+/// Workgroups over the RSM atlas (8 x 8 texels each).
+pub fn atlas_workgroups(atlas: &RsmAtlas) -> (u32, u32) {
+    (atlas.size[0].div_ceil(8), atlas.size[1].div_ceil(8))
+}
+
+/// The injection pass of one build, timed as `"inject"`: the emitters' own radiance (when
+/// `emitter_triangles` > 0) and the RSM texels (when there are views), in one compute pass.
+pub struct InjectPass<'a> {
+    pipes: &'a InjectPipelines,
+    scene: &'a wgpu::BindGroup,
+    group: InjectGroup,
+    emitter_triangles: u64,
+    texels: Option<(u32, u32)>,
+}
+
+impl<'a> InjectPass<'a> {
+    /// `emitter_radiance`: inject the emitters' own radiance (also needs a positive flux scale).
+    pub fn new(
+        ctx: &GpuContext,
+        pipes: &'a InjectPipelines,
+        scene: &'a wgpu::BindGroup,
+        inputs: &InjectInputs<'_>,
+        emitter_radiance: bool,
+    ) -> Result<Self, GpuError> {
+        let emit = emitter_radiance && !inputs.emitters.is_empty() && inputs.params.flux_scale > 0.0;
+        Ok(InjectPass {
+            pipes,
+            scene,
+            group: InjectGroup::new(ctx, &pipes.layout, inputs)?,
+            emitter_triangles: if emit { inputs.emitters.len() as u64 } else { 0 },
+            texels: (!inputs.views.is_empty()).then(|| atlas_workgroups(inputs.atlas)),
+        })
+    }
+}
+
+impl crate::schedule::Pass for InjectPass<'_> {
+    fn name(&self) -> &'static str {
+        "inject"
+    }
+
+    fn encode(&self, encoder: &mut wgpu::CommandEncoder, span: crate::schedule::Span<'_>) {
+        let mut pass = span.begin_compute(encoder, self.name());
+        pass.set_bind_group(0, self.scene, &[]);
+        pass.set_bind_group(1, &self.group.group, &[]);
+        if self.emitter_triangles > 0 {
+            pass.set_pipeline(&self.pipes.emitters);
+            let (x, y) = crate::grid2d(self.emitter_triangles);
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        if let Some((x, y)) = self.texels {
+            pass.set_pipeline(&self.pipes.rsm);
+            pass.dispatch_workgroups(x, y, 1);
+        }
     }
 }

@@ -1,11 +1,13 @@
 //! The guide (ARCHITECTURE.md § 3): the GPU passes that turn a scene into irradiance records,
 //! one module per pass, each with the WGSL file of its name in `shaders/`: [`voxelize`] (voxel
-//! tags by rasterization, checked against the exact CPU oracle `voxel::voxelize`; its second
-//! run over the non-dielectric triangles is the opacity pass), [`rsm`] (reflective shadow maps
-//! and the CPU emitter grouping), [`inject`] (flux injection), [`caustics`], [`volume`] (the
+//! tags by rasterization, checked against the exact CPU oracle `voxel::voxelize`), [`opacity`]
+//! (the voxelizer again over the non-dielectric triangles), [`rsm`] (reflective shadow maps and
+//! the CPU emitter grouping), [`inject`] (flux injection), [`caustics`], [`volume`] (the
 //! radiance volume and its mips), [`cone`] (cone tracing into the packed 4-bit records) and
-//! [`record_totals`] (the records' axis-masked totals the tracer binds). [`build`] runs them
-//! in order; [`builder`] is the one path from a scene to a guided renderer.
+//! [`record_totals`] (the records' axis-masked totals the tracer binds). Each pass of a build
+//! is a unit that owns its pipeline, bind group and `encode` ([`schedule::Pass`]);
+//! [`build::GuideBuilder::build`] lists them in order and [`schedule::run`] times each in its
+//! named span. [`builder`] is the one path from a scene to a guided renderer.
 //!
 //! This crate sits above `tracer`: the passes bind the tracer's scene buffers (group 0 of
 //! `shaders/scene.wgsl`) and the caustics pass traces the tracer's BVH.
@@ -18,10 +20,13 @@ pub use voxelize::{
 
 pub mod build;
 pub mod builder;
+pub mod caustics;
 pub mod cone;
 pub mod inject;
+pub mod opacity;
 pub mod record_totals;
 pub mod rsm;
+pub mod schedule;
 pub mod volume;
 
 pub use build::{Guide, GuideBuilder, GuideSettings, PassTiming, SceneBuffers};
@@ -35,4 +40,30 @@ pub(crate) fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::B
         ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
         count: None,
     }
+}
+
+/// Workgroup grid for `groups` workgroups: x up to 65535, then rows.
+pub(crate) fn grid2d(groups: u64) -> (u32, u32) {
+    if groups == 0 {
+        return (0, 0);
+    }
+    let x = groups.min(65535);
+    (x as u32, groups.div_ceil(x) as u32)
+}
+
+/// Bind group entries from (binding, resource) pairs.
+pub(crate) fn entries<'a>(list: &[(u32, wgpu::BindingResource<'a>)]) -> Vec<wgpu::BindGroupEntry<'a>> {
+    list.iter()
+        .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
+        .collect()
+}
+
+/// The whole of a buffer bound with an explicit size (at least 4 bytes), as the guide binds
+/// voxel tags.
+pub(crate) fn sized_binding(buffer: &wgpu::Buffer, bytes: u64) -> wgpu::BindingResource<'_> {
+    wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+        buffer,
+        offset: 0,
+        size: wgpu::BufferSize::new(bytes.max(4)),
+    })
 }

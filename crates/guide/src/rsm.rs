@@ -145,15 +145,26 @@ impl EmitterGroup {
 /// Triangles with zero area or a non-finite vertex are left out (they emit nothing).
 pub fn emitter_groups(scene: &Scene) -> Vec<EmitterGroup> {
     let extent = if scene.bounds.is_empty() { 1.0 } else { scene.bounds.extent().max_element().max(1e-6) };
-    let plane_tol = 1e-4 * extent;
-    struct Tri {
-        index: u32,
-        material: u32,
-        normal: Vec3,
-        centroid: Vec3,
-        area: f32,
-    }
-    let tris: Vec<Tri> = scene
+    let tris = grouping_triangles(scene);
+    let mut parent = join_coplanar_neighbours(scene, &tris, 1e-4 * extent);
+    let mut groups = collect_groups(scene, &tris, &mut parent);
+    groups.retain(|g| g.normal != Vec3::ZERO && g.area.is_finite() && g.centroid.is_finite());
+    groups.sort_by(|a, b| b.power().total_cmp(&a.power()));
+    groups
+}
+
+/// An emissive triangle as the grouping sees it.
+struct GroupingTri {
+    index: u32,
+    material: u32,
+    normal: Vec3,
+    centroid: Vec3,
+    area: f32,
+}
+
+/// The emissive triangles that can emit: finite vertices, positive area, a normal.
+fn grouping_triangles(scene: &Scene) -> Vec<GroupingTri> {
+    scene
         .emitters
         .iter()
         .filter_map(|e| {
@@ -163,7 +174,7 @@ pub fn emitter_groups(scene: &Scene) -> Vec<EmitterGroup> {
             }
             let area = t.area();
             let normal = t.geometric_normal();
-            (area > 0.0 && normal != Vec3::ZERO && normal.is_finite()).then(|| Tri {
+            (area > 0.0 && normal != Vec3::ZERO && normal.is_finite()).then(|| GroupingTri {
                 index: e.triangle,
                 material: t.material,
                 normal,
@@ -171,17 +182,23 @@ pub fn emitter_groups(scene: &Scene) -> Vec<EmitterGroup> {
                 area,
             })
         })
-        .collect();
+        .collect()
+}
 
-    // Union-find over triangles sharing a bit-identical vertex.
-    let mut parent: Vec<usize> = (0..tris.len()).collect();
-    fn find(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
+/// Union-find root of `i` (with path halving).
+fn find(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
     }
+    i
+}
+
+/// Union-find over triangles sharing a bit-identical vertex, of one material and coplanar
+/// (normals within [`COPLANAR_COS`], centroids within `plane_tol` of each other's plane).
+/// Returns the parent array; vertices are visited in sorted order, so it is deterministic.
+fn join_coplanar_neighbours(scene: &Scene, tris: &[GroupingTri], plane_tol: f32) -> Vec<usize> {
+    let mut parent: Vec<usize> = (0..tris.len()).collect();
     let mut by_vertex: HashMap<[u32; 3], Vec<usize>> = HashMap::new();
     for (i, t) in tris.iter().enumerate() {
         for p in scene.triangles[t.index as usize].p {
@@ -208,11 +225,16 @@ pub fn emitter_groups(scene: &Scene) -> Vec<EmitterGroup> {
             }
         }
     }
+    parent
+}
 
+/// One [`EmitterGroup`] per union-find root, in order of first triangle: area-weighted
+/// centroid and normal.
+fn collect_groups(scene: &Scene, tris: &[GroupingTri], parent: &mut [usize]) -> Vec<EmitterGroup> {
     let mut groups: Vec<EmitterGroup> = Vec::new();
     let mut group_of_root: HashMap<usize, usize> = HashMap::new();
     for (i, t) in tris.iter().enumerate() {
-        let root = find(&mut parent, i);
+        let root = find(parent, i);
         let g = *group_of_root.entry(root).or_insert_with(|| {
             let m = &scene.materials[t.material as usize];
             groups.push(EmitterGroup {
@@ -236,8 +258,6 @@ pub fn emitter_groups(scene: &Scene) -> Vec<EmitterGroup> {
         g.centroid /= g.area;
         g.normal = g.normal.normalize_or_zero();
     }
-    groups.retain(|g| g.normal != Vec3::ZERO && g.area.is_finite() && g.centroid.is_finite());
-    groups.sort_by(|a, b| b.power().total_cmp(&a.power()));
     groups
 }
 
@@ -408,51 +428,50 @@ impl RsmPipeline {
                 bind_group_layouts: &[Some(scene_layout), Some(&face_layout)],
                 immediate_size: 0,
             });
-            let pipeline = ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("rsm"),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some(VERTEX_ENTRY),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Greater),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(FRAGMENT_ENTRY),
-                    compilation_options: Default::default(),
-                    targets: &[
-                        Some(wgpu::ColorTargetState {
-                            format: POS_FORMAT,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        }),
-                        Some(wgpu::ColorTargetState {
-                            format: DATA_FORMAT,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        }),
-                    ],
-                }),
-                multiview_mask: None,
-                cache: None,
-            });
-            RsmPipeline { pipeline, face_layout }
+            RsmPipeline { pipeline: render_pipeline(ctx, &module, &layout), face_layout }
         })
     }
+}
+
+/// The RSM render pipeline: vertex pulling, no culling, reversed depth, the two targets.
+fn render_pipeline(
+    ctx: &GpuContext,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+) -> wgpu::RenderPipeline {
+    let target =
+        |format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
+    ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("rsm"),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some(VERTEX_ENTRY),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Greater),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(FRAGMENT_ENTRY),
+            compilation_options: Default::default(),
+            targets: &[target(POS_FORMAT), target(DATA_FORMAT)],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 /// The atlas of every view's RSM.
@@ -521,27 +540,19 @@ pub fn encode(
     let pos_view = atlas.pos.create_view(&Default::default());
     let data_view = atlas.data.create_view(&Default::default());
     let depth_view = atlas.depth.create_view(&Default::default());
+    let colour = |view, clear| {
+        Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(clear), store: wgpu::StoreOp::Store },
+        })
+    };
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some("rsm"),
         color_attachments: &[
-            Some(wgpu::RenderPassColorAttachment {
-                view: &pos_view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: -1.0 }),
-                    store: wgpu::StoreOp::Store,
-                },
-            }),
-            Some(wgpu::RenderPassColorAttachment {
-                view: &data_view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                    store: wgpu::StoreOp::Store,
-                },
-            }),
+            colour(&pos_view, wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: -1.0 }),
+            colour(&data_view, wgpu::Color::TRANSPARENT),
         ],
         depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
             view: &depth_view,
@@ -567,5 +578,97 @@ pub fn encode(
         pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
         pass.set_scissor_rect(x, y, w, h);
         pass.draw(0..3 * triangle_count, 0..1);
+    }
+}
+
+/// The RSM pass of one build: the hemicube faces of every view (a uniform with one
+/// dynamic-offset slot per face) drawn into the atlas, timed as `"rsm"`.
+pub struct RsmPass<'a> {
+    pipe: &'a RsmPipeline,
+    atlas: &'a RsmAtlas,
+    scene: &'a wgpu::BindGroup,
+    faces: wgpu::BindGroup,
+    _face_uniform: wgpu::Buffer,
+    face_count: usize,
+    stride: u32,
+    triangle_count: u32,
+}
+
+impl<'a> RsmPass<'a> {
+    /// `near` is the faces' near plane; `flux_norm` the inverse of [`form_factor_sum`].
+    pub fn new(
+        ctx: &GpuContext,
+        pipe: &'a RsmPipeline,
+        atlas: &'a RsmAtlas,
+        scene: &'a wgpu::BindGroup,
+        views: &[RsmView],
+        near: f32,
+        triangle_count: u32,
+    ) -> Result<Self, GpuError> {
+        let n = atlas.resolution;
+        let flux_norm = (1.0 / form_factor_sum(n)) as f32;
+        let faces: Vec<RsmFace> = views
+            .iter()
+            .enumerate()
+            .flat_map(|(i, v)| hemicube_faces(v, i as u32, n, near, flux_norm))
+            .collect();
+        let stride = (std::mem::size_of::<RsmFace>() as u32)
+            .next_multiple_of(ctx.limits.min_uniform_buffer_offset_alignment);
+        let mut face_bytes = vec![0u8; stride as usize * faces.len().max(1)];
+        for (i, f) in faces.iter().enumerate() {
+            let o = i * stride as usize;
+            face_bytes[o..o + std::mem::size_of::<RsmFace>()].copy_from_slice(bytemuck::bytes_of(f));
+        }
+        let (uniform, group) = ctx.with_validation(|| {
+            use wgpu::util::DeviceExt;
+            let uniform = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("rsm faces"),
+                contents: &face_bytes,
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("rsm faces"),
+                layout: &pipe.face_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &uniform,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(std::mem::size_of::<RsmFace>() as u64),
+                    }),
+                }],
+            });
+            (uniform, group)
+        })?;
+        Ok(RsmPass {
+            pipe,
+            atlas,
+            scene,
+            faces: group,
+            _face_uniform: uniform,
+            face_count: faces.len(),
+            stride,
+            triangle_count,
+        })
+    }
+}
+
+impl crate::schedule::Pass for RsmPass<'_> {
+    fn name(&self) -> &'static str {
+        "rsm"
+    }
+
+    fn encode(&self, encoder: &mut wgpu::CommandEncoder, span: crate::schedule::Span<'_>) {
+        encode(
+            encoder,
+            self.pipe,
+            self.atlas,
+            self.scene,
+            &self.faces,
+            self.stride,
+            self.face_count,
+            self.triangle_count,
+            span.render(),
+        );
     }
 }

@@ -178,3 +178,61 @@ impl VolumePipelines {
         })
     }
 }
+
+/// One level of the volume in one build: level 0 (`volume_init` from the flux and the opacity
+/// tags, timed as `"volume"`) or a mip level (`mip_down` from the level below, `"mip"`).
+pub struct VolumePass<'a> {
+    pipeline: &'a wgpu::ComputePipeline,
+    group: wgpu::BindGroup,
+    _uniform: wgpu::Buffer,
+    cells: u32,
+    name: &'static str,
+}
+
+impl<'a> VolumePass<'a> {
+    /// The passes of every level of `levels`, in order. `opacity` is the opacity tags'
+    /// binding (the voxelizer's tags, or those of the non-dielectric triangles).
+    pub fn levels(
+        ctx: &GpuContext,
+        pipes: &'a VolumePipelines,
+        params: &[VolumeParams],
+        levels: &[LevelInfo],
+        flux: &wgpu::Buffer,
+        opacity: wgpu::BindingResource<'_>,
+        volume: &wgpu::Buffer,
+    ) -> Result<Vec<Self>, GpuError> {
+        let mut out = Vec::with_capacity(levels.len());
+        for (l, (p, level)) in params.iter().zip(levels).enumerate() {
+            let uniform = gpu::uniform_buffer(ctx, "volume params", p);
+            let group = ctx.with_validation(|| {
+                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("volume"),
+                    layout: &pipes.layout,
+                    entries: &crate::entries(&[
+                        (0, uniform.as_entire_binding()),
+                        (1, flux.as_entire_binding()),
+                        (2, opacity.clone()),
+                        (3, volume.as_entire_binding()),
+                    ]),
+                })
+            })?;
+            let (pipeline, name) = if l == 0 { (&pipes.init, "volume") } else { (&pipes.mip, "mip") };
+            out.push(VolumePass { pipeline, group, _uniform: uniform, cells: level.count(), name });
+        }
+        Ok(out)
+    }
+}
+
+impl crate::schedule::Pass for VolumePass<'_> {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    fn encode(&self, encoder: &mut wgpu::CommandEncoder, span: crate::schedule::Span<'_>) {
+        let mut pass = span.begin_compute(encoder, self.name);
+        pass.set_pipeline(self.pipeline);
+        pass.set_bind_group(0, &self.group, &[]);
+        let (x, y) = crate::grid2d((self.cells as u64).div_ceil(64));
+        pass.dispatch_workgroups(x, y, 1);
+    }
+}

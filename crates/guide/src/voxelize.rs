@@ -373,54 +373,8 @@ impl GpuVoxelizer {
         tris: &[VoxTriangle],
         tags: &GpuTags,
     ) -> Result<VoxelizeStats, GpuError> {
-        if tags.dims != grid.dims {
-            return Err(GpuError::InvalidSetting(format!(
-                "voxel tags of dims {:?} for a grid of dims {:?}",
-                tags.dims, grid.dims
-            )));
-        }
-        let s = self.settings.supersample;
-        let side = self.target_side(grid.dims);
-        let max_side = ctx.limits.max_texture_dimension_2d as u64;
-        if side > max_side {
-            return Err(GpuError::Unsupported {
-                what: format!("voxelizing dims {:?} at supersample {s} ({side} x {side} pixels)", grid.dims),
-                why: format!("max_texture_dimension_2d is {max_side}; lower the supersampling or the dims"),
-                adapter: ctx.info.name.clone(),
-            });
-        }
-        let side = side as u32;
-        let max_tris = (u32::MAX / VERTICES_PER_TRIANGLE) as usize;
-        if tris.len() > max_tris {
-            return Err(GpuError::Unsupported {
-                what: format!("voxelizing {} triangles", tris.len()),
-                why: format!("one draw takes at most {max_tris}"),
-                adapter: ctx.info.name.clone(),
-            });
-        }
-
-        let mut planes = Vec::new();
-        let mut plane_base = [0u32; 3];
-        for (k, base) in plane_base.iter_mut().enumerate() {
-            *base = planes.len() as u32;
-            planes.extend((0..=grid.dims[k]).map(|i| grid.plane(k, i)));
-        }
-        let size = grid.voxel_size();
-        let params = VoxelizeParams {
-            grid_min: grid.bounds.min.to_array(),
-            supersample: s,
-            voxel_size: size.to_array(),
-            triangle_count: tris.len() as u32,
-            inv_voxel_size: size.recip().to_array(),
-            _pad0: 0,
-            dims: grid.dims,
-            _pad1: 0,
-            plane_base,
-            _pad2: 0,
-            target_size: [side as f32; 2],
-            _pad3: [0; 2],
-        };
-
+        let side = self.check_packed(ctx, grid, tris, tags)?;
+        let (params, planes) = self.params(grid, tris.len() as u32, side);
         // A binding needs at least one element.
         let placeholder = [VoxTriangle::zeroed()];
         let tri_data = if tris.is_empty() { &placeholder[..] } else { tris };
@@ -428,19 +382,7 @@ impl GpuVoxelizer {
         let plane_buf = storage_buffer(ctx, "voxelize planes", &planes)?;
         let uniform = uniform_buffer(ctx, "voxelize params", &params);
         let timer = GpuTimer::new(ctx, 1);
-
         let encoder = ctx.with_validation(|| {
-            let target = ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("voxelize target (never written)"),
-                size: wgpu::Extent3d { width: side, height: side, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: TARGET_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                view_formats: &[],
-            });
-            let view = target.create_view(&Default::default());
             let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("voxelize"),
                 layout: &self.layout,
@@ -458,44 +400,129 @@ impl GpuVoxelizer {
                     },
                 ],
             });
-            let mut encoder = ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("voxelize") });
-            encoder.clear_buffer(&tags.buffer, 0, None);
-            {
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("voxelize"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                            store: wgpu::StoreOp::Discard,
-                        },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: timer.render_pass_timestamp_writes(0),
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &bind_group, &[]);
-                pass.draw(0..tris.len() as u32 * VERTICES_PER_TRIANGLE, 0..1);
-            }
-            timer.resolve(&mut encoder);
-            encoder
+            self.encode(ctx, &bind_group, tags, tris.len() as u32, side, &timer)
         })?;
         ctx.submit_and_wait(encoder)?;
         let timings = timer.read(ctx)?;
         Ok(VoxelizeStats {
             triangles: tris.len(),
             skipped: 0,
-            supersample: s,
+            supersample: self.settings.supersample,
             precision: self.precision,
             target_size: [side, side],
             timings,
         })
+    }
+
+    /// The tags' dims, the target's side against the adapter's limit and the triangle count
+    /// against one draw's; returns the target's side.
+    fn check_packed(
+        &self,
+        ctx: &GpuContext,
+        grid: &VoxelGrid,
+        tris: &[VoxTriangle],
+        tags: &GpuTags,
+    ) -> Result<u32, GpuError> {
+        if tags.dims != grid.dims {
+            return Err(GpuError::InvalidSetting(format!(
+                "voxel tags of dims {:?} for a grid of dims {:?}",
+                tags.dims, grid.dims
+            )));
+        }
+        let s = self.settings.supersample;
+        let side = self.target_side(grid.dims);
+        let max_side = ctx.limits.max_texture_dimension_2d as u64;
+        if side > max_side {
+            return Err(GpuError::Unsupported {
+                what: format!("voxelizing dims {:?} at supersample {s} ({side} x {side} pixels)", grid.dims),
+                why: format!("max_texture_dimension_2d is {max_side}; lower the supersampling or the dims"),
+                adapter: ctx.info.name.clone(),
+            });
+        }
+        let max_tris = (u32::MAX / VERTICES_PER_TRIANGLE) as usize;
+        if tris.len() > max_tris {
+            return Err(GpuError::Unsupported {
+                what: format!("voxelizing {} triangles", tris.len()),
+                why: format!("one draw takes at most {max_tris}"),
+                adapter: ctx.info.name.clone(),
+            });
+        }
+        Ok(side as u32)
+    }
+
+    /// The pass's uniform and the grid's voxel planes (x, then y, then z).
+    fn params(&self, grid: &VoxelGrid, triangle_count: u32, side: u32) -> (VoxelizeParams, Vec<f32>) {
+        let mut planes = Vec::new();
+        let mut plane_base = [0u32; 3];
+        for (k, base) in plane_base.iter_mut().enumerate() {
+            *base = planes.len() as u32;
+            planes.extend((0..=grid.dims[k]).map(|i| grid.plane(k, i)));
+        }
+        let size = grid.voxel_size();
+        let params = VoxelizeParams {
+            grid_min: grid.bounds.min.to_array(),
+            supersample: self.settings.supersample,
+            voxel_size: size.to_array(),
+            triangle_count,
+            inv_voxel_size: size.recip().to_array(),
+            _pad0: 0,
+            dims: grid.dims,
+            _pad1: 0,
+            plane_base,
+            _pad2: 0,
+            target_size: [side as f32; 2],
+            _pad3: [0; 2],
+        };
+        (params, planes)
+    }
+
+    /// Clears the tags and records the voxelizing render pass into a new encoder.
+    fn encode(
+        &self,
+        ctx: &GpuContext,
+        bind_group: &wgpu::BindGroup,
+        tags: &GpuTags,
+        triangle_count: u32,
+        side: u32,
+        timer: &GpuTimer,
+    ) -> wgpu::CommandEncoder {
+        let target = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("voxelize target (never written)"),
+            size: wgpu::Extent3d { width: side, height: side, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: TARGET_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let view = target.create_view(&Default::default());
+        let mut encoder =
+            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("voxelize") });
+        encoder.clear_buffer(&tags.buffer, 0, None);
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("voxelize"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Discard,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: timer.render_pass_timestamp_writes(0),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.draw(0..triangle_count * VERTICES_PER_TRIANGLE, 0..1);
+        }
+        timer.resolve(&mut encoder);
+        encoder
     }
 }
 
