@@ -816,9 +816,12 @@ fn cone_table_covers_every_bin_and_the_poles() {
                 assert!(d[3] > 0.0);
             }
         }
-        // Within 6 degrees of each pole there is a cone (K >= 4).
+        // Within 6 degrees of each pole of the record frame there is a cone (K >= 4). The
+        // poles are world +-Z (record::bins), where the 16 sectors meet.
         if k >= 4 {
-            for pole in [Vec3::Y, -Vec3::Y] {
+            let poles = [record::bins::from_record_frame(Vec3::Y), record::bins::from_record_frame(-Vec3::Y)];
+            assert_eq!(poles, [Vec3::Z, -Vec3::Z], "the record's poles are world +-Z");
+            for pole in poles {
                 let best = dirs.iter().map(|d| Vec3::new(d[0], d[1], d[2]).dot(pole)).fold(-1.0, f32::max);
                 assert!(best > 6f32.to_radians().cos(), "K = {k}: pole {pole:?}");
             }
