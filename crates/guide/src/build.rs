@@ -1,24 +1,22 @@
-//! The guide after voxelization, end to end (ARCHITECTURE.md § 3.2-3.8): reflective shadow
-//! maps ([`super::rsm`]), flux injection and caustics ([`super::inject`]), the radiance volume
-//! and its mip chain ([`super::volume`]), cone tracing into the packed 4-bit records
-//! ([`super::cone`]). On a GPU the passes are recorded into one command encoder, submitted
-//! once and timed with [`GpuTimer`] timestamps; on a CPU adapter (lavapipe), whose timestamps
-//! do not bracket its compute work, each pass is submitted and waited for on its own and timed
-//! by the wall clock ([`PassTiming`]). In a scene with dielectrics a second voxelization (of
-//! the other triangles) gives the volume's opacity first ([`super::volume`]).
+//! The guide after voxelization, end to end (ARCHITECTURE.md § 3.2-3.8), as a straight list
+//! of passes: opacity ([`crate::opacity`], scenes with dielectrics), reflective shadow maps
+//! ([`crate::rsm`]), flux injection ([`crate::inject`]), caustics ([`crate::caustics`]), the
+//! radiance volume and its mip chain ([`crate::volume`]), cone tracing into the packed 4-bit
+//! records ([`crate::cone`]). On a GPU the passes are recorded into one command encoder,
+//! submitted once and timed with [`gpu::GpuTimer`] timestamps; on a CPU adapter (lavapipe),
+//! whose timestamps do not bracket its compute work, each pass is submitted and waited for on
+//! its own and timed by the wall clock ([`PassTiming`], [`crate::schedule`]).
 //!
 //! ```ignore
-//! let buffers = SceneBuffers::new(&gpu_scene.nodes, &gpu_scene.triangles,
-//!     &gpu_scene.normals, &gpu_scene.materials);
+//! let builder = GuideBuilder::new(&ctx, GuideSettings::default())?;
 //! let (tags, _) = voxelizer.run_scene(&ctx, &grid, &scene)?;
-//! let guide = build_guide(&ctx, &scene, buffers, &grid, tags, &GuideSettings::default())?;
+//! let guide = builder.build(&ctx, &scene, SceneBuffers::of(&gpu_scene), &grid, tags)?;
 //! // guide.records: array<IrradianceRecord> (64 B per voxel), for the tracer's group 2.
 //! for (pass, ms) in &guide.timings { println!("{pass}: {ms:.3} ms"); }
 //! ```
 //!
 //! The scene buffers are the tracer's (`tracer::gpu_scene::GpuScene`, [`SceneBuffers::of`]);
-//! the CPU [`Scene`] supplies the emitters'
-//! geometry (grouping, RSM eyes, emission samples). Triangle indices in the RSM are in the
+//! the CPU [`Scene`] supplies the emitters' geometry (grouping, RSM eyes, emission samples). Triangle indices in the RSM are in the
 //! buffers' (BVH) order; the emitter list is independent of that order.
 
 use bytemuck::Zeroable;
@@ -586,18 +584,6 @@ fn check_inputs(
         });
     }
     Ok(triangle_count as u32)
-}
-
-/// [`GuideBuilder::new`] + [`GuideBuilder::build`]: compiles the pipelines and builds once.
-pub fn build_guide(
-    ctx: &GpuContext,
-    scene: &Scene,
-    buffers: SceneBuffers<'_>,
-    grid: &VoxelGrid,
-    tags: GpuTags,
-    settings: &GuideSettings,
-) -> Result<Guide, GpuError> {
-    GuideBuilder::new(ctx, *settings)?.build(ctx, scene, buffers, grid, tags)
 }
 
 /// Voxelizes the scene on the GPU ([`GpuVoxelizer`], default settings) and builds the guide
