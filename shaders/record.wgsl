@@ -2,7 +2,7 @@
 // (64 bytes per voxel), and the guided sampler with its exact pdf.
 // Rust twin: crates/record (same operations in the same order; integers and
 // bins match bit for bit, floats to ~1e-6; tested in
-// crates/record/tests/gpu_record.rs). The reasoning behind each function is
+// crates/gpu/tests/record.rs). The reasoning behind each function is
 // in the twin's docs; the conventions:
 //
 // - Bins live in the record frame (x', y', z') = world (y, z, x), whose pole

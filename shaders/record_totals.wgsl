@@ -1,6 +1,7 @@
 // Per voxel, the record's total masked weight for each of the six axis masks
 // (record_axis_mask), so the path tracer's per-vertex guide set-up is one load instead of a
-// pass over 128 bins. Rust side: tracer::render (Guiding).
+// pass over 128 bins. Rust side: crates/guide/src/record_totals.rs; the
+// tracer binds the result (tracer::Guiding::totals); CPU twin tracer::record_totals_cpu.
 
 #import record
 

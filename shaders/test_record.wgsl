@@ -1,5 +1,5 @@
 // Test kernels for record.wgsl: results are compared with the Rust twins in
-// crates/record (crates/record/tests/gpu_record.rs; the Rust structs there
+// crates/record (crates/gpu/tests/record.rs; the Rust structs there
 // are layout-checked against these).
 
 #import rng

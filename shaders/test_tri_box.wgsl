@@ -1,6 +1,6 @@
 // Test kernel for tri_box.wgsl: one triangle / box pair per invocation, the
 // verdict compared with `voxel::triangle_box_overlap` in
-// crates/gpu/tests/voxelize.rs.
+// crates/guide/tests/voxelize.rs.
 
 #import tri_box
 

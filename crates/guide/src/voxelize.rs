@@ -50,7 +50,7 @@ pub const VOX_TRI_EMISSIVE: u32 = 1;
 /// Default pixels per voxel along each projected axis. Coverage does not
 /// depend on it (the quads are conservative at any factor); it trades the
 /// number of fragments against the voxels each one tests. On lavapipe 1 and 2
-/// are fastest and 8 is 2-4x slower (`cargo bench -p gpu --bench voxelize`);
+/// are fastest and 8 is 2-4x slower (`cargo bench -p guide --bench voxelize`);
 /// 2 keeps some fragment-level parallelism for real GPUs.
 pub const DEFAULT_SUPERSAMPLE: u32 = 2;
 /// Largest accepted supersampling factor.

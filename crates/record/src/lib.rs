@@ -13,7 +13,7 @@
 //!
 //! Everything here has a WGSL twin in `shaders/record.wgsl` (functions
 //! prefixed `record_`), tested bit for bit (integers) or to 1e-6 (floats) on
-//! the GPU in `tests/gpu_record.rs`. The rule the design rests on holds here:
+//! the GPU in `crates/gpu/tests/record.rs`. The rule the design rests on holds here:
 //! the record may be arbitrarily approximate, the pdf is exact for the
 //! procedure that draws the sample.
 
