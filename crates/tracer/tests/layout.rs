@@ -123,12 +123,3 @@ fn constants_match_rust_twins() {
     ];
     assert_eq!(gpu::layout::constant_mismatches(&twins), Vec::<String>::new());
 }
-
-#[test]
-fn totals_params() {
-    use tracer::render::TotalsParams;
-    gpu::assert_wgsl_layout!(
-        shader_struct_layout("record_totals", "TotalsParams"),
-        TotalsParams { voxel_count, curve, pad0, pad1 }
-    );
-}

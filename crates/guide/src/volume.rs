@@ -1,4 +1,4 @@
-//! The radiance volume and its mip chain (ARCHITECTURE.md § 3.6-3.7): `shaders/mip.wgsl`.
+//! The radiance volume and its mip chain (ARCHITECTURE.md § 3.6-3.7): `shaders/volume.wgsl`.
 //!
 //! A storage buffer of [`VolumeCell`]s, all levels one after the other (level 0 = the voxel
 //! grid, x fastest then y then z, as [`voxel::linear_index`]). A buffer rather than a 3D
@@ -26,18 +26,18 @@
 use bytemuck::{Pod, Zeroable};
 use voxel::VoxelGrid;
 
-use crate::context::GpuContext;
-use crate::error::GpuError;
-use crate::shader;
+use gpu::GpuContext;
+use gpu::GpuError;
+use gpu::shader;
 
-pub const SHADER: &str = "mip";
+pub const SHADER: &str = "volume";
 pub const INIT_ENTRY: &str = "volume_init";
 pub const MIP_ENTRY: &str = "mip_down";
 
 /// Most mip levels (the cone tracer's uniform table has this many entries).
 pub const MAX_LEVELS: usize = 16;
 
-/// One cell of the radiance volume; WGSL `Cell` (in `mip.wgsl` and `cone.wgsl`).
+/// One cell of the radiance volume; WGSL `Cell` (in `volume.wgsl` and `cone.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct VolumeCell {
@@ -121,7 +121,7 @@ pub fn params(grid: &VoxelGrid, levels: &[LevelInfo], inv_flux_scale: f32) -> Ve
     out
 }
 
-/// The CPU twin of one `mip_down` cell (for tests): children in the order of `mip.wgsl`
+/// The CPU twin of one `mip_down` cell (for tests): children in the order of `volume.wgsl`
 /// (bit 0 = x, 1 = y, 2 = z).
 pub fn mip_cell(ch: &[VolumeCell; 8]) -> VolumeCell {
     let mut out = VolumeCell::default();
@@ -156,7 +156,7 @@ pub struct VolumePipelines {
 impl VolumePipelines {
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
         let module = shader::module(ctx, SHADER)?;
-        let buf = super::buffer_entry;
+        let buf = crate::buffer_entry;
         let ro = wgpu::BufferBindingType::Storage { read_only: true };
         ctx.with_validation(|| {
             let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -168,7 +168,7 @@ impl VolumePipelines {
                     buf(3, wgpu::BufferBindingType::Storage { read_only: false }),
                 ],
             });
-            let [init, mip] = crate::shader::compute_pipelines(
+            let [init, mip] = gpu::shader::compute_pipelines(
                 ctx,
                 "volume",
                 &[&layout],
@@ -176,5 +176,63 @@ impl VolumePipelines {
             );
             VolumePipelines { init, mip, layout }
         })
+    }
+}
+
+/// One level of the volume in one build: level 0 (`volume_init` from the flux and the opacity
+/// tags, timed as `"volume"`) or a mip level (`mip_down` from the level below, `"mip"`).
+pub struct VolumePass<'a> {
+    pipeline: &'a wgpu::ComputePipeline,
+    group: wgpu::BindGroup,
+    _uniform: wgpu::Buffer,
+    cells: u32,
+    name: &'static str,
+}
+
+impl<'a> VolumePass<'a> {
+    /// The passes of every level of `levels`, in order. `opacity` is the opacity tags'
+    /// binding (the voxelizer's tags, or those of the non-dielectric triangles).
+    pub fn levels(
+        ctx: &GpuContext,
+        pipes: &'a VolumePipelines,
+        params: &[VolumeParams],
+        levels: &[LevelInfo],
+        flux: &wgpu::Buffer,
+        opacity: wgpu::BindingResource<'_>,
+        volume: &wgpu::Buffer,
+    ) -> Result<Vec<Self>, GpuError> {
+        let mut out = Vec::with_capacity(levels.len());
+        for (l, (p, level)) in params.iter().zip(levels).enumerate() {
+            let uniform = gpu::uniform_buffer(ctx, "volume params", p);
+            let group = ctx.with_validation(|| {
+                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("volume"),
+                    layout: &pipes.layout,
+                    entries: &crate::entries(&[
+                        (0, uniform.as_entire_binding()),
+                        (1, flux.as_entire_binding()),
+                        (2, opacity.clone()),
+                        (3, volume.as_entire_binding()),
+                    ]),
+                })
+            })?;
+            let (pipeline, name) = if l == 0 { (&pipes.init, "volume") } else { (&pipes.mip, "mip") };
+            out.push(VolumePass { pipeline, group, _uniform: uniform, cells: level.count(), name });
+        }
+        Ok(out)
+    }
+}
+
+impl crate::schedule::Pass for VolumePass<'_> {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    fn encode(&self, encoder: &mut wgpu::CommandEncoder, span: crate::schedule::Span<'_>) {
+        let mut pass = span.begin_compute(encoder, self.name);
+        pass.set_pipeline(self.pipeline);
+        pass.set_bind_group(0, &self.group, &[]);
+        let (x, y) = crate::grid2d((self.cells as u64).div_ceil(64));
+        pass.dispatch_workgroups(x, y, 1);
     }
 }
