@@ -23,7 +23,7 @@
 //!     v0: vec3f,              // offset  0
 //!     material: u32,          // offset 12
 //!     v1: vec3f,              // offset 16
-//!     pad0: u32,              // offset 28 (0)
+//!     light_pdf: u32,         // offset 28 (f32 bits)
 //!     v2: vec3f,              // offset 32
 //!     pad1: u32,              // offset 44 (0)
 //! }
@@ -94,14 +94,16 @@ impl BvhNode {
 }
 
 /// One triangle in BVH order, as three `vec4f` (48 bytes): the vertices in `xyz`, the
-/// material index (as `bitcast<u32>` of the first `w`) in `v0`'s `w`, zeros in the others.
+/// material index in `v0`'s `w`, the next-event pdf's bits in `v1`'s `w`, zero in `v2`'s.
 #[repr(C, align(16))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuTriangle {
     pub v0: [f32; 3],
     pub material: u32,
     pub v1: [f32; 3],
-    pub pad0: u32,
+    /// The bits of the next-event area density of this triangle (WGSL `light_pdf`): 0 here,
+    /// set for emitters by [`SceneData::new`](crate::gpu_scene::SceneData::new).
+    pub light_pdf: u32,
     pub v2: [f32; 3],
     pub pad1: u32,
 }
@@ -112,7 +114,7 @@ impl GpuTriangle {
             v0: t.p[0].to_array(),
             material: t.material,
             v1: t.p[1].to_array(),
-            pad0: 0,
+            light_pdf: 0,
             v2: t.p[2].to_array(),
             pad1: 0,
         }

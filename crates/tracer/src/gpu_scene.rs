@@ -41,7 +41,7 @@ pub struct TriNormals {
 /// The buffers' contents, in BVH order.
 pub struct SceneData {
     pub nodes: Vec<BvhNode>,
-    /// `pad0` holds the bits of the triangle's next-event area density (WGSL `light_pdf`).
+    /// `light_pdf` holds the bits of the triangle's next-event area density.
     pub triangles: Vec<GpuTriangle>,
     pub normals: Vec<TriNormals>,
     pub materials: Vec<GpuMaterial>,
@@ -62,7 +62,7 @@ impl SceneData {
         let mut triangles = bvh.triangles().to_vec();
         for (e, a) in scene.emitters.iter().zip(&emitters) {
             let pdf = if e.area > 0.0 { a.pmf / e.area } else { 0.0 };
-            triangles[a.tri as usize].pad0 = pdf.to_bits();
+            triangles[a.tri as usize].light_pdf = pdf.to_bits();
         }
         let normals = perm
             .iter()

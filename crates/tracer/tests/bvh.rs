@@ -182,7 +182,7 @@ fn gpu_layouts() {
     assert_eq!(offset_of!(GpuTriangle, v0), 0);
     assert_eq!(offset_of!(GpuTriangle, material), 12);
     assert_eq!(offset_of!(GpuTriangle, v1), 16);
-    assert_eq!(offset_of!(GpuTriangle, pad0), 28);
+    assert_eq!(offset_of!(GpuTriangle, light_pdf), 28);
     assert_eq!(offset_of!(GpuTriangle, v2), 32);
     assert_eq!(offset_of!(GpuTriangle, pad1), 44);
     assert!(STACK_SIZE >= MAX_DEPTH as usize);

@@ -990,7 +990,7 @@ fn check_emitter_sample(
     // SceneData pairs table column k with scene.emitters[k].
     let se = &scene.emitters[pick];
     assert_eq!(bvh.perm()[e.tri as usize], se.triangle);
-    let stored = f32::from_bits(data.triangles[e.tri as usize].pad0);
+    let stored = f32::from_bits(data.triangles[e.tri as usize].light_pdf);
     if g.pdf_area.to_bits() != stored.to_bits() {
         return Err(format!("pdf_area {} != stored light_pdf {stored}", g.pdf_area));
     }

@@ -24,14 +24,7 @@ fn gpu_triangle() {
     for shader in ["bvh", "pathtrace"] {
         gpu::assert_wgsl_layout!(
             shader_struct_layout(shader, "GpuTriangle"),
-            GpuTriangle {
-                v0,
-                material,
-                v1,
-                pad0 as "light_pdf",
-                v2,
-                pad1
-            }
+            GpuTriangle { v0, material, v1, light_pdf, v2, pad1 }
         );
     }
     assert_eq!(std::mem::align_of::<GpuTriangle>(), 16);
@@ -102,7 +95,7 @@ fn frame_params() {
 #[test]
 fn a_wrong_twin_is_caught() {
     let wgsl = shader_struct_layout("bvh", "GpuTriangle").unwrap();
-    let rust = gpu::rust_layout!(GpuTriangle { v0, material, v1, pad0, v2, pad1 });
+    let rust = gpu::rust_layout!(GpuTriangle { v0, material, v1, v2, light_pdf, pad1 });
     let err = gpu::layout::compare(&wgsl, &rust).unwrap_err();
     assert!(err.to_string().contains("light_pdf"), "{err}");
     let rust = gpu::rust_layout!(BvhNode { min, max, left_or_first, count });
