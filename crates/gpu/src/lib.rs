@@ -1,6 +1,6 @@
 //! GPU layer of voxguide: the wgpu context (adapter choice, optional
 //! features, the adapter's own limits, errors instead of panics), buffer
-//! upload / readback, GPU timing, and the WGSL infrastructure: `#import`
+//! upload and readback ([`buffers`]), GPU timing, and the WGSL infrastructure: `#import`
 //! composition of `shaders/*.wgsl`, naga validation with file context, and
 //! naga-reflected struct layouts for checking `#[repr(C)]` twins.
 //!
@@ -8,18 +8,18 @@
 //! statistics of the sampler tests ([`stats`]). The guide passes live in the `guide` crate,
 //! above `tracer`.
 
+pub mod buffers;
 pub mod context;
 pub mod error;
 pub mod layout;
-pub mod readback;
 pub mod sampling;
 pub mod shader;
 pub mod stats;
 pub mod timer;
 
+pub use buffers::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
 pub use context::{AdapterSummary, GpuContext, OPTIONAL_FEATURES};
 pub use error::GpuError;
-pub use readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
 pub use shader::ShaderError;
 pub use timer::{GpuTimer, GpuTimings, PassTime, TimingSource, time_submission};
 

@@ -48,9 +48,9 @@
 use std::cell::{Cell, RefCell};
 use std::time::Instant;
 
+use crate::buffers::map_read;
 use crate::context::GpuContext;
 use crate::error::GpuError;
-use crate::readback::map_read;
 
 /// Where the numbers of a [`GpuTimings`] come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

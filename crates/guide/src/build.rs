@@ -39,8 +39,8 @@ use crate::voxelize::{GpuTags, GpuVoxelizer};
 use crate::{grid2d, sized_binding};
 use gpu::GpuContext;
 use gpu::GpuError;
-use gpu::readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
 use gpu::timer::{PassTime, TimingSource};
+use gpu::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
 
 /// Bytes of one WGSL `GpuTriangle` (shaders/bvh.wgsl): the tracer's [`tracer::GpuTriangle`].
 pub const GPU_TRIANGLE_BYTES: u64 = std::mem::size_of::<tracer::GpuTriangle>() as u64;

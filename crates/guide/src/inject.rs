@@ -27,8 +27,8 @@ use voxel::VoxelGrid;
 
 use gpu::GpuContext;
 use gpu::GpuError;
-use gpu::readback::{storage_buffer, uniform_buffer};
 use gpu::shader;
+use gpu::{storage_buffer, uniform_buffer};
 
 use crate::rsm::{RsmAtlas, RsmView};
 use crate::voxelize::GpuTags;

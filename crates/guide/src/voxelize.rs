@@ -35,9 +35,9 @@ use voxel::{VoxelGrid, VoxelTags};
 
 use gpu::GpuContext;
 use gpu::GpuError;
-use gpu::readback::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
 use gpu::shader::{self, ShaderError};
 use gpu::timer::{GpuTimer, GpuTimings};
+use gpu::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};
 
 /// The shader (`shaders/voxelize.wgsl`) and its entry points.
 pub const SHADER: &str = "voxelize";

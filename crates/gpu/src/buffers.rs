@@ -1,5 +1,7 @@
-//! Moving data between the CPU and GPU buffers: storage / uniform buffers
-//! from `bytemuck` data, and blocking readback for tests and reports.
+//! GPU buffers both ways: upload (storage and uniform buffers made from `bytemuck` data, or
+//! zeroed, after checking the adapter's limits) and blocking readback (for tests, reports and
+//! the guide's pictures). [`read_buffer`], [`storage_buffer`], [`storage_buffer_zeroed`] and
+//! [`uniform_buffer`] are re-exported at the crate root.
 
 use std::ops::{Bound, RangeBounds};
 use std::sync::mpsc;
