@@ -170,7 +170,7 @@ impl<'a> Side<'a> {
     /// Renders one frame on its own (the accumulation cleared before it, the frame index
     /// continuing the sequence) and adds its region means.
     fn step(&mut self, regions: &[Region]) -> Result<()> {
-        self.r.restart_at(self.r.frames());
+        self.r.restart_at(self.r.next_frame());
         let f = self.r.render_frame()?;
         self.ms += f.gpu_ms;
         self.nonfinite += f.nonfinite as u64;

@@ -305,7 +305,10 @@ impl<'a> Renderer<'a> {
         })
     }
 
-    pub fn frames(&self) -> u32 {
+    /// The index of the next frame [`Renderer::render_frame`] renders (its random sequence).
+    /// It equals the frames accumulated unless [`Renderer::restart_at`] moved it; the
+    /// accumulated count is [`Accumulation::frames`].
+    pub fn next_frame(&self) -> u32 {
         self.frame
     }
 
@@ -389,11 +392,6 @@ impl<'a> Renderer<'a> {
     /// The uploaded scene, for passes that trace the same BVH (the guide builder).
     pub fn scene_buffers(&self) -> &GpuScene {
         &self.scene
-    }
-
-    /// Clears the accumulation; the next frame is frame 0 again.
-    pub fn reset(&mut self) {
-        self.restart_at(0);
     }
 
     /// Clears the accumulation and makes the next frame `frame`: a resumed run continues the
@@ -497,7 +495,7 @@ mod tests {
         moved.set_camera(cam);
         let fresh = Renderer::new(&ctx, &scene, RenderSettings { camera: Some(cam), ..settings }).unwrap();
         assert_eq!(bytemuck::bytes_of(&moved.base), bytemuck::bytes_of(&fresh.base));
-        assert_eq!((moved.frames(), moved.accumulation().unwrap().frames), (0, 0));
+        assert_eq!((moved.next_frame(), moved.accumulation().unwrap().frames), (0, 0));
         assert_eq!(moved.settings, fresh.settings);
     }
 }

@@ -101,7 +101,7 @@ impl<'a> App<'a> {
         if let Some(e) = self.error {
             return Err(e);
         }
-        let spp = self.session.renderer.frames();
+        let spp = self.session.renderer.next_frame();
         if let Some(n) = self.frames.filter(|&n| spp < n) {
             anyhow::bail!("the window closed after {spp} of {n} frames");
         }
@@ -138,11 +138,11 @@ impl<'a> App<'a> {
             self.primaries = None;
             self.paused = false;
         }
-        if !self.paused && self.frames.is_none_or(|n| self.session.renderer.frames() < n) {
+        if !self.paused && self.frames.is_none_or(|n| self.session.renderer.next_frame() < n) {
             let f = self.session.renderer.render_frame()?;
             self.rate.add(f.gpu_ms);
         }
-        let done = self.frames.is_some_and(|n| self.session.renderer.frames() >= n);
+        let done = self.frames.is_some_and(|n| self.session.renderer.next_frame() >= n);
         let img = self.session.mean()?;
         let canvas = self.decorate(eval::image::to_srgb8(&img, 0.0))?;
         let shot = done && self.screenshot.is_some();
@@ -173,7 +173,7 @@ impl<'a> App<'a> {
 
     fn status(&self) -> String {
         let r = &self.rate;
-        let spp = self.session.renderer.frames();
+        let spp = self.session.renderer.next_frame();
         let paused = if self.paused { " paused" } else { "" };
         format!("{spp} spp {:.1} ms {:.1} fps {}{paused}", r.ms, r.fps, self.session.mode_name())
     }
@@ -277,7 +277,7 @@ impl<'a> App<'a> {
             KeyCode::Digit2 => self.toggle(Kind::Alpha),
             KeyCode::Digit3 => self.toggle(Kind::Record),
             KeyCode::KeyR => {
-                self.session.renderer.reset();
+                self.session.renderer.restart_at(0);
                 self.paused = false;
             }
             KeyCode::Space => self.paused = !self.paused,
@@ -287,7 +287,7 @@ impl<'a> App<'a> {
                     Ok(p) => eprintln!(
                         "saved {} and its .png ({} spp)",
                         p.display(),
-                        self.session.renderer.frames()
+                        self.session.renderer.next_frame()
                     ),
                     Err(e) => eprintln!("error: saving: {e:#}"),
                 }

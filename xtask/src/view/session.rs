@@ -122,7 +122,7 @@ impl<'a> Session<'a> {
         let s = &self.renderer.settings;
         let meta = BTreeMap::from([
             ("scene".into(), self.scene_file.display().to_string()),
-            ("spp".into(), self.renderer.frames().to_string()),
+            ("spp".into(), self.renderer.next_frame().to_string()),
             ("seed".into(), s.seed.to_string()),
             ("max_depth".into(), s.max_depth.to_string()),
             ("guide".into(), self.mode_name().into()),
