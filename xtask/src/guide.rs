@@ -41,7 +41,7 @@ pub fn run(args: &crate::cli::GuideArgs) -> Result<std::process::ExitCode> {
     let built = Builder::new(&ctx, args.guide_emitters)?.build(&ctx, &scene, &renderer, dims)?;
     let g = &built.guide;
     let tags = g.read_tags(&ctx)?;
-    let records = g.read_records(&ctx)?;
+    let records = g.read_irradiance_records(&ctx)?;
     let out = &args.out;
     std::fs::create_dir_all(out)?;
 
@@ -63,7 +63,10 @@ pub fn run(args: &crate::cli::GuideArgs) -> Result<std::process::ExitCode> {
     });
     std::fs::write(out.join("guide.json"), serde_json::to_string_pretty(&json)?)?;
     std::fs::write(out.join("tags.bin"), bytemuck_bytes(&tags.bits))?;
-    std::fs::write(out.join("records.bin"), bytemuck_bytes(&records.concat()))?;
+    std::fs::write(
+        out.join("records.bin"),
+        bytemuck_bytes(&records.iter().flat_map(|r| r.words).collect::<Vec<_>>()),
+    )?;
 
     pictures::tag_slices(&out.join("tags.png"), &tags)?;
     let rec = |c: [u32; 3]| records[g.grid.linear_index(c)];
@@ -92,6 +95,7 @@ fn bytemuck_bytes(words: &[u32]) -> Vec<u8> {
 mod pictures {
     //! The guide as pictures: nearest-neighbour blow-ups, viridis for record levels.
     use anyhow::Result;
+    use record::IrradianceRecord;
     use std::path::Path;
     use voxel::{CAUSTIC, EMITTER, LIT, OCCUPIED, VoxelTags};
 
@@ -153,9 +157,9 @@ mod pictures {
         c.save(path)
     }
 
-    fn draw_record(c: &mut Canvas, ox: u32, oy: u32, cell: u32, rec: &[u32; 16]) {
-        for b in 0..128u32 {
-            let level = (rec[(b / 8) as usize] >> (4 * (b % 8))) & 15;
+    fn draw_record(c: &mut Canvas, ox: u32, oy: u32, cell: u32, rec: &IrradianceRecord) {
+        for b in 0..record::BIN_COUNT {
+            let level = rec.get(b);
             let (az, polar) = (b % 16, b / 16);
             let col = if level == 0 { [0, 0, 0] } else { eval::errormap::viridis(level as f32 / 15.0) };
             c.rect(ox + az * cell, oy + polar * cell, cell, cell, col);
@@ -164,7 +168,7 @@ mod pictures {
 
     /// 16 azimuth bins across (phi from world +Y towards +X), 8 polar bins down (from the
     /// record pole, world +Z, to -Z; see `record::bins`); black is level 0, viridis 1..15.
-    pub fn record_heat_map(path: &Path, rec: &[u32; 16]) -> Result<()> {
+    pub fn record_heat_map(path: &Path, rec: &IrradianceRecord) -> Result<()> {
         let mut c = Canvas::new(16 * 32, 8 * 32, [0, 0, 0]);
         draw_record(&mut c, 0, 0, 32, rec);
         c.save(path)
@@ -175,7 +179,7 @@ mod pictures {
         path: &Path,
         dims: [u32; 3],
         y: u32,
-        rec: impl Fn([u32; 3]) -> [u32; 16],
+        rec: impl Fn([u32; 3]) -> IrradianceRecord,
     ) -> Result<()> {
         let cell = 3;
         let (tw, th) = (16 * cell + 4, 8 * cell + 4);

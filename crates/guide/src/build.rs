@@ -199,11 +199,6 @@ pub struct Guide {
 }
 
 impl Guide {
-    /// The records as 16 words each (blocking).
-    pub fn read_records(&self, ctx: &GpuContext) -> Result<Vec<[u32; 16]>, GpuError> {
-        read_buffer(ctx, &self.records, 0..self.grid.count() as u64 * 64)
-    }
-
     /// The records as [`IrradianceRecord`]s (blocking).
     pub fn read_irradiance_records(&self, ctx: &GpuContext) -> Result<Vec<IrradianceRecord>, GpuError> {
         read_buffer(ctx, &self.records, 0..self.grid.count() as u64 * 64)

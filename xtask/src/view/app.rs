@@ -214,7 +214,7 @@ impl<'a> App<'a> {
                     let label = format!("{i},{j},{k} {}", voxel::describe(g.tags.bits[v]));
                     overlay::record(c, &g.records[v], &label);
                 }
-                _ => overlay::record(c, &[0; 16], "no voxel"),
+                _ => overlay::record(c, &record::IrradianceRecord::EMPTY, "no voxel"),
             }
         }
         Ok(())

@@ -7,6 +7,7 @@
 //! BVH, then `voxel_index` of the hit point as in shaders/pathtrace.wgsl.
 
 use glam::Vec3;
+use record::IrradianceRecord;
 use voxel::{CAUSTIC, EMITTER, LIT, OCCUPIED, VoxelGrid};
 
 /// The overlays; any combination can be on.
@@ -153,9 +154,9 @@ pub fn tags(c: &mut Canvas, primaries: &[Primary], tags: &voxel::VoxelTags) {
 /// The mixture weight the guided tracer gives a voxel: `alpha` where its record is not empty,
 /// 0 where it is (and outside the grid). The kernel also zeroes it at a vertex whose normal's
 /// hemisphere holds no level of the record; this map is the per-voxel value.
-pub fn alpha(c: &mut Canvas, primaries: &[Primary], records: &[[u32; 16]], alpha: f32) {
+pub fn alpha(c: &mut Canvas, primaries: &[Primary], records: &[IrradianceRecord], alpha: f32) {
     let weight = |p: Primary| match p {
-        Primary::Voxel(v) if records[v].iter().any(|&w| w != 0) => alpha,
+        Primary::Voxel(v) if !records[v].is_empty() => alpha,
         _ => 0.0,
     };
     c.map(primaries, 0.7, |p| (p != Primary::Miss).then(|| eval::errormap::viridis(weight(p))));
@@ -174,13 +175,13 @@ pub fn highlight(c: &mut Canvas, primaries: &[Primary], v: usize) {
 
 /// A record's 16 azimuth x 8 polar bins (as `guide`'s record pictures: black is level 0,
 /// viridis 1..15) in the bottom-left corner, under `label`.
-pub fn record(c: &mut Canvas, rec: &[u32; 16], label: &str) {
+pub fn record(c: &mut Canvas, rec: &IrradianceRecord, label: &str) {
     let cell = (c.w / 40).clamp(2, 8);
     let s = text_scale(c.w);
     let (x0, y0) = (2, c.h.saturating_sub(8 * cell + 3));
     c.rect(x0 - 1, y0.saturating_sub(1), 16 * cell + 2, 8 * cell + 2, [255, 255, 255], 1.0);
-    for b in 0..128u32 {
-        let level = (rec[(b / 8) as usize] >> (4 * (b % 8))) & 15;
+    for b in 0..record::BIN_COUNT {
+        let level = rec.get(b);
         let col = if level == 0 { [0, 0, 0] } else { eval::errormap::viridis(level as f32 / 15.0) };
         c.rect(x0 + (b % 16) * cell, y0 + (b / 16) * cell, cell, cell, col, 1.0);
     }

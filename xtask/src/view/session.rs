@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 pub struct GuideData {
     pub built: Built,
     pub tags: voxel::VoxelTags,
-    pub records: Vec<[u32; 16]>,
+    pub records: Vec<record::IrradianceRecord>,
 }
 
 pub struct Session<'a> {
@@ -72,7 +72,7 @@ impl<'a> Session<'a> {
                 };
                 eprintln!("guide: {:.1} ms ({})", built.ms, built.passes());
                 let tags = built.guide.read_tags(self.ctx)?;
-                let records = built.guide.read_records(self.ctx)?;
+                let records = built.guide.read_irradiance_records(self.ctx)?;
                 self.guide = Some(GuideData { built, tags, records });
             }
         }
