@@ -266,7 +266,14 @@ pub fn load_reference(
     Ok((img, meta))
 }
 
-/// Running per-pixel sums of a progressive render.
+/// Running per-pixel sums of a progressive render, in f64: a reference's accumulation over many
+/// batches, checkpointed to disk ([`write_checkpoint`]), with its noise floor.
+///
+/// The tracer's `tracer::Accumulation` is the other one, on purpose: one GPU readback's f32
+/// sums, which [`Accumulation::add_sums`] adds in. They share no home: this crate is GPU-free
+/// and depends on no voxguide crate, the tracer may not depend on it, and no crate below both
+/// would be a natural place for an image type; one f64 type for both would change the bits of
+/// the tracer's f32 mean.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Accumulation {
     pub width: u32,
