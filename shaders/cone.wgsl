@@ -20,6 +20,7 @@
 
 #import constants
 #import record
+#import volume_cell
 
 struct ConeParams {
     grid_min: vec3f,
@@ -42,15 +43,8 @@ struct LevelInfo {
     offset: u32,
 }
 
-struct Cell {
-    lp: vec4f,
-    ln: vec4f,
-    ap: vec4f,
-    an: vec4f,
-}
-
 @group(0) @binding(0) var<uniform> cp: ConeParams;
-@group(0) @binding(1) var<uniform> levels: array<LevelInfo, 16>;
+@group(0) @binding(1) var<uniform> levels: array<LevelInfo, VOLUME_MAX_LEVELS>;
 @group(0) @binding(2) var<storage, read> cells: array<Cell>;
 @group(0) @binding(3) var<storage, read> tags_in: array<u32>;
 // xyz: unit cone direction, w: tan of its half-angle; sorted by bin.
@@ -62,9 +56,9 @@ struct Cell {
 @group(0) @binding(7) var<storage, read_write> bin_radiance: array<f32>;
 
 var<workgroup> wg_tag: u32;
-var<workgroup> wg_bins: array<f32, 128>;
-var<workgroup> wg_max: array<f32, 128>;
-var<workgroup> wg_levels: array<u32, 128>;
+var<workgroup> wg_bins: array<f32, RECORD_BIN_COUNT>;
+var<workgroup> wg_max: array<f32, RECORD_BIN_COUNT>;
+var<workgroup> wg_levels: array<u32, RECORD_BIN_COUNT>;
 
 // (radiance, opacity) of a cell for a viewer looking along d.
 fn cone_view(c: Cell, d: vec3f) -> vec2f {
@@ -218,7 +212,7 @@ fn store_record(v: u32, b: u32) {
     let valid = select(0.0, x, x >= 0.0 && x <= F32_MAX);
     wg_max[b] = valid;
     workgroupBarrier();
-    for (var s = 64u; s > 0u; s >>= 1u) {
+    for (var s = RECORD_BIN_COUNT / 2u; s > 0u; s >>= 1u) {
         if (b < s) {
             wg_max[b] = max(wg_max[b], wg_max[b + s]);
         }
@@ -236,7 +230,7 @@ fn store_record(v: u32, b: u32) {
     }
 }
 
-@compute @workgroup_size(128)
+@compute @workgroup_size(RECORD_BIN_COUNT)
 fn cone_trace(
     @builtin(workgroup_id) wid: vec3u,
     @builtin(num_workgroups) nwg: vec3u,
@@ -264,14 +258,14 @@ fn cone_trace(
     }
     wg_bins[b] = radiance;
     if (cp.keep_radiance != 0u) {
-        bin_radiance[128u * v + b] = radiance;
+        bin_radiance[RECORD_BIN_COUNT * v + b] = radiance;
     }
     store_record(v, b);
 }
 
 // Quantises and packs given bin radiances (bin_radiance) into records: the second half of
 // cone_trace on its own, for tests and for re-quantising with another curve.
-@compute @workgroup_size(128)
+@compute @workgroup_size(RECORD_BIN_COUNT)
 fn pack_bins(
     @builtin(workgroup_id) wid: vec3u,
     @builtin(num_workgroups) nwg: vec3u,
@@ -281,6 +275,6 @@ fn pack_bins(
     if (v >= cp.voxel_count) {
         return;
     }
-    wg_bins[b] = bin_radiance[128u * v + b];
+    wg_bins[b] = bin_radiance[RECORD_BIN_COUNT * v + b];
     store_record(v, b);
 }

@@ -13,6 +13,7 @@
 // pairs are averaged. Children outside the level's dims are empty.
 
 #import constants
+#import volume_cell
 
 struct VolumeParams {
     src_dims: vec3u,
@@ -23,13 +24,6 @@ struct VolumeParams {
     face_area: vec3f,
     // Watts per fixed-point unit of the flux volume.
     inv_flux_scale: f32,
-}
-
-struct Cell {
-    lp: vec4f,
-    ln: vec4f,
-    ap: vec4f,
-    an: vec4f,
 }
 
 @group(0) @binding(0) var<uniform> vp: VolumeParams;

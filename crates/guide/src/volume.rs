@@ -34,10 +34,12 @@ pub const SHADER: &str = "volume";
 pub const INIT_ENTRY: &str = "volume_init";
 pub const MIP_ENTRY: &str = "mip_down";
 
-/// Most mip levels (the cone tracer's uniform table has this many entries).
+/// Most mip levels (the cone tracer's uniform table has this many entries); WGSL
+/// `VOLUME_MAX_LEVELS` in `volume_cell.wgsl`.
 pub const MAX_LEVELS: usize = 16;
 
-/// One cell of the radiance volume; WGSL `Cell` (in `volume.wgsl` and `cone.wgsl`).
+/// One cell of the radiance volume; WGSL `Cell` (in `volume_cell.wgsl`, imported by
+/// `volume.wgsl` and `cone.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct VolumeCell {

@@ -1,0 +1,15 @@
+// One cell of the radiance volume, shared by volume.wgsl (which writes the levels) and
+// cone.wgsl (which reads them). Rust twins: `guide::volume::{VolumeCell, MAX_LEVELS}`
+// (layout and constant checked in crates/guide/tests/guide.rs and constants.rs).
+//   lp.xyz: radiance leaving towards +x, +y, +z; ln.xyz: towards -x, -y, -z (premultiplied
+//   by opacity); ap / an: opacity seen by a viewer on the +axis / -axis side.
+
+// Most mip levels of the volume (the length of cone.wgsl's level table).
+const VOLUME_MAX_LEVELS: u32 = 16u;
+
+struct Cell {
+    lp: vec4f,
+    ln: vec4f,
+    ap: vec4f,
+    an: vec4f,
+}
