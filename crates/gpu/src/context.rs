@@ -10,13 +10,17 @@ use crate::error::GpuError;
 /// Features requested when the adapter has them. None is required: callers
 /// look at [`GpuContext::features`] (or [`GpuContext::has`]) and fall back.
 ///
-/// - `TIMESTAMP_QUERY` (+ `_INSIDE_ENCODERS` / `_INSIDE_PASSES`): GPU timings
-///   ([`crate::GpuTimer`]); without it timings fall back to wall clock.
-/// - `SHADER_F16`: wider records in half precision (a measured option).
-/// - `SHADER_F64`: the voxelizer's triangle/box test in double precision.
-/// - `SUBGROUP`: subgroup reductions in the guide passes.
-/// - `TEXTURE_ATOMIC`: r32uint storage-texture atomics for voxelization.
-/// - `IMMEDIATES`: small per-draw constants without a uniform buffer.
+/// Used today:
+/// - `TIMESTAMP_QUERY`: GPU timings at pass boundaries ([`crate::GpuTimer`]);
+///   without it timings fall back to the wall clock.
+/// - `SHADER_F64`: the voxelizer's triangle/box test in double precision
+///   (`guide::voxelize`, `Precision::Auto`); without it, f32.
+///
+/// Requested but used by no code or shader now: `TIMESTAMP_QUERY_INSIDE_ENCODERS`,
+/// `TIMESTAMP_QUERY_INSIDE_PASSES` (no timestamp is written inside an encoder or
+/// a pass), `SHADER_F16`, `SUBGROUP`, `TEXTURE_ATOMIC` and `IMMEDIATES`. They
+/// do widen the naga capabilities that shaders are validated with offline
+/// ([`crate::shader::default_capabilities`]).
 pub const OPTIONAL_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY
     .union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS)
     .union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_PASSES)

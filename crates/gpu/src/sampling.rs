@@ -1,8 +1,10 @@
 //! Rust twins of `shaders/constants.wgsl`, `shaders/rng.wgsl` and
 //! `shaders/sampling.wgsl`: the same operations in the same order, so the
 //! integer hash matches the GPU bit for bit and the floats up to the GPU's
-//! trig / sqrt precision (tested in `tests/gpu_sampling.rs`). CPU code (the
-//! reference tracer, tests, the guide oracle) uses these.
+//! trig / sqrt precision (tested in `tests/gpu_sampling.rs`). The CPU side of
+//! the GPU tests uses these: the twins' own tests and those of the tracer's
+//! kernels, the guide passes and `record.wgsl` (record's own CPU tests carry a
+//! copy of the PCG4D stream instead, since record sits below gpu).
 
 use glam::{Mat3, Vec2, Vec3};
 

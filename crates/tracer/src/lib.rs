@@ -1,6 +1,11 @@
-//! The path tracer's CPU side. For now only the [`bvh`] module: a binned-SAH BVH over the
-//! scene's triangles, its flattened GPU layout, and a CPU traversal that is the Rust twin of
-//! the WGSL traversal.
+//! The path tracer: the [`bvh`] (binned-SAH build over the scene's triangles, its flat GPU
+//! layout, and the CPU traversal that is the Rust twin of `bvh.wgsl`), the scene upload
+//! ([`gpu_scene`]: triangles, normals, materials and the emitter alias table), the Rust
+//! twins of `emitters.wgsl` ([`emitters`]) and `materials.wgsl`'s dielectric ([`materials`]),
+//! and the [`Renderer`] ([`render`]): the `pathtrace.wgsl` kernel's dispatch over tiles, the
+//! accumulation, and the guide records and totals it binds when given them ([`Guiding`];
+//! [`record_totals_cpu`] is the CPU twin of the totals).
+//! The guide itself is built by the `guide` crate, above this one.
 pub mod bvh;
 
 pub use bvh::{
