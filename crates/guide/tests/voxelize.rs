@@ -1004,17 +1004,12 @@ fn f64_is_used_where_available() {
     }
 }
 
+/// The f64 variant differs from the f32 one in the one precision line. (The constants shared
+/// with Rust, tag bits and `VOX_TRI_EMISSIVE` included, are compared through naga in
+/// constants.rs.)
 #[test]
-fn shared_constants_match_wgsl() {
+fn f64_variant_differs_in_the_precision_line() {
     let src = gpu::shader::compose("voxelize").unwrap();
-    for line in [
-        format!("const TAG_OCCUPIED: u32 = {OCCUPIED}u;"),
-        format!("const TAG_EMITTER: u32 = {EMITTER}u;"),
-        format!("const VOX_TRI_EMISSIVE: u32 = {VOX_TRI_EMISSIVE}u;"),
-    ] {
-        assert!(src.lines().any(|l| l.trim() == line), "voxelize.wgsl lacks {line:?}");
-    }
-    // The f64 variant differs from the f32 one in the one precision line.
     let f32_src = guide::voxelize::compose_with_precision("voxelize", Precision::F32).unwrap();
     let f64_src = guide::voxelize::compose_with_precision("voxelize", Precision::F64).unwrap();
     assert_eq!(f32_src.source, src);

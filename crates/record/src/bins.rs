@@ -50,8 +50,9 @@
 //! and the offset inside a sector uses a short Taylor polynomial (error below
 //! 1e-11 on `|t| <= pi / 16`, far below f32 rounding).
 
-// The f32 constants are written as their exact decimal values, character for
-// character the same as in shaders/record.wgsl.
+// The f32 constants are written as their exact decimal values, the same as in
+// shaders/record.wgsl (`RECORD_` + the name); crates/guide/tests/constants.rs compares them
+// with what naga compiles, bit for bit, which is why they are public.
 #![allow(clippy::excessive_precision)]
 
 use glam::{Vec2, Vec3};
@@ -72,26 +73,26 @@ pub const ROW_COS_WIDTH: f32 = 0.25;
 pub const SECTOR_WIDTH: f32 = 0.392_699_092_626_571_655_273_437_5;
 
 /// `tan(pi / 8)`: the 22.5 and 67.5 degree sector edges inside a quadrant.
-pub(crate) const TAN_PI_8: f32 = 0.414_213_567_972_183_227_539_062_5;
+pub const TAN_PI_8: f32 = 0.414_213_567_972_183_227_539_062_5;
 /// `cos, sin(pi / 8)`.
-pub(crate) const COS_PI_8: f32 = 0.923_879_504_203_796_386_718_75;
-pub(crate) const SIN_PI_8: f32 = 0.382_683_426_141_738_891_601_562_5;
+pub const COS_PI_8: f32 = 0.923_879_504_203_796_386_718_75;
+pub const SIN_PI_8: f32 = 0.382_683_426_141_738_891_601_562_5;
 /// `sqrt(1 / 2)`.
-pub(crate) const SQRT_HALF: f32 = 0.707_106_769_084_930_419_921_875;
+pub const SQRT_HALF: f32 = 0.707_106_769_084_930_419_921_875;
 /// `cos, sin(pi / 16)` and `cos, sin(3 pi / 16)`: sector centres in quadrant 0.
-const COS_PI_16: f32 = 0.980_785_250_663_757_324_218_75;
-const SIN_PI_16: f32 = 0.195_090_323_686_599_731_445_312_5;
-const COS_3PI_16: f32 = 0.831_469_595_432_281_494_140_625;
-const SIN_3PI_16: f32 = 0.555_570_244_789_123_535_156_25;
+pub const COS_PI_16: f32 = 0.980_785_250_663_757_324_218_75;
+pub const SIN_PI_16: f32 = 0.195_090_323_686_599_731_445_312_5;
+pub const COS_3PI_16: f32 = 0.831_469_595_432_281_494_140_625;
+pub const SIN_3PI_16: f32 = 0.555_570_244_789_123_535_156_25;
 /// `sin(theta)` at the row edges `cos = 3/4, 1/2, 1/4` (and their mirrors).
-const EDGE_SIN_1: f32 = 0.661_437_809_467_315_673_828_125;
-const EDGE_SIN_2: f32 = 0.866_025_388_240_814_208_984_375;
-const EDGE_SIN_3: f32 = 0.968_245_863_914_489_746_093_75;
+pub const EDGE_SIN_1: f32 = 0.661_437_809_467_315_673_828_125;
+pub const EDGE_SIN_2: f32 = 0.866_025_388_240_814_208_984_375;
+pub const EDGE_SIN_3: f32 = 0.968_245_863_914_489_746_093_75;
 /// `sin(theta)` at the row centres `cos = 7/8, 5/8, 3/8, 1/8` (and mirrors).
-const MID_SIN_0: f32 = 0.484_122_931_957_244_873_046_875;
-const MID_SIN_1: f32 = 0.780_624_747_276_306_152_343_75;
-const MID_SIN_2: f32 = 0.927_024_781_703_948_974_609_375;
-const MID_SIN_3: f32 = 0.992_156_744_003_295_898_437_5;
+pub const MID_SIN_0: f32 = 0.484_122_931_957_244_873_046_875;
+pub const MID_SIN_1: f32 = 0.780_624_747_276_306_152_343_75;
+pub const MID_SIN_2: f32 = 0.927_024_781_703_948_974_609_375;
+pub const MID_SIN_3: f32 = 0.992_156_744_003_295_898_437_5;
 
 /// How far inside its bin [`sample_in_bin`] keeps a sample, in `cos(theta)`
 /// and in radians of azimuth: `2^-19`, about 20 times the worst rounding of

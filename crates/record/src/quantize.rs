@@ -88,9 +88,9 @@ use crate::bins::SQRT_HALF;
 use crate::pack::{IrradianceRecord, MAX_LEVEL};
 
 /// `1 / 15` as f32 (linear weights are `level * INV_15`, as in WGSL).
-const INV_15: f32 = 0.066_666_670_143_604_278_564_453_125;
+pub const INV_15: f32 = 0.066_666_670_143_604_278_564_453_125;
 /// `1 / 30` as f32 (linear thresholds are `(2j - 1) * INV_30`, as in WGSL).
-const INV_30: f32 = 0.033_333_335_071_802_139_282_226_562_5;
+pub const INV_30: f32 = 0.033_333_335_071_802_139_282_226_562_5;
 
 /// How radiance maps to levels and levels to weights.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
