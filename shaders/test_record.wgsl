@@ -123,3 +123,42 @@ fn chi_samples(@builtin(global_invocation_id) gid: vec3u) {
     let s = record_sample(rec, g, vec3f(x, y, z));
     chi_out[i] = vec4f(s.dir, s.pdf);
 }
+
+// The axis choice of the path tracer's masked totals: record_axis_of of a normal, and
+// record_axis_mask / record_axis_normal of an axis id (ids 6 and 7 take the mask's default
+// case; the normal is of axis % 6).
+struct AxisIn {
+    normal: vec4f,      // xyz: normal for record_axis_of (any length, signed zeros kept)
+    axis: u32,          // axis id for record_axis_mask and record_axis_normal
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+struct AxisOut {
+    mask_of_normal: vec4u, // record_axis_mask(record_axis_of(normal))
+    mask_of_axis: vec4u,   // record_axis_mask(axis)
+    axis_normal: vec4f,    // record_axis_normal(axis % 6)
+    axis_of: u32,          // record_axis_of(normal)
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+@group(0) @binding(8) var<storage, read> axis_in: array<AxisIn>;
+@group(0) @binding(9) var<storage, read_write> axis_out: array<AxisOut>;
+
+@compute @workgroup_size(64)
+fn axes(@builtin(global_invocation_id) gid: vec3u) {
+    let i = gid.x + gid.y * 65535u * 64u;
+    if (i >= params.count) {
+        return;
+    }
+    let c = axis_in[i];
+    var o: AxisOut;
+    o.axis_of = record_axis_of(c.normal.xyz);
+    o.mask_of_normal = record_axis_mask(o.axis_of);
+    o.mask_of_axis = record_axis_mask(c.axis);
+    o.axis_normal = vec4f(record_axis_normal(c.axis % 6u), 0.0);
+    axis_out[i] = o;
+}

@@ -15,7 +15,7 @@ use glam::{Vec2, Vec3};
 use gpu::sampling::{INV_2_POW_24, Rng};
 use gpu::wgpu;
 use record::bins::{BIN_COUNT, bin_bounds, bin_center, dir_to_bin, sample_in_bin};
-use record::mask::hemisphere_mask;
+use record::mask::{axis_mask, axis_normal, axis_of, hemisphere_mask};
 use record::quantize::{dequantize, quantize};
 use record::{Curve, Guide, IrradianceRecord, effective_alpha, mixture_pdf};
 
@@ -64,6 +64,28 @@ struct TwinOut {
     mixture: f32,
 }
 
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct AxisIn {
+    normal: [f32; 4],
+    axis: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct AxisOut {
+    mask_of_normal: [u32; 4],
+    mask_of_axis: [u32; 4],
+    axis_normal: [f32; 4],
+    axis_of: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
 #[test]
 fn record_struct_matches_wgsl() {
     gpu::assert_wgsl_layout!(
@@ -105,6 +127,14 @@ fn test_structs_match_wgsl() {
             alpha,
             mixture
         }
+    );
+    gpu::assert_wgsl_layout!(
+        gpu::layout::shader_struct_layout("test_record", "AxisIn"),
+        AxisIn { normal, axis, _pad0, _pad1, _pad2 }
+    );
+    gpu::assert_wgsl_layout!(
+        gpu::layout::shader_struct_layout("test_record", "AxisOut"),
+        AxisOut { mask_of_normal, mask_of_axis, axis_normal, axis_of, _pad0, _pad1, _pad2 }
     );
 }
 
@@ -193,6 +223,118 @@ fn packing_is_bit_exact() {
             assert_eq!(got_levels[i * 128 + b], want_levels[b] as u32, "record {i} bin {b} unpacked by WGSL");
         }
     }
+}
+
+/// Normals for the axis choice: every axis direction with signed zeros beside it, every tie
+/// between two or three components (with every sign), ties broken by one ulp either way,
+/// all-zero vectors of every sign, tiny (down to subnormal) and huge components, and random
+/// directions, some snapped onto a tie.
+fn axis_normals() -> Vec<Vec3> {
+    let mut out = Vec::new();
+    let signs = [1.0f32, -1.0];
+    let zeros = [0.0f32, -0.0];
+    // Axis-aligned, the other components +-0.
+    for k in 0..3 {
+        for &s in &signs {
+            for &z1 in &zeros {
+                for &z2 in &zeros {
+                    let mut v = [z1, z2, z2];
+                    v[(k + 1) % 3] = z1;
+                    v[(k + 2) % 3] = z2;
+                    v[k] = s;
+                    out.push(Vec3::from(v));
+                }
+            }
+        }
+    }
+    // +-0 everywhere.
+    for &a in &zeros {
+        for &b in &zeros {
+            for &c in &zeros {
+                out.push(Vec3::new(a, b, c));
+            }
+        }
+    }
+    // Ties of two and three components, every sign, the rest smaller, zero or equal.
+    let up = |x: f32| f32::from_bits(x.to_bits() + 1);
+    let down = |x: f32| f32::from_bits(x.to_bits() - 1);
+    for &m in &[1.0f32, 0.57735026, 0.70710677, 3.0e-39, 1.0e-45, 1.0e30] {
+        for &rest in &[0.0f32, -0.0, 0.5 * m, m, up(m), down(m)] {
+            for sx in signs {
+                for sy in signs {
+                    for sz in signs {
+                        let (x, y, z) = (sx * m, sy * m, sz * rest);
+                        for v in [[x, y, z], [x, z, y], [z, x, y]] {
+                            out.push(Vec3::from(v));
+                        }
+                        // One of the tied pair one ulp larger or smaller.
+                        for t in [up(m), down(m)] {
+                            for v in [[sx * t, y, z], [x, sy * t, z], [z, sx * t, y], [z, x, sy * t]] {
+                                out.push(Vec3::from(v));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Random directions and lengths, some snapped onto a tie.
+    let mut rng = Rng::new(11, 0, 3);
+    for i in 0..20_000u32 {
+        let mut v = Vec3::new(rng.next_f32() - 0.5, rng.next_f32() - 0.5, rng.next_f32() - 0.5)
+            * (rng.next_f32() * 8.0 - 4.0).exp2();
+        match i % 5 {
+            0 => v.y = v.x.abs().copysign(v.y),
+            1 => v.z = v.y.abs().copysign(v.z),
+            2 => v.z = v.x.abs().copysign(v.z),
+            _ => {}
+        }
+        out.push(v);
+    }
+    out
+}
+
+/// record_axis_of, record_axis_mask and record_axis_normal on the GPU against
+/// record::{axis_of, axis_mask, axis_normal}, bit for bit.
+#[test]
+fn axis_choice_matches_rust_bit_for_bit() {
+    let c = ctx();
+    let normals = axis_normals();
+    let n = normals.len();
+    let inputs: Vec<AxisIn> = normals
+        .iter()
+        .enumerate()
+        .map(|(i, v)| AxisIn {
+            normal: [v.x, v.y, v.z, 0.0],
+            axis: (i % 8) as u32,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
+        })
+        .collect();
+    let p = gpu::uniform_buffer(c, "params", &params(n as u32, Curve::Log, 0, 0, Vec3::Y));
+    let input = gpu::storage_buffer(c, "axis_in", &inputs).unwrap();
+    let out = gpu::storage_buffer_zeroed(c, "axis_out", (n * std::mem::size_of::<AxisOut>()) as u64).unwrap();
+    let got: Vec<AxisOut> = dispatch("axes", n as u32, &[(0, &p), (8, &input), (9, &out)], &out);
+    let mut bad = Vec::new();
+    for (i, (v, g)) in normals.iter().zip(&got).enumerate() {
+        let axis = inputs[i].axis;
+        let want_axis = axis_of(*v);
+        let want_normal = axis_normal(axis % 6);
+        let ok = g.axis_of == want_axis
+            && g.mask_of_normal == axis_mask(want_axis).0
+            && g.mask_of_axis == axis_mask(axis).0
+            && g.axis_normal.map(f32::to_bits)
+                == [want_normal.x, want_normal.y, want_normal.z, 0.0].map(f32::to_bits);
+        if !ok {
+            bad.push(format!(
+                "{:?} (bits {:08x?}), axis {axis}: GPU {g:?}, Rust axis_of {want_axis}",
+                v,
+                v.to_array().map(f32::to_bits)
+            ));
+        }
+    }
+    assert!(bad.is_empty(), "{} of {n} differ, first: {:#?}", bad.len(), &bad[..bad.len().min(8)]);
 }
 
 /// Largest |a - b| relative to the larger magnitude in either slice.
