@@ -376,8 +376,9 @@ pub fn pack_normal(n: Vec3) -> u32 {
         let s = glam::Vec2::new(if p.x >= 0.0 { 1.0 } else { -1.0 }, if p.y >= 0.0 { 1.0 } else { -1.0 });
         p = (glam::Vec2::ONE - glam::Vec2::new(p.y.abs(), p.x.abs())) * s;
     }
-    let q = ((p * 0.5 + 0.5).clamp(glam::Vec2::ZERO, glam::Vec2::ONE) * 32767.0).round();
-    q.x as u32 | (q.y as u32) << 15
+    // Half to even, as WGSL's `round` (which is what the RSM pass runs), not `f32::round`.
+    let q = (p * 0.5 + 0.5).clamp(glam::Vec2::ZERO, glam::Vec2::ONE) * 32767.0;
+    q.x.round_ties_even() as u32 | (q.y.round_ties_even() as u32) << 15
 }
 
 /// Inverse of [`pack_normal`] (unit length).

@@ -799,6 +799,114 @@ fn normals_pack_to_15_bits_each() {
     }
 }
 
+/// Normals whose packing lands exactly half-way between two 15-bit codes: `n = (a, 0, 1 - |a|)`
+/// (and its y twin) with `l1 = 1` exactly, so `p = a` and `(a / 2 + 1 / 2) * 32767` is `k + 0.5`
+/// in f32 with `k` even (where rounding half away from zero and half to even differ).
+fn half_way_normals() -> Vec<Vec3> {
+    let mut out = Vec::new();
+    for k in (0..32767u32).step_by(2) {
+        let u0 = ((k as f64 + 0.5) / 32767.0) as f32;
+        for d in -4i32..=4 {
+            let u = f32::from_bits((u0.to_bits() as i32 + d) as u32);
+            let a = (u - 0.5) * 2.0;
+            let z = 1.0 - a.abs();
+            let exact = a * 0.5 + 0.5 == u && a.abs() + z == 1.0;
+            if exact && u * 32767.0 == k as f32 + 0.5 {
+                out.push(Vec3::new(a, 0.0, z));
+                out.push(Vec3::new(0.0, a, z));
+            }
+        }
+    }
+    out
+}
+
+/// rsm_pack_normal on the GPU (test_rsm.wgsl) against rsm::pack_normal bit for bit, half-way
+/// cases included (WGSL's `round` rounds half to even), and rsm_unpack_normal against
+/// rsm::unpack_normal (to rounding: `normalize` differs).
+#[test]
+fn rsm_normal_packing_matches_wgsl() {
+    let c = ctx();
+    let half = half_way_normals();
+    assert!(half.len() >= 100, "only {} half-way cases", half.len());
+    let mut normals = half.clone();
+    let mut rng = gpu::sampling::Rng::new(5, 0, 2);
+    for _ in 0..20_000 {
+        let d = Vec3::new(rng.next_f32() - 0.5, rng.next_f32() - 0.5, rng.next_f32() - 0.5);
+        normals.push(d);
+        normals.push(d.normalize_or_zero());
+    }
+    for k in 0..3 {
+        for s in [1.0f32, -1.0] {
+            let mut v = Vec3::ZERO;
+            v[k] = s;
+            normals.push(v);
+        }
+    }
+    normals.extend([
+        Vec3::ZERO,
+        -Vec3::ZERO,
+        Vec3::new(0.0, -0.0, -1.0),
+        Vec3::new(-0.0, 0.0, -1.0),
+        Vec3::ONE,
+        -Vec3::ONE,
+    ]);
+    let n = normals.len();
+    let bits: Vec<u32> = (0..n as u32)
+        .map(|i| match i {
+            0 => 0,
+            1 => rsm::RSM_NORMAL_MASK,
+            _ => rng.next_u32() & rsm::RSM_NORMAL_MASK,
+        })
+        .collect();
+    let input: Vec<[f32; 4]> = normals.iter().map(|v| [v.x, v.y, v.z, 0.0]).collect();
+    let normals_in = gpu::storage_buffer(c, "normals_in", &input).unwrap();
+    let bits_in = gpu::storage_buffer(c, "bits_in", &bits).unwrap();
+    let packed_out = gpu::storage_buffer_zeroed(c, "packed_out", 4 * n as u64).unwrap();
+    let unpacked_out = gpu::storage_buffer_zeroed(c, "unpacked_out", 16 * n as u64).unwrap();
+    let pipeline = gpu::shader::compute_pipeline(c, "test_rsm", "rsm_normals").unwrap();
+    let bind_group = c.device.create_bind_group(&gpu::wgpu::BindGroupDescriptor {
+        label: Some("test_rsm"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[&normals_in, &bits_in, &packed_out, &unpacked_out]
+            .iter()
+            .enumerate()
+            .map(|(i, b)| gpu::wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+            .collect::<Vec<_>>(),
+    });
+    let mut enc = c.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        pass.dispatch_workgroups((n as u32).div_ceil(64), 1, 1);
+    }
+    c.submit_and_wait(enc).unwrap();
+    let packed: Vec<u32> = gpu::read_buffer(c, &packed_out, ..).unwrap();
+    let unpacked: Vec<[f32; 4]> = gpu::read_buffer(c, &unpacked_out, ..).unwrap();
+    let mut bad = Vec::new();
+    for (i, v) in normals.iter().enumerate() {
+        let want = rsm::pack_normal(*v);
+        if packed[i] != want {
+            let split = |b: u32| (b & 32767, b >> 15);
+            bad.push(format!("{v:?}: WGSL {:?}, Rust {:?}", split(packed[i]), split(want)));
+        }
+        let back = rsm::unpack_normal(bits[i]);
+        let got = Vec3::from_slice(&unpacked[i][..3]);
+        assert!(
+            (got - back).abs().max_element() <= 1e-6,
+            "unpack {:#x}: WGSL {got:?}, Rust {back:?}",
+            bits[i]
+        );
+    }
+    assert!(
+        bad.is_empty(),
+        "{} of {n} packed differently ({} half-way cases), first: {:#?}",
+        bad.len(),
+        half.len(),
+        &bad[..bad.len().min(6)]
+    );
+}
+
 #[test]
 fn cone_table_covers_every_bin_and_the_poles() {
     for k in [1, 2, 4, 8] {
