@@ -15,7 +15,9 @@
 //! from the pole to 41 degrees whose centres sit at 29 degrees, so a cone of the bin's solid
 //! angle (half-angle 10.1 degrees) from every centre leaves the 19 degrees around each pole
 //! unseen, and a light straight above a floor voxel would be missed by all 128 cones. So the
-//! cones come from a spherical Fibonacci set of `128 x K` directions ([`cone_table`]; `K` =
+//! cones come from a spherical Fibonacci set of `128 x K` directions ([`cone_table`], from
+//! [`record::measure::fibonacci_point`], the record's quadrature set rounded to f32 and
+//! normalized; `K` =
 //! [`GuideSettings::cones_per_bin`], default 4): quasi-uniform over the sphere, poles
 //! included, exactly `16 K` per polar row (the set is stratified in `y = cos(theta)`, and the
 //! rows are too). Each direction belongs to the bin [`record::dir_to_bin`] puts it in (the
@@ -151,13 +153,9 @@ pub fn tan_half_angle(omega: f64) -> f64 {
 /// angle)]` sorted by bin and `ranges[b] = [first, count]` (see the module docs).
 pub fn cone_table(cones_per_bin: u32) -> (Vec<[f32; 4]>, Vec<[u32; 2]>) {
     let m = (BIN_COUNT * cones_per_bin.max(1)) as usize;
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     let mut per_bin: Vec<Vec<Vec3>> = vec![Vec::new(); BIN_COUNT as usize];
     for j in 0..m {
-        let y = 1.0 - (2 * j + 1) as f64 / m as f64;
-        let r = (1.0 - y * y).max(0.0).sqrt();
-        let phi = golden * j as f64;
-        let d = Vec3::new((r * phi.cos()) as f32, y as f32, (r * phi.sin()) as f32).normalize();
+        let d = record::measure::fibonacci_point(j, m).as_vec3().normalize();
         per_bin[dir_to_bin(d) as usize].push(d);
     }
     let mut dirs = Vec::with_capacity(m);

@@ -16,6 +16,19 @@ use glam::{DVec3, Vec3};
 use crate::bins::{BIN_COUNT, dir_to_bin};
 use crate::sample::{Guide, effective_alpha};
 
+/// Point `i` of the `n`-point spherical Fibonacci lattice, in f64 and of unit length (to
+/// rounding): `y = 1 - (2 i + 1) / n` (so the set is stratified in `y = cos(theta)` about the
+/// record's pole +y), azimuth `i` times the golden angle. The one construction of the set:
+/// [`SphereQuadrature::fibonacci`] and the guide's cone table (`guide::cone::cone_table`)
+/// both use it.
+pub fn fibonacci_point(i: usize, n: usize) -> DVec3 {
+    let golden = PI * (3.0 - 5f64.sqrt());
+    let y = 1.0 - (2 * i + 1) as f64 / n as f64;
+    let r = (1.0 - y * y).max(0.0).sqrt();
+    let t = golden * i as f64;
+    DVec3::new(r * t.cos(), y, r * t.sin())
+}
+
 /// Equal-weight quadrature points on the sphere (spherical Fibonacci
 /// lattice) with their bins.
 #[derive(Clone, Debug)]
@@ -25,17 +38,10 @@ pub struct SphereQuadrature {
 }
 
 impl SphereQuadrature {
-    /// `n` points of the spherical Fibonacci lattice (each of weight `4 pi / n`).
+    /// `n` points of the spherical Fibonacci lattice (each of weight `4 pi / n`): the
+    /// [`fibonacci_point`]s rounded to f32.
     pub fn fibonacci(n: usize) -> Self {
-        let golden = PI * (3.0 - 5f64.sqrt());
-        let dirs: Vec<Vec3> = (0..n)
-            .map(|i| {
-                let y = 1.0 - (i as f64 + 0.5) * 2.0 / n as f64;
-                let r = (1.0 - y * y).max(0.0).sqrt();
-                let t = golden * i as f64;
-                DVec3::new(r * t.cos(), y, r * t.sin()).as_vec3()
-            })
-            .collect();
+        let dirs: Vec<Vec3> = (0..n).map(|i| fibonacci_point(i, n).as_vec3()).collect();
         let bins = dirs.iter().map(|&d| dir_to_bin(d)).collect();
         Self { dirs, bins }
     }
