@@ -5,7 +5,8 @@
 //! naga-reflected struct layouts for checking `#[repr(C)]` twins.
 //!
 //! Also the Rust twins of `rng.wgsl` / `sampling.wgsl` ([`sampling`]) and the chi-square
-//! statistics of the sampler tests ([`stats`]). The guide passes live in the `guide` crate,
+//! statistics of the sampler tests ([`stats`]). With the `testing` feature, `testing` is the
+//! shared harness of the GPU tests and the test kernels `shaders/tests/*.wgsl` are embedded. The guide passes live in the `guide` crate,
 //! above `tracer`.
 
 pub mod buffers;
@@ -15,6 +16,8 @@ pub mod layout;
 pub mod sampling;
 pub mod shader;
 pub mod stats;
+#[cfg(feature = "testing")]
+pub mod testing;
 pub mod timer;
 
 pub use buffers::{read_buffer, storage_buffer, storage_buffer_zeroed, uniform_buffer};

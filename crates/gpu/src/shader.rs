@@ -104,8 +104,8 @@ fn normalize(name: &str) -> &str {
     name.strip_suffix(".wgsl").unwrap_or(name)
 }
 
-/// Composes the embedded shader `name` (`"test_sampling"` or
-/// `"test_sampling.wgsl"`) into one WGSL source.
+/// Composes the embedded shader `name` (`"sampling"` or
+/// `"sampling.wgsl"`) into one WGSL source.
 pub fn compose(name: &str) -> Result<String, ShaderError> {
     compose_from(table::SHADERS, name).map(|c| c.source)
 }

@@ -1,9 +1,7 @@
 //! The context on a real adapter (lavapipe in CI): adapter info, features,
 //! limits checks, errors instead of panics, readback and timing.
 
-mod common;
-
-use common::ctx;
+use gpu::testing::ctx;
 use gpu::{GpuError, GpuTimer, TimingSource};
 
 #[test]

@@ -1,13 +1,11 @@
-//! WGSL rng / sampling functions run on the GPU (shaders/test_sampling.wgsl)
+//! WGSL rng / sampling functions run on the GPU (shaders/tests/test_sampling.wgsl)
 //! against their Rust twins in gpu::sampling, and chi-square tests of the
 //! GPU samplers against their densities.
 
-mod common;
-
 use bytemuck::{Pod, Zeroable};
-use common::{bin_cosine, bin_triangle, chi_square, ctx, sidak};
 use glam::{Vec2, Vec3};
 use gpu::sampling::{self, Rng};
+use gpu::testing::{bin_cosine, bin_triangle, chi_square, ctx, sidak};
 use gpu::wgpu;
 
 #[repr(C)]
@@ -62,35 +60,20 @@ fn run<T: Pod>(entry: &str, params: TestParams, inputs: &[[f32; 2]], normals: &[
     let pipeline = gpu::shader::compute_pipeline(c, "test_sampling", entry).unwrap();
     let params_buf = gpu::uniform_buffer(c, "params", &params);
     let out = gpu::storage_buffer_zeroed(c, "out", params.count as u64 * size_of::<T>() as u64).unwrap();
-    let mut keep = Vec::new();
-    let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: params_buf.as_entire_binding() }];
-    if entry == "twins" {
-        keep.push(gpu::storage_buffer(c, "inputs", inputs).unwrap());
-        keep.push(gpu::storage_buffer(c, "normals", normals).unwrap());
-        entries.push(wgpu::BindGroupEntry { binding: 1, resource: keep[0].as_entire_binding() });
-        entries.push(wgpu::BindGroupEntry { binding: 2, resource: keep[1].as_entire_binding() });
-        entries.push(wgpu::BindGroupEntry { binding: 3, resource: out.as_entire_binding() });
+    let bind_group = if entry == "twins" {
+        let inputs = gpu::storage_buffer(c, "inputs", inputs).unwrap();
+        let normals = gpu::storage_buffer(c, "normals", normals).unwrap();
+        gpu::testing::bind_buffers(
+            c,
+            &pipeline,
+            0,
+            entry,
+            &[(0, &params_buf), (1, &inputs), (2, &normals), (3, &out)],
+        )
     } else {
-        entries.push(wgpu::BindGroupEntry { binding: 4, resource: out.as_entire_binding() });
-    }
-    let bind_group = c
-        .with_validation(|| {
-            c.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(entry),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &entries,
-            })
-        })
-        .unwrap();
-    let mut enc = c.device.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc
-            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(entry), timestamp_writes: None });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        pass.dispatch_workgroups(params.count.div_ceil(64), 1, 1);
-    }
-    c.submit_and_wait(enc).unwrap();
+        gpu::testing::bind_buffers(c, &pipeline, 0, entry, &[(0, &params_buf), (4, &out)])
+    };
+    gpu::testing::run_kernel(c, &pipeline, entry, &[&bind_group], [params.count.div_ceil(64), 1, 1]);
     gpu::read_buffer(c, &out, ..).unwrap()
 }
 

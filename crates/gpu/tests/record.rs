@@ -1,4 +1,4 @@
-//! shaders/record.wgsl on the GPU (through shaders/test_record.wgsl) against
+//! shaders/record.wgsl on the GPU (through shaders/tests/test_record.wgsl) against
 //! the Rust twins: struct layouts, packing bit for bit, bins bit for bit,
 //! floats to 1e-6, the mask, quantisation, pdf and sampler, and chi-square
 //! of GPU-drawn guided samples against the pdf.
@@ -7,12 +7,10 @@ mod record_common;
 use record_common as common;
 
 use bytemuck::{Pod, Zeroable};
-use common::{
-    chi_square, count_cells, ctx, edge_distance, expected_cells, sidak, test_normals, test_records,
-    uniform_dir,
-};
+use common::{count_cells, edge_distance, expected_cells, test_normals, test_records, uniform_dir};
 use glam::{Vec2, Vec3};
 use gpu::sampling::{INV_2_POW_24, Rng};
+use gpu::testing::{chi_square, ctx, sidak};
 use gpu::wgpu;
 use record::bins::{BIN_COUNT, bin_bounds, bin_center, dir_to_bin, sample_in_bin};
 use record::mask::{axis_mask, axis_normal, axis_of, hemisphere_mask};
@@ -148,30 +146,16 @@ fn dispatch<T: Pod>(
 ) -> Vec<T> {
     let c = ctx();
     let pipeline = gpu::shader::compute_pipeline(c, "test_record", entry).unwrap();
-    let entries: Vec<wgpu::BindGroupEntry> = bindings
-        .iter()
-        .map(|&(binding, b)| wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() })
-        .collect();
-    let bind_group = c
-        .with_validation(|| {
-            c.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(entry),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &entries,
-            })
-        })
-        .unwrap();
-    let mut enc = c.device.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc
-            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(entry), timestamp_writes: None });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        let groups = count.div_ceil(64);
-        // Stay under the per-dimension dispatch limit.
-        pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
-    }
-    c.submit_and_wait(enc).unwrap();
+    let bind_group = gpu::testing::bind_buffers(c, &pipeline, 0, entry, bindings);
+    let groups = count.div_ceil(64);
+    // Stay under the per-dimension dispatch limit.
+    gpu::testing::run_kernel(
+        c,
+        &pipeline,
+        entry,
+        &[&bind_group],
+        [groups.min(65535), groups.div_ceil(65535), 1],
+    );
     gpu::read_buffer(c, out, ..).unwrap()
 }
 

@@ -7,9 +7,10 @@ use record_common as common;
 
 use std::f64::consts::{PI, TAU};
 
-use common::{chi_square, count_cells, expected_cells, sidak, test_normals, test_records, uniform_dir};
+use common::{count_cells, expected_cells, test_normals, test_records, uniform_dir};
 use glam::{Vec2, Vec3};
 use gpu::sampling::Rng;
+use gpu::testing::{chi_square, sidak};
 use record::bins::{BIN_COUNT, bin_bounds, dir_to_bin, from_record_frame, sample_in_bin, to_record_frame};
 use record::mask::hemisphere_mask;
 use record::{Curve, Guide, IrradianceRecord, effective_alpha, mixture_pdf, pdf_guide, sample_guide};

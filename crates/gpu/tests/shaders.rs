@@ -1,5 +1,5 @@
-//! CPU-only tests of the WGSL infrastructure: every embedded shader composes
-//! and validates, and the `#import` preprocessor's rules.
+//! CPU-only tests of the WGSL infrastructure: every embedded shader (the test kernels
+//! of `shaders/tests` included) composes and validates, and the `#import` preprocessor's rules.
 
 use gpu::shader::{self, ShaderError};
 
@@ -9,6 +9,19 @@ fn every_shader_composes_and_validates() {
     for required in ["constants", "rng", "sampling", "test_sampling"] {
         assert!(names.contains(&required), "{required}.wgsl is not embedded: {names:?}");
     }
+    // These tests run with the `testing` feature, so every test kernel in shaders/tests is
+    // embedded, and so composed and validated below.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shaders/tests");
+    let mut kernels = 0;
+    for entry in std::fs::read_dir(&dir).unwrap().flatten() {
+        let path = entry.path();
+        if path.extension().is_some_and(|e| e == "wgsl") {
+            let stem = path.file_stem().unwrap().to_str().unwrap();
+            assert!(names.contains(&stem), "{} is not embedded: {names:?}", path.display());
+            kernels += 1;
+        }
+    }
+    assert!(kernels >= 5, "{kernels} test kernels in {}", dir.display());
     let mut failures = Vec::new();
     for name in &names {
         match shader::validate_shader(name) {

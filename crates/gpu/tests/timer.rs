@@ -10,11 +10,9 @@
 //! the whole device, and the tests of a binary share one device and run in
 //! parallel, so the order "compute, render pass, compute" is kept in one place.
 
-mod common;
-
 use std::time::Instant;
 
-use common::ctx;
+use gpu::testing::ctx;
 use gpu::wgpu;
 use gpu::{GpuContext, GpuTimer, GpuTimings, TimingSource};
 

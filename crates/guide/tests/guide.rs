@@ -8,15 +8,12 @@
 //!
 //! lavapipe is required: without an adapter every GPU test fails (it does not skip).
 
-#[allow(unused_imports)] // common re-exports helpers this file does not use
-mod common;
-
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, OnceLock};
 
-use common::ctx;
 use glam::Vec3;
 use gpu::layout::shader_struct_layout;
+use gpu::testing::{ctx, lock};
 use guide::build::{Guide, GuideBuilder, GuideSettings, PassTiming, SceneBuffers};
 use guide::cone::{self, ConeParams};
 use guide::inject::{self, Counter, EmitterTri, InjectParams};
@@ -101,12 +98,6 @@ fn builder(settings: GuideSettings) -> Arc<GuideBuilder> {
     let b = Arc::new(GuideBuilder::new(ctx(), settings).unwrap_or_else(|e| panic!("guide builder: {e}")));
     cache.lock().unwrap().push((settings, b.clone()));
     b
-}
-
-/// lavapipe runs one heavy workload at a time well: serialise the builds.
-fn lock() -> std::sync::MutexGuard<'static, ()> {
-    static L: Mutex<()> = Mutex::new(());
-    L.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 fn test_settings() -> GuideSettings {
@@ -864,23 +855,14 @@ fn rsm_normal_packing_matches_wgsl() {
     let packed_out = gpu::storage_buffer_zeroed(c, "packed_out", 4 * n as u64).unwrap();
     let unpacked_out = gpu::storage_buffer_zeroed(c, "unpacked_out", 16 * n as u64).unwrap();
     let pipeline = gpu::shader::compute_pipeline(c, "test_rsm", "rsm_normals").unwrap();
-    let bind_group = c.device.create_bind_group(&gpu::wgpu::BindGroupDescriptor {
-        label: Some("test_rsm"),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[&normals_in, &bits_in, &packed_out, &unpacked_out]
-            .iter()
-            .enumerate()
-            .map(|(i, b)| gpu::wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
-            .collect::<Vec<_>>(),
-    });
-    let mut enc = c.device.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        pass.dispatch_workgroups((n as u32).div_ceil(64), 1, 1);
-    }
-    c.submit_and_wait(enc).unwrap();
+    let bind_group = gpu::testing::bind_buffers(
+        c,
+        &pipeline,
+        0,
+        "test_rsm",
+        &[(0, &normals_in), (1, &bits_in), (2, &packed_out), (3, &unpacked_out)],
+    );
+    gpu::testing::run_kernel(c, &pipeline, "test_rsm", &[&bind_group], [(n as u32).div_ceil(64), 1, 1]);
     let packed: Vec<u32> = gpu::read_buffer(c, &packed_out, ..).unwrap();
     let unpacked: Vec<[f32; 4]> = gpu::read_buffer(c, &unpacked_out, ..).unwrap();
     let mut bad = Vec::new();

@@ -3,12 +3,9 @@
 //! against the CPU twin `tracer::record_totals_cpu`, which the tracer's tests upload beside
 //! CPU records, bit for bit.
 
-#[allow(unused_imports)] // common re-exports helpers this file does not use
-mod common;
-
-use common::ctx;
 use gpu::layout::shader_struct_layout;
 use gpu::sampling::Rng;
+use gpu::testing::ctx;
 use guide::record_totals::{TotalsParams, record_totals};
 use record::{Curve, IrradianceRecord};
 use voxel::VoxelGrid;

@@ -19,18 +19,15 @@
 //! difference is listed (voxel, GPU bits, CPU bits, the triangles involved
 //! with their `triangle_voxels` and how far they pass from / reach into it).
 
-#[allow(unused_imports)] // common re-exports helpers this file does not use
-mod common;
-
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use bytemuck::{Pod, Zeroable};
-use common::ctx;
 use glam::Vec3;
 use gpu::layout::shader_struct_layout;
 use gpu::sampling::Rng;
+use gpu::testing::ctx;
 use guide::voxelize::{DEFAULT_SUPERSAMPLE, VOX_TRI_EMISSIVE, pack_triangles};
 use guide::{GpuVoxelizer, Precision, VoxTriangle, VoxelizeParams, VoxelizeSettings, VoxelizeStats};
 use scene::Aabb;
@@ -776,7 +773,7 @@ fn bad_settings_are_errors() {
     assert!(e.contains("max_texture_dimension_2d"), "{e}");
 }
 
-/// Rust side of `TriBoxCase` in shaders/test_tri_box.wgsl.
+/// Rust side of `TriBoxCase` in shaders/tests/test_tri_box.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 struct TriBoxCase {
@@ -791,7 +788,7 @@ fn w(p: Vec3) -> [f32; 4] {
     p.extend(0.0).to_array()
 }
 
-/// Runs the WGSL triangle/box test (shaders/test_tri_box.wgsl) on each pair.
+/// Runs the WGSL triangle/box test (shaders/tests/test_tri_box.wgsl) on each pair.
 fn gpu_tri_box(tris: &[[Vec3; 3]], boxes: &[Aabb], precision: Precision) -> Vec<bool> {
     let c = ctx();
     let cases: Vec<TriBoxCase> = tris
@@ -811,22 +808,9 @@ fn gpu_tri_box(tris: &[[Vec3; 3]], boxes: &[Aabb], precision: Precision) -> Vec<
     });
     let case_buf = gpu::storage_buffer(c, "tri/box cases", &cases).unwrap();
     let out = gpu::storage_buffer_zeroed(c, "verdicts", 4 * cases.len() as u64).unwrap();
-    let bg = c.device.create_bind_group(&gpu::wgpu::BindGroupDescriptor {
-        label: None,
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            gpu::wgpu::BindGroupEntry { binding: 0, resource: case_buf.as_entire_binding() },
-            gpu::wgpu::BindGroupEntry { binding: 1, resource: out.as_entire_binding() },
-        ],
-    });
-    let mut enc = c.device.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bg, &[]);
-        pass.dispatch_workgroups((cases.len() as u32).div_ceil(64), 1, 1);
-    }
-    c.submit_and_wait(enc).unwrap();
+    let bg = gpu::testing::bind_buffers(c, &pipeline, 0, "tri_box_cases", &[(0, &case_buf), (1, &out)]);
+    let groups = (cases.len() as u32).div_ceil(64);
+    gpu::testing::run_kernel(c, &pipeline, "tri_box_cases", &[&bg], [groups, 1, 1]);
     let got: Vec<u32> = gpu::read_buffer(c, &out, ..).unwrap();
     got.into_iter().map(|g| g != 0).collect()
 }

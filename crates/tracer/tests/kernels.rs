@@ -1,5 +1,5 @@
 //! The tracer's WGSL building blocks run through the test kernels of
-//! `shaders/test_tracer.wgsl` and compared with their Rust twins: BVH traversal
+//! `shaders/tests/test_tracer.wgsl` and compared with their Rust twins: BVH traversal
 //! (`intersect_scene` / `occluded` vs `Bvh::intersect` / `Bvh::occluded`), emitter sampling
 //! (`pick_emitter` / `sample_emitter` vs `tracer::emitters`), the smooth dielectric
 //! (`fresnel_dielectric` / `sample_dielectric` vs `tracer::materials`) and `offset_ray`.
@@ -26,6 +26,7 @@ use bytemuck::{Pod, Zeroable};
 use common::*;
 use glam::{Vec2, Vec3};
 use gpu::sampling::Rng;
+use gpu::testing::{bin_triangle, chi_square, ctx, sidak};
 use rand::{Rng as _, SeedableRng};
 use rand_pcg::Pcg64;
 use scene::{Aabb, Camera, Emitter, Material, MaterialKind, Scene, Settings, Triangle};

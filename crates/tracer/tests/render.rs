@@ -3,24 +3,10 @@
 //! Every bound is statistical, from the samples' own variance.
 
 use glam::Vec3;
+// The renders are serialised with `lock`: lavapipe runs one kernel at a time well.
+use gpu::testing::{ctx, lock};
 use scene::{Camera, Material, MaterialKind, Scene, Settings, Triangle};
-use std::sync::OnceLock;
 use tracer::{Accumulation, RenderSettings, Renderer};
-
-fn ctx() -> &'static gpu::GpuContext {
-    static CTX: OnceLock<gpu::GpuContext> = OnceLock::new();
-    CTX.get_or_init(|| {
-        gpu::GpuContext::new().unwrap_or_else(|e| {
-            panic!("these tests need a GPU adapter (lavapipe is required in CI; they do not skip): {e}")
-        })
-    })
-}
-
-/// lavapipe runs one kernel at a time well; serialise the renders so timings stay sane.
-fn lock() -> std::sync::MutexGuard<'static, ()> {
-    static L: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    L.lock().unwrap_or_else(|e| e.into_inner())
-}
 
 fn material(name: &str, kind: MaterialKind, albedo: f32, emission: f32, ior: f32) -> Material {
     Material {

@@ -1,40 +1,16 @@
 //! Shared helpers of the record tests that need the GPU or `gpu::stats` (moved here from
-//! crates/record/tests so that record has no dev-dependency above it): the GPU context (a missing adapter
-//! fails, it does not skip), Pearson's chi-square with pooled low-count
-//! cells (as in crates/gpu/tests/common), Šidák correction, the fine
-//! direction cells of the guide chi-square tests, and the test cases.
+//! crates/record/tests so that record has no dev-dependency above it): the fine direction
+//! cells of the guide chi-square tests, and the test cases. The GPU context and the
+//! chi-square helpers are `gpu::testing`'s.
 
 #![allow(dead_code)]
 
 use std::f64::consts::{PI, TAU};
-use std::sync::OnceLock;
 
 use glam::Vec3;
-use gpu::GpuContext;
 use gpu::sampling::Rng;
 use record::measure::{SphereQuadrature, synthetic_fields};
 use record::{Curve, Guide, IrradianceRecord, quantize_bins};
-
-/// The GPU context of this test binary. lavapipe is required in CI, so a
-/// missing adapter fails the test (with how to install one) instead of
-/// skipping it.
-pub fn ctx() -> &'static GpuContext {
-    static CTX: OnceLock<GpuContext> = OnceLock::new();
-    CTX.get_or_init(|| {
-        let _ = env_logger::builder().is_test(true).try_init();
-        match GpuContext::new() {
-            Ok(c) => c,
-            Err(e) => panic!(
-                "GPU tests need an adapter (lavapipe, Debian package mesa-vulkan-drivers, is \
-                 required in CI; they do not skip): {e}"
-            ),
-        }
-    })
-}
-
-// The chi-square test and the Šidák correction are the ones every sampler test uses.
-#[allow(unused_imports)]
-pub use gpu::stats::{chi_square, sidak};
 
 /// Fine cells: 64 azimuth x 32 polar, uniform in phi and cos(theta) (so
 /// equal solid angle, 4 x 4 per record bin).

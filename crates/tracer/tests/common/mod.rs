@@ -1,5 +1,5 @@
-//! Shared helpers of the tracer's GPU tests: one GPU context per test binary, the shipped
-//! scenes, and running an entry point of `shaders/test_tracer.wgsl`.
+//! Shared helpers of the tracer's GPU tests (the GPU context and the chi-square helpers are
+//! `gpu::testing`'s): the shipped scenes, closed meshes, and running an entry point of `shaders/tests/test_tracer.wgsl`.
 
 #![allow(dead_code)]
 
@@ -7,25 +7,12 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
 
+use gpu::testing::{ChiSquare, chi_square_sf, ctx};
+
 use glam::Vec3;
-use gpu::{GpuContext, wgpu};
+use gpu::wgpu;
 use scene::Triangle;
 use tracer::gpu_scene::GpuScene;
-
-#[allow(unused_imports)]
-pub use gpu::stats::{ChiSquare, bin_triangle, chi_square, chi_square_sf, sidak};
-
-/// The GPU context of this test binary. lavapipe is required in CI, so a missing adapter
-/// fails the test instead of skipping it.
-pub fn ctx() -> &'static GpuContext {
-    static CTX: OnceLock<GpuContext> = OnceLock::new();
-    CTX.get_or_init(|| match GpuContext::new() {
-        Ok(c) => c,
-        Err(e) => {
-            panic!("GPU tests need an adapter (lavapipe is required in CI; they do not skip): {e}")
-        }
-    })
-}
 
 pub fn scenes_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
@@ -39,7 +26,7 @@ pub fn shipped(name: &str) -> scene::Scene {
 
 pub const SHADER: &str = "test_tracer";
 
-/// The compute pipeline of `entry` in `shaders/test_tracer.wgsl`, compiled once per binary.
+/// The compute pipeline of `entry` in `shaders/tests/test_tracer.wgsl`, compiled once per binary.
 pub fn pipeline(entry: &str) -> wgpu::ComputePipeline {
     static CACHE: OnceLock<Mutex<HashMap<String, wgpu::ComputePipeline>>> = OnceLock::new();
     let cache = CACHE.get_or_init(Default::default);
@@ -71,32 +58,11 @@ pub fn dispatch(
             entries: &[],
         }),
     };
-    let entries: Vec<wgpu::BindGroupEntry> = group1
-        .iter()
-        .map(|&(binding, buf)| wgpu::BindGroupEntry { binding, resource: buf.as_entire_binding() })
-        .collect();
-    let g1 = c
-        .with_validation(|| {
-            c.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(entry),
-                layout: &pipeline.get_bind_group_layout(1),
-                entries: &entries,
-            })
-        })
-        .unwrap_or_else(|e| panic!("{entry}: bind group: {e}"));
+    let g1 = gpu::testing::bind_buffers(c, &pipeline, 1, entry, group1);
     let groups = invocations.div_ceil(64);
-    let mut enc = c.device.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc
-            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(entry), timestamp_writes: None });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &g0, &[]);
-        pass.set_bind_group(1, &g1, &[]);
-        // The kernels index by gid.x only: one row of at most 65535 workgroups.
-        assert!(groups <= 65535, "{entry}: {invocations} invocations is too many");
-        pass.dispatch_workgroups(groups, 1, 1);
-    }
-    c.submit_and_wait(enc).unwrap_or_else(|e| panic!("{entry}: {e}"));
+    // The kernels index by gid.x only: one row of at most 65535 workgroups.
+    assert!(groups <= 65535, "{entry}: {invocations} invocations is too many");
+    gpu::testing::run_kernel(c, &pipeline, entry, &[&g0, &g1], [groups, 1, 1]);
 }
 
 /// Difference of two f32 in units in the last place (0 for equal bits, also for +0 / -0;
