@@ -6,7 +6,6 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Vec2, Vec3};
 use gpu::sampling::{self, Rng};
 use gpu::testing::{bin_cosine, bin_triangle, chi_square, ctx, sidak};
-use gpu::wgpu;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
