@@ -339,9 +339,20 @@ fn draw_plot(
         ),
     }
     let seeds = banded.iter().map(|s| s.seeds).max().unwrap_or(0);
+    draw_legend(&side, &legend, seeds, legend_w)
+}
+
+/// The legend panel right of the plot: the seed count, then one swatch and label per entry,
+/// the font shrunk until the longest label fits `legend_w`.
+fn draw_legend(
+    side: &Area,
+    legend: &[(Swatch, RGBColor, String)],
+    seeds: usize,
+    legend_w: u32,
+) -> DrawResult {
     let longest = legend.iter().map(|l| l.2.as_str()).max_by_key(|l| l.len()).unwrap_or("");
     let font =
-        ("sans-serif", fit_font(&side, longest, 15.0, legend_w.saturating_sub(50))).into_font().color(&BLACK);
+        ("sans-serif", fit_font(side, longest, 15.0, legend_w.saturating_sub(50))).into_font().color(&BLACK);
     let head = ("sans-serif", 15).into_font().color(&RGBColor(90, 90, 90));
     side.draw_text(&format!("{seeds} seed{}", if seeds == 1 { "" } else { "s" }), &head, (8, 14))?;
     for (i, (swatch, c, label)) in legend.iter().enumerate() {
