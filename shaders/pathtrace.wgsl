@@ -11,6 +11,7 @@
 #import rng
 #import sampling
 #import record
+#import training
 
 struct FrameParams {
     cam_pos: vec3f,
@@ -42,6 +43,12 @@ struct FrameParams {
 const FLAG_NO_JITTER: u32 = 1u;
 // flags bit 1: sample directions from the irradiance records (guided mode).
 const FLAG_GUIDED: u32 = 2u;
+// flags bit 2 (with FLAG_GUIDED): the learning guide. The record lookup point is jittered by
+// up to half a voxel, alpha is per voxel (slot 6 of record_totals), and the path's training
+// samples go into `training`.
+const FLAG_LEARN: u32 = 4u;
+// flags bit 3 (with FLAG_LEARN): train on incident radiance times the cosine at the vertex.
+const FLAG_TRAIN_COSINE: u32 = 8u;
 
 @group(1) @binding(0) var<uniform> params: FrameParams;
 // Per pixel: [2i] running sum of radiance (w: sample count), [2i + 1] running sum of squares.
@@ -51,8 +58,11 @@ const FLAG_GUIDED: u32 = 2u;
 
 // One record per voxel of the guide's grid (x fastest); a single empty record when unguided.
 @group(2) @binding(0) var<storage, read> records: array<IrradianceRecord>;
-// Per voxel the records' masked totals for the six axis masks (record_totals.wgsl), 8 apart.
+// Per voxel the records' masked totals for the six axis masks (record_totals.wgsl), 8 apart;
+// slot 6 is the voxel's learned alpha (learn.wgsl) under FLAG_LEARN.
 @group(2) @binding(1) var<storage, read> record_totals: array<f32>;
+// The frame's training sums (training.wgsl); one unused voxel unless FLAG_LEARN.
+@group(2) @binding(2) var<storage, read_write> training: array<atomic<u32>>;
 
 var<workgroup> wg_rays: atomic<u32>;
 var<workgroup> wg_bad: atomic<u32>;
@@ -115,11 +125,11 @@ fn camera_ray(pixel: vec2u) -> PathState {
 }
 
 // Emission of a surface the current ray hit at distance t, MIS-weighted against NEE unless the
-// segment came from the camera or a delta event.
+// segment came from the camera or a delta event, or there is no NEE (emitter_count 0).
 fn add_emission(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, t: f32, front: bool) {
     if (s.light_pdf > 0.0 && (front || m.two_sided != 0u)) {
         var w = 1.0;
-        if ((*st).prev_pdf > 0.0) {
+        if ((*st).prev_pdf > 0.0 && params.emitter_count > 0u) {
             let cos_l = abs(dot((*st).d, s.ng));
             let pdf_light = s.light_pdf * t * t / max(cos_l, 1e-12);
             w = power_heuristic((*st).prev_pdf, pdf_light);
@@ -134,19 +144,39 @@ struct VertexGuide {
     a: f32,
     rec: IrradianceRecord,
     g: RecordGuide,
+    // The voxel whose record this is, -1 outside the grid or unguided.
+    voxel: i32,
+}
+
+// The voxel whose record guides a vertex at p. The learning guide jitters the point uniformly
+// over a voxel-sized box first: a box filter of the records in space, so the guide has no
+// voxel-sized blocks. It stays exact because the choice does not depend on the direction:
+// sampling, pdf and MIS all use the record chosen here.
+fn guide_voxel(p: vec3f) -> i32 {
+    if ((params.flags & FLAG_LEARN) != 0u) {
+        let j = vec3f(rand_2f(), rand_f32()) - vec3f(0.5);
+        return voxel_index(p + j / params.grid_inv_size);
+    }
+    return voxel_index(p);
 }
 
 fn guide_at(p: vec3f, ns: vec3f) -> VertexGuide {
     var vg: VertexGuide;
+    vg.voxel = -1;
     if ((params.flags & FLAG_GUIDED) != 0u) {
-        let vi = voxel_index(p);
+        let vi = guide_voxel(p);
         if (vi >= 0) {
             // The mask of ns' dominant axis (exact: sampling and pdf share it), whose total
             // was computed once per voxel.
+            vg.voxel = vi;
             vg.rec = records[vi];
             let axis = record_axis_of(ns);
             vg.g = RecordGuide(record_axis_mask(axis), record_totals[8u * u32(vi) + axis], params.curve);
-            vg.a = record_effective_alpha(params.alpha, vg.g);
+            var alpha = params.alpha;
+            if ((params.flags & FLAG_LEARN) != 0u) {
+                alpha = record_totals[8u * u32(vi) + 6u];
+            }
+            vg.a = record_effective_alpha(alpha, vg.g);
         }
     }
     return vg;
@@ -212,6 +242,7 @@ fn diffuse_step(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, ng: ve
     let cos_o = dot(wo, ns);
     // Below the shading or the true surface: the integrand is 0 there.
     if (cos_o <= 0.0 || dot(wo, ng) <= 0.0) {
+        keep_training_vertex(vg, TrainVertex(0u, 0u, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0));
         return false;
     }
     // The estimator divides by the exact mixture density; unguided, f cos / pdf is the albedo.
@@ -220,6 +251,14 @@ fn diffuse_step(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, ng: ve
         (*st).throughput *= f * (cos_o / pdf);
     } else {
         (*st).throughput *= m.albedo;
+    }
+    if ((params.flags & FLAG_LEARN) != 0u) {
+        let pg = select(0.0, record_pdf(vg.rec, vg.g, wo), vg.g.total > 0.0);
+        let t = TrainVertex(
+            0u, record_dir_to_bin(wo), pdf, pg, cos_o * INV_PI, luminance(f), cos_o,
+            luminance((*st).throughput), luminance((*st).radiance),
+        );
+        keep_training_vertex(vg, t);
     }
     (*st).prev_pdf = pdf;
     (*st).o = po;
@@ -249,6 +288,85 @@ fn dielectric_step(
     return true;
 }
 
+// A diffuse vertex's training sample, kept until the path ends: the radiance that arrives
+// along its direction is known only then.
+struct TrainVertex {
+    voxel: u32,
+    bin: u32,
+    // Mixture, guide and cosine-lobe densities of the sampled direction (0: no direction,
+    // a sample of value 0).
+    pdf: f32,
+    pdf_guide: f32,
+    pdf_bsdf: f32,
+    // Luminance of the BSDF value, and the cosine at the vertex.
+    f: f32,
+    cos_o: f32,
+    // Luminance of the throughput after the vertex, and of the path's radiance after its NEE.
+    throughput: f32,
+    radiance: f32,
+}
+
+var<private> train: array<TrainVertex, TRAIN_VERTICES>;
+var<private> train_count: u32;
+
+fn luminance(c: vec3f) -> f32 {
+    return dot(c, vec3f(0.2126, 0.7152, 0.0722));
+}
+
+// Keeps t for the vertex's voxel: under FLAG_LEARN, inside the grid, for the path's first
+// TRAIN_VERTICES such vertices.
+fn keep_training_vertex(vg: VertexGuide, t: TrainVertex) {
+    if ((params.flags & FLAG_LEARN) == 0u || vg.voxel < 0 || train_count >= TRAIN_VERTICES) {
+        return;
+    }
+    train[train_count] = t;
+    train[train_count].voxel = u32(vg.voxel);
+    train_count += 1u;
+}
+
+// Adds a fixed-point value to the (lo, hi) pair at i. The carry is counted by the add that
+// wraps lo, so the pair's final value is the exact integer sum in any order.
+fn train_add(i: u32, v: u32) {
+    if (v == 0u) {
+        return;
+    }
+    let old = atomicAdd(&training[i], v);
+    if (old > 0xffffffffu - v) {
+        atomicAdd(&training[i + 1u], 1u);
+    }
+}
+
+// The path's training samples, once its radiance (luminance) is known. Per kept vertex:
+// L = (radiance gained after the vertex) / (throughput after it) estimates the radiance that
+// arrived along the sampled direction, so L / pdf added to the direction's bin, over the
+// voxel's sample count, estimates the bin's integral of incident radiance (times the cosine
+// under FLAG_TRAIN_COSINE). With integrand f cos L, the sum of integrand^2 / (pdf_k pdf) over
+// samples drawn with pdf estimates the second moment the estimator would have with mixture
+// weight alpha_k: the learn pass picks the smallest.
+fn splat_training(radiance: f32) {
+    let cosine = (params.flags & FLAG_TRAIN_COSINE) != 0u;
+    for (var i = 0u; i < train_count; i++) {
+        let t = train[i];
+        let base = t.voxel * TRAIN_STRIDE;
+        train_add(base + TRAIN_COUNT, 1u);
+        if (!(t.throughput > 0.0) || !(t.pdf > 0.0)) {
+            continue;
+        }
+        let l = max(radiance - t.radiance, 0.0) / t.throughput;
+        let e_bins = bitcast<i32>(atomicLoad(&training[base + TRAIN_EXPONENTS]));
+        let x = select(l, l * t.cos_o, cosine) / t.pdf;
+        train_add(base + TRAIN_BINS + 2u * t.bin, train_fixed(x, e_bins));
+        let e_moments = bitcast<i32>(atomicLoad(&training[base + TRAIN_EXPONENTS + 1u]));
+        let integrand = t.f * t.cos_o * l;
+        let sq = integrand * integrand / t.pdf;
+        for (var k = 0u; k < TRAIN_ALPHAS; k++) {
+            let ak = train_alpha(k);
+            let pk = ak * t.pdf_guide + (1.0 - ak) * t.pdf_bsdf;
+            train_add(base + TRAIN_MOMENTS + 2u * k, train_fixed(sq / pk, e_moments));
+        }
+    }
+}
+
 // Russian roulette: survive with probability q and reweight by 1 / q. False when killed.
 fn survives_roulette(st: ptr<function, PathState>) -> bool {
     let q = min(max3((*st).throughput), 0.95);
@@ -261,6 +379,7 @@ fn survives_roulette(st: ptr<function, PathState>) -> bool {
 
 fn trace_path(pixel: vec2u) -> PathResult {
     var st = camera_ray(pixel);
+    train_count = 0u;
     for (var segments = 1u; segments <= params.max_depth; segments++) {
         st.rays += 1u;
         let hit = intersect_scene(st.o, st.d, F32_MAX);
@@ -289,6 +408,9 @@ fn trace_path(pixel: vec2u) -> PathResult {
         if (segments >= params.rr_depth && !survives_roulette(&st)) {
             break;
         }
+    }
+    if (train_count > 0u) {
+        splat_training(luminance(st.radiance));
     }
     return PathResult(st.radiance, st.rays);
 }

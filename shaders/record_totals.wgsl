@@ -14,7 +14,8 @@ struct TotalsParams {
 
 @group(0) @binding(0) var<uniform> tp: TotalsParams;
 @group(0) @binding(1) var<storage, read> records: array<IrradianceRecord>;
-// 8 per voxel: the six axis totals, then two unused.
+// 8 per voxel: the six axis totals, then the learning guide's alpha (learn.wgsl) and one
+// unused; this pass leaves the last two as they are.
 @group(0) @binding(2) var<storage, read_write> totals: array<f32>;
 
 @compute @workgroup_size(64, 1, 1)
@@ -27,6 +28,4 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
     for (var a = 0u; a < 6u; a++) {
         totals[8u * v + a] = record_masked_total(rec, record_axis_mask(a), tp.curve);
     }
-    totals[8u * v + 6u] = 0.0;
-    totals[8u * v + 7u] = 0.0;
 }

@@ -82,21 +82,64 @@ pub struct RenderArgs {
     /// Preview exposure in stops.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
-    /// Path guiding: off, or records built by voxel cone tracing.
+    /// Path guiding: off, records built by voxel cone tracing (vct), or records that learn
+    /// from the path tracer's samples with the VCT records as prior (learn).
     #[arg(long, value_enum, default_value_t = GuideMode::Off)]
     pub guide: GuideMode,
-    /// Probability of sampling the guide at a vertex with a non-empty record.
+    /// Probability of sampling the guide at a vertex with a non-empty record (learn: until a
+    /// voxel has learned its own).
     #[arg(long, default_value_t = 0.5)]
     pub alpha: f32,
     /// Emitters' own radiance in the guide: auto (on when the scene has a dielectric), on, off.
     #[arg(long, value_enum, default_value_t = crate::guide::EmitterPolicy::Auto)]
     pub guide_emitters: crate::guide::EmitterPolicy,
+    /// With --guide learn: learn incident radiance times cosine instead of radiance alone.
+    #[arg(long)]
+    pub train_cosine: bool,
 }
 
+/// The estimator's direction sampling: BSDF only, the poster's VCT records (built once), or
+/// records that learn from the path tracer's own samples after every frame, with the VCT
+/// records as their prior.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq)]
 pub enum GuideMode {
     Off,
     Vct,
+    Learn,
+}
+
+impl RenderArgs {
+    pub fn guide_options(&self) -> crate::guide::GuideOptions {
+        crate::guide::GuideOptions {
+            mode: self.guide,
+            alpha: self.alpha,
+            emitters: self.guide_emitters,
+            cosine: self.train_cosine,
+        }
+    }
+}
+
+impl ReferenceArgs {
+    pub fn guide_options(&self) -> crate::guide::GuideOptions {
+        crate::guide::GuideOptions {
+            mode: self.guide,
+            alpha: self.alpha,
+            emitters: self.guide_emitters,
+            cosine: self.train_cosine,
+        }
+    }
+}
+
+impl ReproduceArgs {
+    /// The guide options of the guided modes (each mode sets its own `mode`).
+    pub fn guide_options(&self) -> crate::guide::GuideOptions {
+        crate::guide::GuideOptions {
+            mode: GuideMode::Off,
+            alpha: self.alpha,
+            emitters: self.guide_emitters,
+            cosine: self.train_cosine,
+        }
+    }
 }
 
 #[derive(Args, Clone)]
@@ -115,16 +158,21 @@ pub struct ReferenceArgs {
     pub chunk: u32,
     #[arg(long, default_value = "results/reference")]
     pub dir: PathBuf,
-    /// The estimator: unguided, or guided by the VCT records (unbiased too, and less noisy
-    /// where the light comes through a dielectric).
+    /// The estimator: unguided, guided by the VCT records, or by learning records (unbiased
+    /// all, the guided ones less noisy where the light comes through a dielectric). A learn
+    /// checkpoint resumes with a guide that learns again from its prior: still unbiased, but
+    /// not the bits of an uninterrupted run.
     #[arg(long, value_enum, default_value_t = GuideMode::Off)]
     pub guide: GuideMode,
-    /// Probability of sampling the guide (with --guide vct).
+    /// Probability of sampling the guide (with --guide vct or learn).
     #[arg(long, default_value_t = 0.5)]
     pub alpha: f32,
-    /// Emitters' own radiance in the guide (with --guide vct).
+    /// Emitters' own radiance in the guide (with --guide vct or learn).
     #[arg(long, value_enum, default_value_t = crate::guide::EmitterPolicy::Auto)]
     pub guide_emitters: crate::guide::EmitterPolicy,
+    /// With --guide learn: learn incident radiance times cosine.
+    #[arg(long)]
+    pub train_cosine: bool,
     /// Resume a checkpoint that another renderer revision started; the reference then lists
     /// every revision whose samples it holds.
     #[arg(long)]
@@ -159,6 +207,9 @@ pub struct ReproduceArgs {
     /// Emitters' own radiance in the guide: auto (on when the scene has a dielectric), on, off.
     #[arg(long, value_enum, default_value_t = crate::guide::EmitterPolicy::Auto)]
     pub guide_emitters: crate::guide::EmitterPolicy,
+    /// The learn mode learns incident radiance times cosine.
+    #[arg(long)]
+    pub train_cosine: bool,
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
     /// A first look in about 2 minutes on lavapipe: 256 x 256, 8 frames, 1 seed, 128-spp

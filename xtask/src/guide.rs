@@ -6,24 +6,69 @@ use anyhow::Result;
 use gpu::GpuContext;
 
 // The guide crate's path from a scene to a guided renderer, under the names the commands use.
-pub use ::guide::{Builder, Built, EmitterPolicy, guiding};
+pub use ::guide::{Builder, Built, EmitterPolicy, LearnSettings, Learner, guiding};
 
-/// Builds the guide for `renderer`'s scene and hands it to the renderer when `mode` asks for
+/// How a command guides its renderer: `--guide`, `--alpha`, `--guide-emitters` and
+/// `--train-cosine` together.
+#[derive(Clone, Copy, Debug)]
+pub struct GuideOptions {
+    pub mode: crate::cli::GuideMode,
+    pub alpha: f32,
+    pub emitters: EmitterPolicy,
+    pub cosine: bool,
+}
+
+/// A renderer's guide: the built records, and for `--guide learn` the learner that refines
+/// them after every frame.
+pub struct Attached {
+    pub built: Built,
+    pub learner: Option<Learner>,
+}
+
+impl Attached {
+    /// What a frame costs the guide after the path tracer is done: the learner's update (learn
+    /// and totals passes), 0 without a learner. Call it after every frame.
+    pub fn after_frame(&self, ctx: &GpuContext) -> Result<f64> {
+        match &self.learner {
+            Some(l) => Ok(l.update(ctx, self.built.guide.settings.pass_timing)?.total_ms),
+            None => Ok(0.0),
+        }
+    }
+}
+
+/// Builds the guide for `renderer`'s scene and hands it to the renderer when `opts` asks for
 /// one; the returned guide owns the records the renderer reads.
 pub fn attach(
     ctx: &GpuContext,
     scene: &scene::Scene,
     renderer: &mut tracer::Renderer,
-    mode: crate::cli::GuideMode,
-    alpha: f32,
-    policy: EmitterPolicy,
-) -> Result<Option<Built>> {
-    if mode == crate::cli::GuideMode::Off {
-        return Ok(None);
-    }
-    let b = Builder::new(ctx, policy)?.attach(ctx, scene, renderer, alpha)?;
-    eprintln!("guide: {:.1} ms ({})", b.ms, b.passes());
-    Ok(Some(b))
+    opts: GuideOptions,
+) -> Result<Option<Attached>> {
+    let builder = Builder::new(ctx, opts.emitters)?;
+    attach_with(ctx, &builder, scene, renderer, opts)
+}
+
+/// [`attach`] with pipelines compiled once for a whole run.
+pub fn attach_with(
+    ctx: &GpuContext,
+    builder: &Builder,
+    scene: &scene::Scene,
+    renderer: &mut tracer::Renderer,
+    opts: GuideOptions,
+) -> Result<Option<Attached>> {
+    use crate::cli::GuideMode;
+    let attached = match opts.mode {
+        GuideMode::Off => return Ok(None),
+        GuideMode::Vct => Attached { built: builder.attach(ctx, scene, renderer, opts.alpha)?, learner: None },
+        GuideMode::Learn => {
+            let settings = LearnSettings { alpha: opts.alpha, cosine: opts.cosine, ..Default::default() };
+            let (built, learner) = builder.attach_learning(ctx, scene, renderer, settings)?;
+            eprintln!("learner: {:.1} KiB beside the records", learner.bytes() as f64 / 1024.0);
+            Attached { built, learner: Some(learner) }
+        }
+    };
+    eprintln!("guide: {:.1} ms ({})", attached.built.ms, attached.built.passes());
+    Ok(Some(attached))
 }
 
 /// `cargo xtask guide`: builds the guide and writes guide.json, tags.bin, records.bin and the

@@ -16,10 +16,12 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
     let spp = args.spp.unwrap_or(scene.settings.reference_spp) as u64;
     let exr = reference::reference_path(&args.dir, &args.scene.scene, w, h);
     let ckpt = reference::checkpoint_path(&exr);
-    let guided = args.guide == crate::cli::GuideMode::Vct;
+    let guided = args.guide != crate::cli::GuideMode::Off;
     let guide = guided.then(|| {
         let emitters = args.guide_emitters.resolve(&scene);
-        format!("vct alpha={} emitters={}", args.alpha, if emitters { "on" } else { "off" })
+        let mode = format!("{:?}", args.guide).to_lowercase();
+        let cosine = if args.guide == crate::cli::GuideMode::Learn && args.train_cosine { " cosine" } else { "" };
+        format!("{mode} alpha={} emitters={}{cosine}", args.alpha, if emitters { "on" } else { "off" })
     });
     let revision = crate::revision();
     // Everything that can refuse the checkpoint is decided before any GPU work.
@@ -41,7 +43,11 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
                 renderer_revision: revision.clone(),
                 revisions: vec![revision.clone()],
                 adapter: ctx.info.to_string(),
-                mode: if guided { eval::Mode::Guided } else { eval::Mode::Unguided },
+                mode: match args.guide {
+                    crate::cli::GuideMode::Off => eval::Mode::Unguided,
+                    crate::cli::GuideMode::Vct => eval::Mode::Vct,
+                    crate::cli::GuideMode::Learn => eval::Mode::Learn,
+                },
                 seconds: 0.0,
                 guide: guide.clone(),
                 noise_floor: None,
@@ -53,7 +59,10 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
     let mut settings = tracer::RenderSettings::new(w, h, scene.settings.max_depth);
     settings.seed = args.seed;
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
-    let _guide = crate::guide::attach(&ctx, &scene, &mut r, args.guide, args.alpha, args.guide_emitters)?;
+    let attached = crate::guide::attach(&ctx, &scene, &mut r, args.guide_options())?;
+    if attached.as_ref().is_some_and(|a| a.learner.is_some()) && meta.spp_done > 0 {
+        eprintln!("resuming a learn reference: the guide learns again from its prior (unbiased, other bits)");
+    }
     let label = format!("reference {} guide {:?} seed {}", args.scene.scene.display(), args.guide, args.seed);
     let bar = crate::progress(spp, "spp").with_label(label.to_lowercase());
     bar.set_position(meta.spp_done);
@@ -63,6 +72,9 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
         r.restart_at(meta.spp_done as u32);
         for _ in 0..n {
             r.render_frame()?;
+            if let Some(a) = &attached {
+                a.after_frame(&ctx)?;
+            }
             bar.inc(1);
         }
         let a = r.accumulation()?;

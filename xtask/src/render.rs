@@ -14,14 +14,17 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     let mut settings = tracer::RenderSettings::new(w, h, args.max_depth.unwrap_or(scene.settings.max_depth));
     settings.seed = args.seed;
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
-    let built = crate::guide::attach(&ctx, &scene, &mut r, args.guide, args.alpha, args.guide_emitters)?;
+    let attached = crate::guide::attach(&ctx, &scene, &mut r, args.guide_options())?;
 
     let label = format!("render {} guide {:?} seed {}", args.scene.scene.display(), args.guide, args.seed);
     let bar = crate::progress(args.spp as u64, "spp").with_label(label.to_lowercase());
     let t0 = Instant::now();
-    let (mut gpu_ms, mut rays, mut bad) = (0.0, 0u64, 0u64);
+    let (mut gpu_ms, mut rays, mut bad, mut learn_ms) = (0.0, 0u64, 0u64, 0.0);
     for _ in 0..args.spp {
         let f = r.render_frame()?;
+        if let Some(a) = &attached {
+            learn_ms += a.after_frame(&ctx)?;
+        }
         gpu_ms += f.gpu_ms;
         rays += f.rays;
         bad += f.nonfinite as u64;
@@ -41,6 +44,13 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
         rays as f64 / gpu_ms * 1e-3,
         rays as f64 / paths
     );
+    if learn_ms > 0.0 {
+        println!(
+            "learning: {:.2} ms/spp ({:.1} % of the path tracer's time)",
+            learn_ms / args.spp.max(1) as f64,
+            100.0 * learn_ms / gpu_ms
+        );
+    }
     if bad > 0 {
         eprintln!("warning: {bad} samples were NaN or infinite");
     }
@@ -53,7 +63,8 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
         ("max_depth".into(), r.settings.max_depth.to_string()),
         ("guide".into(), format!("{:?}", args.guide).to_lowercase()),
         ("alpha".into(), args.alpha.to_string()),
-        ("guide_ms".into(), built.as_ref().map_or(0.0, |b| b.ms).to_string()),
+        ("guide_ms".into(), attached.as_ref().map_or(0.0, |a| a.built.ms).to_string()),
+        ("learn_ms".into(), format!("{learn_ms:.3}")),
         ("adapter".into(), ctx.info.name.clone()),
         ("backend".into(), format!("{:?}", ctx.info.backend)),
         ("driver".into(), format!("{} {}", ctx.info.driver, ctx.info.driver_info)),

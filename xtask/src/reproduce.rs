@@ -81,6 +81,7 @@ fn reference_for(args: &ReproduceArgs, path: &Path) -> Result<(RgbImage, eval::R
             guide: if guided { crate::cli::GuideMode::Vct } else { crate::cli::GuideMode::Off },
             alpha: args.alpha,
             guide_emitters: args.guide_emitters,
+            train_cosine: false,
             force_resume: false,
         };
         crate::reference::run(&r)?;
@@ -113,7 +114,7 @@ fn run_scene(
         let run = SeedRun { ctx, scene: &scene, name: &name, seed, frames: args.frames, reference };
         let mut modes = Vec::new();
         for mode in Mode::ALL {
-            modes.push(run.start(mode, builder, args.alpha, (args.size, args.size), clocks)?);
+            modes.push(run.start(mode, builder, args.guide_options(), (args.size, args.size), clocks)?);
         }
         // Frame k of every mode before frame k + 1 of any: drift in the machine's speed lands
         // on all modes alike.
@@ -187,12 +188,13 @@ struct SeedRun<'a> {
     reference: &'a RgbImage,
 }
 
-/// A mode's renderer (with its own accumulation) and its running totals.
+/// A mode's renderer (with its own accumulation), its guide and its running totals.
 struct ModeState<'a> {
     mode: Mode,
     renderer: tracer::Renderer<'a>,
-    _guide: Option<crate::guide::Built>,
-    /// The guide's cost (build and record totals), counted in frame 1.
+    guide: Option<crate::guide::Attached>,
+    /// The guide's build cost (all passes and record totals; learn: its first update),
+    /// counted in frame 1.
     guide_ms: f64,
     cum_gpu: f64,
     cum_wall: f64,
@@ -222,29 +224,38 @@ impl<'a> SeedRun<'a> {
         &self,
         mode: Mode,
         builder: &crate::guide::Builder,
-        alpha: f32,
+        guide: crate::guide::GuideOptions,
         (w, h): (u32, u32),
         clocks: &mut Clocks,
     ) -> Result<ModeState<'a>> {
         let mut settings = tracer::RenderSettings::new(w, h, self.scene.settings.max_depth);
         settings.seed = self.seed as u32;
         let mut renderer = tracer::Renderer::new(self.ctx, self.scene, settings)?;
-        let guide = match mode {
-            Mode::Guided => Some(builder.attach(self.ctx, self.scene, &mut renderer, alpha)?),
-            Mode::Unguided => None,
+        let guide_mode = match mode {
+            Mode::Unguided => crate::cli::GuideMode::Off,
+            Mode::Vct => crate::cli::GuideMode::Vct,
+            Mode::Learn => crate::cli::GuideMode::Learn,
         };
-        if let Some(b) = &guide {
-            clocks.guide = b.clocks();
+        let opts = crate::guide::GuideOptions { mode: guide_mode, ..guide };
+        let guide = crate::guide::attach_with(self.ctx, builder, self.scene, &mut renderer, opts)?;
+        if let Some(a) = &guide {
+            clocks.guide = a.built.clocks();
         }
-        let guide_ms = guide.as_ref().map_or(0.0, |b| b.ms);
-        Ok(ModeState { mode, renderer, _guide: guide, guide_ms, cum_gpu: 0.0, cum_wall: 0.0 })
+        let guide_ms = guide.as_ref().map_or(0.0, |a| a.built.ms);
+        Ok(ModeState { mode, renderer, guide, guide_ms, cum_gpu: 0.0, cum_wall: 0.0 })
     }
 
     /// Renders frame `frame` (1-based) of one mode and measures its running mean.
     fn frame(&self, s: &mut ModeState, frame: u32, clocks: &mut Clocks) -> Result<FrameRow> {
         let f = s.renderer.render_frame()?;
         *(if f.gpu_timestamps { &mut clocks.frames_timestamps } else { &mut clocks.frames_wall }) += 1;
-        let g = if frame == 1 { s.guide_ms } else { 0.0 };
+        // The guide's cost in this frame: its build in frame 1, the learner's update in every
+        // frame (it readies the next frame's records, so it is paid for before that frame).
+        let learn_ms = match &s.guide {
+            Some(a) => a.after_frame(self.ctx)?,
+            None => 0.0,
+        };
+        let g = if frame == 1 { s.guide_ms } else { 0.0 } + learn_ms;
         s.cum_gpu += f.gpu_ms + g;
         s.cum_wall += f.wall_ms + g;
         let acc = s.renderer.accumulation()?;

@@ -4,7 +4,12 @@
 //! mixture pdf, so the guided and the unguided estimators have the same expectation. This
 //! command checks that on the shipped scenes with everything real: the VCT guide built by the
 //! GPU passes (alpha 0.5, emitters in the records by `EmitterPolicy::Auto`, as `reproduce`
-//! uses them) and the scene's own max depth (66 for both shipped scenes).
+//! uses them) and the scene's own max depth (66 for both shipped scenes). With `--guide learn`
+//! the guided side is the learning guide: it first learns for `--learn-frames` frames that are
+//! not measured, then keeps learning after every measured frame. Each of its frames is then an
+//! unbiased estimate given the frames before it (the guide it samples depends only on them),
+//! so the per-frame means are a martingale-difference sequence around the true mean, and the
+//! z test below holds as it does for independent frames.
 //!
 //! Protocol, fixed before looking at any image:
 //! - **Regions**: the whole image and its four quadrants (rows and columns split at the middle).
@@ -26,7 +31,8 @@
 //!   variances. The run fails when the whole image's exceeds the scene's `--targets` entry, so
 //!   a run without the power it claims cannot pass.
 
-use crate::guide::{Builder, EmitterPolicy};
+use crate::cli::GuideMode;
+use crate::guide::{Attached, Builder, EmitterPolicy, GuideOptions};
 use anyhow::Result;
 use std::process::ExitCode;
 
@@ -68,6 +74,12 @@ pub struct ValidateArgs {
     /// Seed of the unguided renderer; the guided one uses the next.
     #[arg(long, default_value_t = 7)]
     pub seed: u32,
+    /// The guided side: the VCT records, or the learning guide.
+    #[arg(long, value_enum, default_value_t = GuideMode::Vct)]
+    pub guide: GuideMode,
+    /// With --guide learn: frames the guide learns from before measuring starts.
+    #[arg(long, default_value_t = 8)]
+    pub learn_frames: u32,
 }
 
 pub fn run(args: &ValidateArgs) -> Result<ExitCode> {
@@ -76,6 +88,9 @@ pub fn run(args: &ValidateArgs) -> Result<ExitCode> {
     if args.spp < MIN_SPP || args.size < 2 {
         let msg = format!("validate needs --spp >= {MIN_SPP} and --size >= 2");
         return Err(crate::cli::BadArgument(msg).into());
+    }
+    if args.guide == GuideMode::Off {
+        return Err(crate::cli::BadArgument("validate compares a guide with unguided: --guide vct or learn".into()).into());
     }
     let targets = parse_targets(&args.targets)?;
     let ctx = gpu::GpuContext::new()?;
@@ -154,9 +169,10 @@ impl Moments {
     }
 }
 
-/// One estimator's renderer and what it has measured so far.
+/// One estimator's renderer, its guide, and what it has measured so far.
 struct Side<'a> {
     r: tracer::Renderer<'a>,
+    guide: Option<Attached>,
     moments: Vec<Moments>,
     ms: f64,
     nonfinite: u64,
@@ -164,14 +180,23 @@ struct Side<'a> {
 
 impl<'a> Side<'a> {
     fn new(r: tracer::Renderer<'a>, regions: usize) -> Self {
-        Side { r, moments: vec![Moments::default(); regions], ms: 0.0, nonfinite: 0 }
+        Side { r, guide: None, moments: vec![Moments::default(); regions], ms: 0.0, nonfinite: 0 }
+    }
+
+    /// One frame, and the learner's update after it.
+    fn frame(&mut self) -> Result<tracer::FrameStats> {
+        let f = self.r.render_frame()?;
+        if let Some(g) = &self.guide {
+            g.after_frame(self.r.context())?;
+        }
+        Ok(f)
     }
 
     /// Renders one frame on its own (the accumulation cleared before it, the frame index
     /// continuing the sequence) and adds its region means.
     fn step(&mut self, regions: &[Region]) -> Result<()> {
         self.r.restart_at(self.r.next_frame());
-        let f = self.r.render_frame()?;
+        let f = self.frame()?;
         self.ms += f.gpu_ms;
         self.nonfinite += f.nonfinite as u64;
         let acc = self.r.accumulation()?;
@@ -217,7 +242,14 @@ fn validate_scene(
     let regions = regions(n, n);
     let mut u = Side::new(tracer::Renderer::new(ctx, &scene, settings(args.seed))?, regions.len());
     let mut g = Side::new(tracer::Renderer::new(ctx, &scene, settings(args.seed + 1))?, regions.len());
-    let built = builder.attach(ctx, &scene, &mut g.r, args.alpha)?;
+    let opts = GuideOptions { mode: args.guide, alpha: args.alpha, emitters: args.guide_emitters, cosine: false };
+    g.guide = crate::guide::attach_with(ctx, builder, &scene, &mut g.r, opts)?;
+    let guide_ms = g.guide.as_ref().map_or(0.0, |a| a.built.ms);
+    if args.guide == GuideMode::Learn {
+        for _ in 0..args.learn_frames {
+            g.frame()?;
+        }
+    }
     let bar = crate::progress(args.spp as u64, "unguided spp");
     bar.set_message(crate::scenes::scene_name(path));
     // Equal time: the one behind in GPU time renders next. A fixed guided count alternates
@@ -242,7 +274,7 @@ fn validate_scene(
     Ok(SceneValidation {
         size: n,
         max_depth: scene.settings.max_depth,
-        guide_ms: built.ms,
+        guide_ms,
         regions,
         unguided: (u.moments, u.ms, u.nonfinite),
         guided: (g.moments, g.ms, g.nonfinite),

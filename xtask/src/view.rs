@@ -69,6 +69,9 @@ impl ViewArgs {
         if self.frames == Some(0) {
             return bad("--frames must be at least 1, got 0".into());
         }
+        if self.guide == crate::cli::GuideMode::Learn {
+            return bad("the viewer shows --guide off and vct; learn is not in it yet (use render)".into());
+        }
         match &self.screenshot {
             Some(p) if p.extension().is_none_or(|e| !e.eq_ignore_ascii_case("png")) => {
                 bad(format!("--screenshot {}: name a .png file", p.display()))

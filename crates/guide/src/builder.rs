@@ -17,6 +17,9 @@ pub enum GuideError {
     Tracer(#[from] tracer::TracerError),
     #[error(transparent)]
     Grid(#[from] voxel::GridError),
+    /// The learning guide cannot run as asked (e.g. its buffers exceed the adapter's limits).
+    #[error("{0}")]
+    Learn(String),
 }
 
 impl GuideError {
@@ -26,6 +29,7 @@ impl GuideError {
             GuideError::Gpu(e) => e,
             GuideError::Tracer(e) => e,
             GuideError::Grid(e) => e,
+            GuideError::Learn(_) => self,
         }
     }
 }
@@ -123,6 +127,33 @@ impl Builder {
     }
 }
 
+impl Builder {
+    /// Builds the VCT guide as [`Builder::attach`] does, makes it the prior of a
+    /// [`Learner`](crate::learn::Learner) and hands the renderer the learning guide. The
+    /// learner's first update (each voxel's starting alpha) counts in the returned cost.
+    pub fn attach_learning(
+        &self,
+        ctx: &GpuContext,
+        scene: &scene::Scene,
+        renderer: &mut tracer::Renderer,
+        settings: crate::learn::LearnSettings,
+    ) -> Result<(Built, crate::learn::Learner), GuideError> {
+        let mut b = self.build(ctx, scene, renderer, scene.settings.voxel_dims)?;
+        b.guide.count_pass(b.totals_time, false);
+        let learner = crate::learn::Learner::new(ctx, &b, settings)?;
+        let first = learner.update(ctx, b.guide.settings.pass_timing)?;
+        let counted: f64 = first.timings.iter().filter_map(|t| t.ms).sum();
+        for t in first.timings {
+            b.guide.count_pass(t, false);
+        }
+        // A pass whose own time fell back is still in the submission's total.
+        b.guide.total_ms += first.total_ms - counted;
+        renderer.set_guiding(Some(&learner.guiding(&b)))?;
+        b.ms = b.guide.total_ms;
+        Ok((b, learner))
+    }
+}
+
 impl Built {
     /// Which clock timed each pass, without the times (they differ per scene): for a report's
     /// methods line, e.g. `wall clock (voxelize, rsm, cone, totals)`.
@@ -157,5 +188,6 @@ pub fn guiding(b: &Built, alpha: f32) -> tracer::Guiding<'_> {
         grid: b.guide.grid,
         alpha,
         curve: b.guide.settings.curve,
+        learning: None,
     }
 }

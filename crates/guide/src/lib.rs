@@ -4,7 +4,8 @@
 //! (the voxelizer again over the non-dielectric triangles), [`rsm`] (reflective shadow maps and
 //! the CPU emitter grouping), [`inject`] (flux injection), [`caustics`], [`volume`] (the
 //! radiance volume and its mips), [`cone`] (cone tracing into the packed 4-bit records) and
-//! [`record_totals`] (the records' axis-masked totals the tracer binds). Each pass of a build
+//! [`record_totals`] (the records' axis-masked totals the tracer binds); [`learn`] is the
+//! learning guide, which keeps refining the records from the path tracer's own samples. Each pass of a build
 //! is a unit that owns its pipeline, bind group and `encode` ([`schedule::Pass`]);
 //! [`build::GuideBuilder::build`] lists them in order and [`schedule::run`] times each in its
 //! named span. [`builder`] is the one path from a scene to a guided renderer.
@@ -23,6 +24,7 @@ pub mod builder;
 pub mod caustics;
 pub mod cone;
 pub mod inject;
+pub mod learn;
 pub mod opacity;
 pub mod record_totals;
 pub mod rsm;
@@ -31,6 +33,7 @@ pub mod volume;
 
 pub use build::{Guide, GuideBuilder, GuideSettings, PassTiming, SceneBuffers};
 pub use builder::{Builder, Built, EmitterPolicy, GuideError, guiding};
+pub use learn::{LearnSettings, Learner};
 
 /// A compute-stage buffer binding of the guide passes' explicit bind group layouts.
 pub(crate) fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {

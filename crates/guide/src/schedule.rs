@@ -27,6 +27,11 @@ pub struct Span<'t> {
 }
 
 impl<'t> Span<'t> {
+    /// No timestamps: a pass submitted and timed on its own.
+    pub fn none() -> Span<'static> {
+        Span { timer: None, slot: 0 }
+    }
+
     pub fn compute(&self) -> Option<wgpu::ComputePassTimestampWrites<'t>> {
         self.timer.and_then(|t| t.compute_pass_timestamp_writes(self.slot))
     }

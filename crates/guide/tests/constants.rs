@@ -35,6 +35,22 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         // Frame flags of the path tracer.
         ("pathtrace", "FLAG_NO_JITTER", tracer::render::FLAG_NO_JITTER.into()),
         ("pathtrace", "FLAG_GUIDED", tracer::render::FLAG_GUIDED.into()),
+        ("pathtrace", "FLAG_LEARN", tracer::render::FLAG_LEARN.into()),
+        ("pathtrace", "FLAG_TRAIN_COSINE", tracer::render::FLAG_TRAIN_COSINE.into()),
+        // The learning guide's training sums (tracer::training) and the learner's state.
+        ("training", "TRAIN_STRIDE", tracer::training::STRIDE.into()),
+        ("training", "TRAIN_BINS", tracer::training::BINS.into()),
+        ("training", "TRAIN_COUNT", tracer::training::COUNT.into()),
+        ("training", "TRAIN_MOMENTS", tracer::training::MOMENTS.into()),
+        ("training", "TRAIN_EXPONENTS", tracer::training::EXPONENTS.into()),
+        ("training", "TRAIN_ALPHAS", tracer::training::ALPHAS.into()),
+        ("training", "TRAIN_MAX_ALPHA", tracer::training::MAX_ALPHA.into()),
+        ("training", "TRAIN_VERTICES", tracer::training::VERTICES.into()),
+        ("training", "TRAIN_TARGET_BITS", tracer::training::TARGET_BITS.into()),
+        ("learn", "LEARN_STATE_STRIDE", guide::learn::STATE_STRIDE.into()),
+        ("learn", "LEARN_STATE_COUNT", guide::learn::STATE_COUNT.into()),
+        ("learn", "LEARN_STATE_MOMENTS", guide::learn::STATE_MOMENTS.into()),
+        ("learn", "LEARN_MAX_EXPONENT", guide::learn::MAX_EXPONENT.into()),
         // The record: counts, curves and the f32 constants of its geometry.
         ("record", "RECORD_AZIMUTH_BINS", b::AZIMUTH_BINS.into()),
         ("record", "RECORD_POLAR_BINS", b::POLAR_BINS.into()),

@@ -4,7 +4,8 @@
 //! twins of `emitters.wgsl` ([`emitters`]) and `materials.wgsl`'s dielectric ([`materials`]),
 //! and the [`Renderer`] ([`render`]): the `pathtrace.wgsl` kernel's dispatch over tiles, the
 //! accumulation, and the guide records and totals it binds when given them ([`Guiding`];
-//! [`record_totals_cpu`] is the CPU twin of the totals).
+//! [`record_totals_cpu`] is the CPU twin of the totals), with the learning guide's training
+//! buffer ([`training`]) when it learns.
 //! The guide itself is built by the `guide` crate, above this one.
 pub mod bvh;
 
@@ -18,8 +19,9 @@ pub mod error;
 pub mod gpu_scene;
 pub mod materials;
 pub mod render;
+pub mod training;
 
 pub use error::TracerError;
 pub use render::{
-    Accumulation, FrameStats, Guiding, RenderSettings, Renderer, UploadedGuide, record_totals_cpu,
+    Accumulation, FrameStats, Guiding, Learning, RenderSettings, Renderer, UploadedGuide, record_totals_cpu,
 };

@@ -53,25 +53,47 @@ pub struct RenderSettings {
     pub camera: Option<Camera>,
     /// Jitter the sample inside the pixel (box filter); off samples pixel centres exactly.
     pub jitter: bool,
+    /// Next-event estimation (with MIS). Off, emitters count only when a path hits them, with
+    /// full weight: BSDF (or guide) sampling alone, for tests whose expected value must not
+    /// depend on MIS weights.
+    pub next_event: bool,
 }
 
 /// `FrameParams::flags` bit: sample pixel centres.
 pub const FLAG_NO_JITTER: u32 = 1;
 /// `FrameParams::flags` bit: guided direction sampling.
 pub const FLAG_GUIDED: u32 = 2;
+/// `FrameParams::flags` bit (with [`FLAG_GUIDED`]): the learning guide's jittered lookup,
+/// per-voxel alpha and training samples ([`Learning`]).
+pub const FLAG_LEARN: u32 = 4;
+/// `FrameParams::flags` bit (with [`FLAG_LEARN`]): train on incident radiance times cosine.
+pub const FLAG_TRAIN_COSINE: u32 = 8;
 
 /// What guided rendering needs: the records (on the GPU, one per voxel of `grid`, x fastest),
 /// their axis-masked totals (8 f32 per voxel: the masked weight total of each of the six axis
-/// masks, then two unused; the guide's record-totals pass computes them on the GPU, and
-/// [`Guiding::upload`] on the CPU), the grid they belong to, the mixture weight and the
-/// records' quantisation curve.
+/// masks, then the learning guide's per-voxel alpha and one unused; the guide's record-totals
+/// pass computes the totals on the GPU, and [`Guiding::upload`] on the CPU), the grid they
+/// belong to, the mixture weight and the records' quantisation curve.
 pub struct Guiding<'g> {
     pub records: &'g wgpu::Buffer,
     pub totals: &'g wgpu::Buffer,
     pub grid: voxel::VoxelGrid,
-    /// Probability of sampling the guide at a vertex whose record is not empty.
+    /// Probability of sampling the guide at a vertex whose record is not empty (without
+    /// `learning`; with it, each voxel's alpha is slot 6 of its totals).
     pub alpha: f32,
     pub curve: record::Curve,
+    /// The learning guide: where the frame's training samples go.
+    pub learning: Option<Learning<'g>>,
+}
+
+/// The learning guide's side of a frame: the training sums the kernel adds its samples into
+/// ([`crate::training`], [`crate::training::VOXEL_BYTES`] per voxel of the grid), and whether
+/// it trains on radiance times cosine. Set, it also jitters the record lookup by up to half a
+/// voxel and reads each voxel's alpha from slot 6 of its totals.
+#[derive(Clone, Copy)]
+pub struct Learning<'g> {
+    pub training: &'g wgpu::Buffer,
+    pub cosine: bool,
 }
 
 /// The axis-masked totals of one record (the CPU twin of `shaders/record_totals.wgsl`): for
@@ -100,7 +122,14 @@ pub struct UploadedGuide {
 
 impl UploadedGuide {
     pub fn guiding(&self, alpha: f32) -> Guiding<'_> {
-        Guiding { records: &self.records, totals: &self.totals, grid: self.grid, alpha, curve: self.curve }
+        Guiding {
+            records: &self.records,
+            totals: &self.totals,
+            grid: self.grid,
+            alpha,
+            curve: self.curve,
+            learning: None,
+        }
     }
 }
 
@@ -140,6 +169,7 @@ impl RenderSettings {
             tile: 1024,
             camera: None,
             jitter: true,
+            next_event: true,
         }
     }
 }
@@ -269,7 +299,7 @@ impl<'a> Renderer<'a> {
             width: settings.width,
             height: settings.height,
             max_depth: settings.max_depth.max(1),
-            emitter_count: gscene.emitter_count,
+            emitter_count: if settings.next_event { gscene.emitter_count } else { 0 },
             rr_depth: settings.rr_depth,
             flags: if settings.jitter { 0 } else { FLAG_NO_JITTER },
             ..Default::default()
@@ -397,6 +427,11 @@ impl<'a> Renderer<'a> {
         self.restart_at(0);
     }
 
+    /// The GPU this renderer runs on.
+    pub fn context(&self) -> &'a GpuContext {
+        self.ctx
+    }
+
     /// The uploaded scene, for passes that trace the same BVH (the guide builder).
     pub fn scene_buffers(&self) -> &GpuScene {
         &self.scene
@@ -434,7 +469,8 @@ fn workgroup_tile(requested: u32) -> u32 {
 }
 
 /// Group 2 and the guide fields of the frame parameters; an unguided renderer binds one empty
-/// record and clears the guided flag. With guiding, each voxel's six axis-masked totals come
+/// record and clears the guided flags, and a renderer that does not learn binds one voxel of
+/// training sums that its kernel never touches. With guiding, each voxel's six axis-masked totals come
 /// with the records ([`Guiding::totals`]), so a path vertex needs one load for them.
 fn guide_binding(
     ctx: &GpuContext,
@@ -443,6 +479,8 @@ fn guide_binding(
     guiding: Option<&Guiding>,
 ) -> Result<(wgpu::BindGroup, FrameParams), TracerError> {
     let dummy;
+    let no_training;
+    base.flags &= !(FLAG_GUIDED | FLAG_LEARN | FLAG_TRAIN_COSINE);
     let (records, totals) = match guiding {
         Some(g) => {
             if !(0.0..=1.0).contains(&g.alpha) {
@@ -465,12 +503,29 @@ fn guide_binding(
             (g.records, g.totals)
         }
         None => {
-            base.flags &= !FLAG_GUIDED;
             dummy = [
                 gpu::storage_buffer_zeroed(ctx, "no records", 64)?,
                 gpu::storage_buffer_zeroed(ctx, "no record totals", 32)?,
             ];
             (&dummy[0], &dummy[1])
+        }
+    };
+    let training = match guiding.and_then(|g| g.learning.map(|l| (g, l))) {
+        Some((g, l)) => {
+            let need = g.grid.count() as u64 * crate::training::VOXEL_BYTES;
+            if l.training.size() < need {
+                return Err(TracerError::Settings(format!(
+                    "training buffer ({} B) too small for a grid of {} voxels ({need} B)",
+                    l.training.size(),
+                    g.grid.count()
+                )));
+            }
+            base.flags |= FLAG_LEARN | if l.cosine { FLAG_TRAIN_COSINE } else { 0 };
+            l.training
+        }
+        None => {
+            no_training = gpu::storage_buffer_zeroed(ctx, "no training", crate::training::VOXEL_BYTES)?;
+            &no_training
         }
     };
     let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -479,6 +534,7 @@ fn guide_binding(
         entries: &[
             wgpu::BindGroupEntry { binding: 0, resource: records.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 1, resource: totals.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 2, resource: training.as_entire_binding() },
         ],
     });
     Ok((bg, base))

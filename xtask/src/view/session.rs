@@ -93,6 +93,7 @@ impl<'a> Session<'a> {
             GuideMode::Off => {
                 self.renderer.set_guiding(None)?;
             }
+            GuideMode::Learn => anyhow::bail!("the viewer has no learn mode yet (ViewArgs::check refuses it)"),
         }
         self.mode = mode;
         Ok(())
@@ -102,6 +103,7 @@ impl<'a> Session<'a> {
         match self.mode {
             GuideMode::Off => "off",
             GuideMode::Vct => "vct",
+            GuideMode::Learn => "learn",
         }
     }
 

@@ -1,0 +1,137 @@
+// The learning guide's update (ARCHITECTURE.md § 3.10), one thread per voxel, after every
+// frame: folds the frame's training sums (training.wgsl) into the voxel's running state,
+// clears them, sets the next frame's fixed-point exponents, blends the VCT prior with the
+// learned bin integrals by their sample counts, requantizes the blend into the 64-byte record
+// the tracer samples, and writes the voxel's alpha (the candidate of smallest estimated second
+// moment) into slot 6 of its record totals. Rust side: guide::learn (LearnParams layout test,
+// CPU twin `learn_cpu` of the whole update).
+//
+// Per voxel the state is LEARN_STATE_STRIDE f32: [0..128) the bins' sums of L / p over all
+// frames so far, [128] the sample count, [129..129 + TRAIN_ALPHAS) the candidates' summed
+// second moments.
+
+#import record
+#import training
+
+struct LearnParams {
+    voxel_count: u32,
+    curve: u32,
+    // Alpha until a voxel has min_alpha_samples samples.
+    alpha: f32,
+    // How many samples the VCT prior counts for in the blend.
+    prior_samples: f32,
+    min_alpha_samples: f32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
+}
+
+const LEARN_STATE_STRIDE: u32 = 136u;
+const LEARN_STATE_COUNT: u32 = 128u;
+const LEARN_STATE_MOMENTS: u32 = 129u;
+// Exponents are kept where ldexp of any f32 sum stays finite.
+const LEARN_MAX_EXPONENT: i32 = 100;
+
+@group(0) @binding(0) var<uniform> lp: LearnParams;
+@group(0) @binding(1) var<storage, read_write> training: array<u32>;
+@group(0) @binding(2) var<storage, read_write> state: array<f32>;
+@group(0) @binding(3) var<storage, read> prior: array<IrradianceRecord>;
+@group(0) @binding(4) var<storage, read_write> records: array<IrradianceRecord>;
+@group(0) @binding(5) var<storage, read_write> totals: array<f32>;
+
+// The pair at i as f32 over 2^e, and cleared for the next frame.
+fn take_pair(i: u32, e: i32) -> f32 {
+    let x = train_value(training[i], training[i + 1u], e);
+    training[i] = 0u;
+    training[i + 1u] = 0u;
+    return x;
+}
+
+// The exponent that puts `mean` at 2^TRAIN_TARGET_BITS; `current` when there is no mean.
+fn learn_exponent(mean: f32, current: i32) -> i32 {
+    if (!(mean > 0.0) || !(mean < 3.4e38)) {
+        return current;
+    }
+    return clamp(TRAIN_TARGET_BITS - frexp(mean).exp, -LEARN_MAX_EXPONENT, LEARN_MAX_EXPONENT);
+}
+
+// Blend weight of bin b: prior and learned distributions, each normalised over the sphere,
+// mixed by their sample counts (n0 for the prior, n for the learned sums).
+fn blend(prior_w: f32, prior_sum: f32, n0: f32, s: f32, total: f32, n: f32) -> f32 {
+    var x = 0.0;
+    if (n0 > 0.0) {
+        x += n0 * (prior_w / prior_sum);
+    }
+    if (n > 0.0) {
+        x += n * (s / total);
+    }
+    if (!(n0 + n > 0.0)) {
+        return 0.0;
+    }
+    return x / (n0 + n);
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn main(@builtin(global_invocation_id) gid: vec3u) {
+    let v = gid.x + 65535u * 64u * gid.y;
+    if (v >= lp.voxel_count) {
+        return;
+    }
+    let tb = v * TRAIN_STRIDE;
+    let sb = v * LEARN_STATE_STRIDE;
+    let e_bins = bitcast<i32>(training[tb + TRAIN_EXPONENTS]);
+    let e_moments = bitcast<i32>(training[tb + TRAIN_EXPONENTS + 1u]);
+
+    // Fold the frame into the state.
+    let frame_n = take_pair(tb + TRAIN_COUNT, 0);
+    var frame_total = 0.0;
+    var total = 0.0;
+    for (var b = 0u; b < RECORD_BIN_COUNT; b++) {
+        let x = take_pair(tb + TRAIN_BINS + 2u * b, e_bins);
+        frame_total += x;
+        let s = state[sb + b] + x;
+        state[sb + b] = s;
+        total += s;
+    }
+    let n = state[sb + LEARN_STATE_COUNT] + frame_n;
+    state[sb + LEARN_STATE_COUNT] = n;
+    var frame_moment = 0.0;
+    var best = 0u;
+    var best_moment = 0.0;
+    for (var k = 0u; k < TRAIN_ALPHAS; k++) {
+        let x = take_pair(tb + TRAIN_MOMENTS + 2u * k, e_moments);
+        frame_moment = max(frame_moment, x);
+        let m = state[sb + LEARN_STATE_MOMENTS + k] + x;
+        state[sb + LEARN_STATE_MOMENTS + k] = m;
+        if (k == 0u || m < best_moment) {
+            best = k;
+            best_moment = m;
+        }
+    }
+    if (frame_n > 0.0) {
+        training[tb + TRAIN_EXPONENTS] = bitcast<u32>(learn_exponent(frame_total / frame_n, e_bins));
+        training[tb + TRAIN_EXPONENTS + 1u] =
+            bitcast<u32>(learn_exponent(frame_moment / frame_n, e_moments));
+    }
+
+    // The record: the blend, quantized relative to its brightest bin.
+    let pr = prior[v];
+    var prior_sum = 0.0;
+    for (var b = 0u; b < RECORD_BIN_COUNT; b++) {
+        prior_sum += record_weight(record_level(pr, b), lp.curve);
+    }
+    let n0 = select(0.0, lp.prior_samples, prior_sum > 0.0);
+    let nl = select(0.0, n, total > 0.0);
+    var max_x = 0.0;
+    for (var b = 0u; b < RECORD_BIN_COUNT; b++) {
+        let x = blend(record_weight(record_level(pr, b), lp.curve), prior_sum, n0, state[sb + b], total, nl);
+        max_x = max(max_x, x);
+    }
+    var rec = IrradianceRecord(array<vec4u, 4>(vec4u(0u), vec4u(0u), vec4u(0u), vec4u(0u)));
+    for (var b = 0u; b < RECORD_BIN_COUNT; b++) {
+        let x = blend(record_weight(record_level(pr, b), lp.curve), prior_sum, n0, state[sb + b], total, nl);
+        record_set_level(&rec, b, record_quantize(x, max_x, lp.curve));
+    }
+    records[v] = rec;
+    totals[8u * v + 6u] = select(lp.alpha, train_alpha(best), n >= lp.min_alpha_samples);
+}
