@@ -41,7 +41,7 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
                 renderer_revision: revision.clone(),
                 revisions: vec![revision.clone()],
                 adapter: ctx.info.to_string(),
-                mode: if guided { eval::Mode::Guided } else { eval::Mode::Unguided },
+                mode: if guided { eval::Mode::Vct } else { eval::Mode::Unguided },
                 seconds: 0.0,
                 guide: guide.clone(),
                 noise_floor: None,

@@ -230,8 +230,9 @@ impl<'a> SeedRun<'a> {
         settings.seed = self.seed as u32;
         let mut renderer = tracer::Renderer::new(self.ctx, self.scene, settings)?;
         let guide = match mode {
-            Mode::Guided => Some(builder.attach(self.ctx, self.scene, &mut renderer, alpha)?),
+            Mode::Vct => Some(builder.attach(self.ctx, self.scene, &mut renderer, alpha)?),
             Mode::Unguided => None,
+            Mode::Learn => anyhow::bail!("reproduce cannot render the learn mode yet"),
         };
         if let Some(b) = &guide {
             clocks.guide = b.clocks();
@@ -302,12 +303,12 @@ pub fn write_outputs(out: &Path, meta: eval::RunMeta, rows: &[FrameRow], scenes:
     };
     let report_path = out.join("report.md");
     eval::report::write_report(&report_path, &summary, &links)?;
-    for s in &summary.scenes {
+    for (s, c) in summary.scenes.iter().flat_map(|s| s.comparisons.iter().map(move |c| (s, c))) {
         let r3 = |r: Option<f64>| r.map_or("-".into(), |r| format!("{r:.3}"));
         let ci = |c: &Option<eval::interval::Interval>| {
             c.as_ref().map_or(String::new(), |c| format!(" [{:.3}, {:.3}]", c.lo, c.hi))
         };
-        let by_metric: Vec<String> = s
+        let by_metric: Vec<String> = c
             .by_metric
             .iter()
             .map(|m| {
@@ -319,7 +320,7 @@ pub fn write_outputs(out: &Path, meta: eval::RunMeta, rows: &[FrameRow], scenes:
                 )
             })
             .collect();
-        println!("{}: efficiency ratio guided/unguided (GPU time) by {}", s.scene, by_metric.join(", "));
+        println!("{}: efficiency ratio {} (GPU time) by {}", s.scene, c.pair, by_metric.join(", "));
     }
     println!("wrote {}", report_path.display());
     Ok(())
@@ -334,8 +335,7 @@ pub fn report(out: &Path) -> Result<ExitCode> {
     let mut scenes = Vec::new();
     for s in &previous.scenes {
         for mode in Mode::ALL {
-            let csv = out.join(&s.scene).join(format!("{mode}.csv"));
-            if csv.exists() {
+            if let Some(csv) = mode.find_csv(&out.join(&s.scene)) {
                 rows.extend(eval::csv::read_rows(&csv)?);
             }
         }

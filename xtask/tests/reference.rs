@@ -81,7 +81,7 @@ fn guided_reference_records_its_estimator_and_refuses_a_foreign_checkpoint() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let exr = dir.join("underwater-40x32.exr");
     let meta = eval::reference::read_meta(&exr).unwrap();
-    assert_eq!(meta.mode, eval::Mode::Guided);
+    assert_eq!(meta.mode, eval::Mode::Vct);
     assert!(meta.guide.as_deref().is_some_and(|g| g.starts_with("vct alpha=0.5")), "{:?}", meta.guide);
     let floor = meta.noise_floor.expect("a finished reference has its noise floor");
     assert!(floor.mse > 0.0 && floor.mse.is_finite() && floor.relmse > 0.0, "{floor:?}");

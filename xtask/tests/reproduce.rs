@@ -79,7 +79,7 @@ fn tiny_reproduce_writes_every_output() {
     }
     // The underwater reference was made with the guide (the scene has a dielectric).
     let meta = eval::reference::read_meta(&out.join("reference").join("underwater-64x64.exr")).unwrap();
-    assert_eq!(meta.mode, eval::Mode::Guided);
+    assert_eq!(meta.mode, eval::Mode::Vct);
 
     // `report` rebuilds summary.json from the CSVs alone: the same numbers.
     let before = std::fs::read_to_string(out.join("summary.json")).unwrap();

@@ -9,21 +9,60 @@ use crate::metrics::ErrorMetric;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// Unguided (BSDF sampling only) or guided (the irradiance-record mixture).
+/// The estimators a run compares.
+///
+/// `Vct` was called "guided" before the learning guide existed: files written then (CSV
+/// rows, `summary.json`, reference metadata) say `guided`, which still reads as `Vct` (serde
+/// alias, [`std::str::FromStr`]), so committed results stay readable. New files say `vct`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {
+    /// Path directions from the BSDF only: the baseline.
     Unguided,
-    Guided,
+    /// The poster's guide: irradiance records built once per run by voxel cone tracing (the
+    /// poster's "guided").
+    #[serde(alias = "guided")]
+    Vct,
+    /// A guide that learns from the path tracer's own samples as the frames go on.
+    Learn,
 }
 
 impl Mode {
-    pub const ALL: [Mode; 2] = [Mode::Unguided, Mode::Guided];
+    /// Every mode, in the order tables, plots and files list them.
+    pub const ALL: [Mode; 3] = [Mode::Unguided, Mode::Vct, Mode::Learn];
+
     pub fn as_str(self) -> &'static str {
         match self {
             Mode::Unguided => "unguided",
-            Mode::Guided => "guided",
+            Mode::Vct => "vct",
+            Mode::Learn => "learn",
         }
+    }
+
+    /// The label older files use for this mode, if any: `guided` for `Vct`, from before the
+    /// learning guide.
+    pub fn legacy_label(self) -> Option<&'static str> {
+        match self {
+            Mode::Vct => Some("guided"),
+            Mode::Unguided | Mode::Learn => None,
+        }
+    }
+
+    /// Whether the mode samples from a guide (and so may spend time building or updating it).
+    pub fn is_guided(self) -> bool {
+        self != Mode::Unguided
+    }
+
+    /// The names a scene folder's CSV of this mode may have, preferred first: `{label}.csv`,
+    /// then the legacy `guided.csv` for `Vct` (runs from before the rename).
+    pub fn csv_names(self) -> Vec<String> {
+        std::iter::once(self.as_str()).chain(self.legacy_label()).map(|l| format!("{l}.csv")).collect()
+    }
+
+    /// The CSV of this mode in `dir` ([`Mode::csv_names`], first that exists); `None` if the
+    /// run had no such mode.
+    pub fn find_csv(self, dir: &Path) -> Option<PathBuf> {
+        self.csv_names().into_iter().map(|n| dir.join(n)).find(|p| p.is_file())
     }
 }
 
@@ -35,12 +74,12 @@ impl std::fmt::Display for Mode {
 
 impl std::str::FromStr for Mode {
     type Err = String;
+    /// A mode's label, or a legacy one (`guided` is `Vct`).
     fn from_str(s: &str) -> Result<Mode, String> {
-        match s {
-            "unguided" => Ok(Mode::Unguided),
-            "guided" => Ok(Mode::Guided),
-            _ => Err(format!("unknown mode {s:?} (expected unguided or guided)")),
-        }
+        Mode::ALL.into_iter().find(|m| m.as_str() == s || m.legacy_label() == Some(s)).ok_or_else(|| {
+            let labels: Vec<&str> = Mode::ALL.iter().map(|m| m.as_str()).collect();
+            format!("unknown mode {s:?} (expected one of {}; guided means vct)", labels.join(", "))
+        })
     }
 }
 
@@ -66,7 +105,8 @@ pub struct FrameRow {
     pub mse: f64,
     pub relmse: f64,
     pub mse_srgb: f64,
-    /// GPU time of this frame's guide build (all passes), part of `gpu_ms`; 0 when unguided.
+    /// GPU time of this frame's guide work (vct: the whole build, on frame 1; learn: its
+    /// update), part of `gpu_ms`; 0 when unguided.
     pub guide_ms: f64,
     /// Pixels of the running mean with a NaN/Inf channel, left out of the error columns.
     pub nonfinite: u64,
@@ -158,4 +198,36 @@ pub fn read_rows(path: &Path) -> Result<Vec<FrameRow>, CsvError> {
         });
     }
     rd.deserialize().collect::<Result<Vec<FrameRow>, _>>().map_err(csv_err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_parse_back_and_guided_is_vct() {
+        for m in Mode::ALL {
+            assert_eq!(m.as_str().parse::<Mode>(), Ok(m));
+            assert_eq!(m.to_string(), m.as_str());
+        }
+        assert_eq!(Mode::ALL.map(Mode::as_str), ["unguided", "vct", "learn"]);
+        assert_eq!("guided".parse::<Mode>(), Ok(Mode::Vct));
+        let e = "Guided".parse::<Mode>().unwrap_err();
+        assert!(e.contains("unguided, vct, learn"), "{e}");
+        assert!(!Mode::Unguided.is_guided() && Mode::Vct.is_guided() && Mode::Learn.is_guided());
+    }
+
+    #[test]
+    fn serde_writes_the_new_label_and_reads_the_old() {
+        assert_eq!(serde_json::to_string(&Mode::Vct).unwrap(), "\"vct\"");
+        assert_eq!(serde_json::from_str::<Mode>("\"guided\"").unwrap(), Mode::Vct);
+        assert_eq!(serde_json::from_str::<Mode>("\"learn\"").unwrap(), Mode::Learn);
+    }
+
+    #[test]
+    fn csv_names_prefer_the_label() {
+        assert_eq!(Mode::Vct.csv_names(), ["vct.csv", "guided.csv"]);
+        assert_eq!(Mode::Learn.csv_names(), ["learn.csv"]);
+        assert_eq!(Mode::Unguided.csv_names(), ["unguided.csv"]);
+    }
 }

@@ -68,7 +68,7 @@ pub fn relative_squared_error(x: &RgbImage, r: &RgbImage) -> Result<Vec<f32>, Me
 pub enum ErrorRange {
     /// From the 1st to the 99.5th percentile of the positive errors, widened to whole decades.
     Auto,
-    /// A fixed range, so that maps of several images (guided and unguided) compare directly.
+    /// A fixed range, so that maps of several images (every mode's) compare directly.
     Log10 { min: f32, max: f32 },
 }
 
@@ -108,7 +108,7 @@ pub fn auto_range(errors: &[f32]) -> (f32, f32) {
     (lo, if hi > lo { hi } else { lo + 1.0 })
 }
 
-/// `"{stem}-relse-1e{min}-to-1e{max}.png"`, e.g. `cornell-wall-guided-relse-1e-4-to-1e0.png`.
+/// `"{stem}-relse-1e{min}-to-1e{max}.png"`, e.g. `cornell-wall-vct-relse-1e-4-to-1e0.png`.
 pub fn error_map_file_name(stem: &str, log10_min: f32, log10_max: f32) -> String {
     let e = |v: f32| {
         if v == v.round() { format!("{v:.0}") } else { format!("{v:.1}") }

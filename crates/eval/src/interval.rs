@@ -1,9 +1,10 @@
-//! 95 % confidence intervals of guided/unguided ratios over seeds.
+//! 95 % confidence intervals over seeds of the ratios between two modes (a
+//! [`crate::summary::Pair`], e.g. learn/unguided).
 //!
 //! The method, chosen to be honest with as few as 3 seeds:
 //!
-//! 1. One ratio per seed, pairing the two modes by seed (seed `s` guided against seed `s`
-//!    unguided; a seed run in only one mode is left out).
+//! 1. One ratio per seed, pairing the two modes by seed (seed `s` of the numerator mode
+//!    against seed `s` of the denominator; a seed run in only one of them is left out).
 //! 2. With `n >= 2` such ratios `q_s`, all finite and positive: `y_s = ln q_s`, their mean `ȳ` and
 //!    sample standard deviation `s_y` (n - 1), and the Student-t interval
 //!    `exp(ȳ ± t(0.975, n - 1) · s_y / √n)`.

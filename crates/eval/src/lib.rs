@@ -5,6 +5,10 @@
 //! Data flows one way: frames -> [`metrics`] -> [`csv::FrameRow`]s (CSV files) ->
 //! [`summary::Summary`] (`summary.json`) -> [`report`] and [`plots`], so every number shown
 //! can be traced back to a CSV row.
+//!
+//! A run has up to three modes ([`Mode`]: unguided, vct, learn) and compares each
+//! [`summary::Pair`] of them that ran; a run with two (the committed ones: unguided and
+//! `guided`, read as vct) gives the vct/unguided comparison only.
 pub mod csv;
 pub mod errormap;
 pub mod image;
@@ -22,4 +26,4 @@ pub use metrics::{
     flip_frame,
 };
 pub use reference::{Accumulation, ReferenceMeta, StaleReference};
-pub use summary::{RunMeta, Summary};
+pub use summary::{Pair, RunMeta, Summary};

@@ -213,15 +213,11 @@ pub fn efficiency(mse: f64, seconds: f64) -> f64 {
     1.0 / (mse * seconds)
 }
 
-/// Efficiency of guided over unguided, `(mse_u * t_u) / (mse_g * t_g)`: above 1 means guiding
-/// pays for its cost (the headline figure).
-pub fn efficiency_ratio(
-    mse_unguided: f64,
-    seconds_unguided: f64,
-    mse_guided: f64,
-    seconds_guided: f64,
-) -> f64 {
-    (mse_unguided * seconds_unguided) / (mse_guided * seconds_guided)
+/// Efficiency of an estimator over a baseline's, `(mse_base * t_base) / (mse * t)`: above 1
+/// means it pays for its cost (the headline figure; the summary's [`crate::summary::Pair`]
+/// has the estimator as `num` and the baseline as `den`).
+pub fn efficiency_ratio(mse_base: f64, seconds_base: f64, mse: f64, seconds: f64) -> f64 {
+    (mse_base * seconds_base) / (mse * seconds)
 }
 
 #[cfg(test)]

@@ -3,8 +3,9 @@
 //! registered with `plotters::style::register_font`, so nothing is looked up at run time
 //! (no fontconfig, no system fonts) and the plots look the same on every machine.
 //!
-//! Every plot shows both modes: the mean over seeds as a line and the min..max over seeds
-//! as a translucent band.
+//! Every plot shows every mode the rows have (unguided, vct, learn; a two-mode run shows two),
+//! each in its own colour and named in the legend: the mean over seeds as a line and the
+//! min..max over seeds as a translucent band.
 
 use crate::csv::{FrameRow, Mode};
 use crate::image::{ImageError, write_png_rgb8};
@@ -66,11 +67,13 @@ pub enum PlotError {
     Io(#[from] ImageError),
 }
 
-/// Line colour of a mode (matplotlib's tab10 blue and orange: distinct for colour-blind readers).
+/// Line colour of a mode: matplotlib's tab10 blue, orange and green, the first three of a
+/// palette made to stay distinct for colour-blind readers (vct keeps the orange "guided" had).
 pub fn mode_color(mode: Mode) -> RGBColor {
     match mode {
         Mode::Unguided => RGBColor(31, 119, 180),
-        Mode::Guided => RGBColor(255, 127, 14),
+        Mode::Vct => RGBColor(255, 127, 14),
+        Mode::Learn => RGBColor(44, 160, 44),
     }
 }
 

@@ -41,7 +41,8 @@ pub struct ReferenceMeta {
     #[serde(default)]
     pub revisions: Vec<String>,
     pub adapter: String,
-    /// Which estimator rendered it (both converge to the same image).
+    /// Which estimator rendered it (all converge to the same image; `guided` in older files
+    /// reads as [`Mode::Vct`]).
     pub mode: Mode,
     /// Render time so far, seconds.
     pub seconds: f64,

@@ -1,5 +1,7 @@
 //! `results/report.md`: the poster's results table (FPS and MSE per scene and mode) beside the
-//! poster's own numbers, the efficiency comparison, and the plots and images, linked
+//! poster's own numbers (the poster's "guided" is our vct), the efficiency comparison of every
+//! pair of modes that ran (learn/unguided, learn/vct, vct/unguided; a two-mode run has only
+//! vct/unguided), and the plots and images, linked
 //! relatively so the folder can be moved or browsed as is. Everything in it comes from a
 //! [`Summary`], which comes from the CSVs: the report adds no numbers of its own except the
 //! poster's, which are quoted from its figure captions.
@@ -8,7 +10,7 @@ use crate::csv::Mode;
 use crate::image::{ImageError, write_atomically};
 use crate::interval::Interval;
 use crate::metrics::ErrorMetric;
-use crate::summary::{MetricComparison, ModeSummary, RunMeta, SceneSummary, Stat, Summary};
+use crate::summary::{Comparison, MetricComparison, ModeSummary, Pair, RunMeta, SceneSummary, Stat, Summary};
 use std::fmt::Write as _;
 use std::path::{Component, Path};
 
@@ -24,12 +26,13 @@ pub struct PosterResult {
     pub mse: f64,
 }
 
-/// The poster's numbers, from the captions of its Figures 3 and 4.
+/// The poster's numbers, from the captions of its Figures 3 and 4 (its guided estimator is
+/// [`Mode::Vct`]; it has no learning guide).
 pub const POSTER: [PosterResult; 4] = [
     PosterResult { scene: "Cornell box", key: "cornell", mode: Mode::Unguided, fps: 26.3, mse: 0.044 },
-    PosterResult { scene: "Cornell box", key: "cornell", mode: Mode::Guided, fps: 25.8, mse: 0.039 },
+    PosterResult { scene: "Cornell box", key: "cornell", mode: Mode::Vct, fps: 25.8, mse: 0.039 },
     PosterResult { scene: "under water", key: "underwater", mode: Mode::Unguided, fps: 15.4, mse: 0.045 },
-    PosterResult { scene: "under water", key: "underwater", mode: Mode::Guided, fps: 15.0, mse: 0.036 },
+    PosterResult { scene: "under water", key: "underwater", mode: Mode::Vct, fps: 15.0, mse: 0.036 },
 ];
 
 /// How the poster's numbers were made.
@@ -149,13 +152,13 @@ pub const FLIP_METHOD: &str = "*FLIP* is the mean LDR-FLIP error (NVIDIA's perce
 
 fn mode_row(out: &mut String, summary: &Summary, scene: &SceneSummary, m: &ModeSummary) {
     let poster = poster_result(&scene.scene, m.mode);
-    let eff = if m.mode == Mode::Guided {
-        ratio_ci(scene.efficiency_ratio_gpu, scene.efficiency_ratio_gpu_ci)
-    } else {
-        "1 (baseline)".into()
+    let eff = match scene.comparison(Pair { num: m.mode, den: Mode::Unguided }) {
+        Some(c) => ratio_ci(c.efficiency_ratio_gpu, c.efficiency_ratio_gpu_ci),
+        None if m.mode == Mode::Unguided => "1 (baseline)".into(),
+        None => "–".into(),
     };
     let guide =
-        if m.mode == Mode::Guided { pm(&m.guide_ms_per_frame, |v| format!("{v:.2}")) } else { "–".into() };
+        if m.mode.is_guided() { pm(&m.guide_ms_per_frame, |v| format!("{v:.2}")) } else { "–".into() };
     let meta = &summary.meta;
     let _ = writeln!(
         out,
@@ -182,7 +185,7 @@ fn mode_row(out: &mut String, summary: &Summary, scene: &SceneSummary, m: &ModeS
 /// run recorded it (runs from before it did say so).
 fn clocks(meta: &RunMeta) -> String {
     let schedule = meta.extra.get("schedule").map_or(
-        "schedule not recorded: runs before it did ran all unguided seeds, then all guided ones",
+        "schedule not recorded: runs before it did ran all unguided seeds, then all guided (vct) ones",
         String::as_str,
     );
     format!("{schedule}; {}", pass_clocks(meta))
@@ -200,9 +203,10 @@ fn pass_clocks(meta: &RunMeta) -> String {
 pub fn render_report(summary: &Summary, links: &ReportLinks) -> String {
     let mut out = String::new();
     run_header(&mut out, summary);
+    modes(&mut out, summary);
     headline(&mut out, summary);
     frame_table(&mut out, summary);
-    guided_table(&mut out, summary);
+    pair_table(&mut out, summary);
     by_metric(&mut out, summary);
     warnings(&mut out, summary);
     figures(&mut out, links);
@@ -254,7 +258,36 @@ fn run_header(out: &mut String, summary: &Summary) {
     }
 }
 
-/// Per scene and mode: frame rate, every error and the efficiency ratio.
+/// What a mode is, for the report's text.
+fn mode_description(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Unguided => "*unguided* draws path directions from the BSDF only (the baseline)",
+        Mode::Vct => {
+            "*vct* is the poster's guide (the poster's \"guided\"): irradiance records built once per \
+             run by voxel cone tracing"
+        }
+        Mode::Learn => {
+            "*learn* is a guide that learns from the path tracer's own samples as the frames go on"
+        }
+    }
+}
+
+/// The modes of the run, and how a pair's ratios read.
+fn modes(out: &mut String, summary: &Summary) {
+    let present: Vec<&str> = Mode::ALL
+        .into_iter()
+        .filter(|&m| summary.scenes.iter().any(|s| s.mode(m).is_some()))
+        .map(mode_description)
+        .collect();
+    let _ = writeln!(
+        out,
+        "Modes: {}. A pair *a/b* compares mode *a* against mode *b*: an efficiency ratio above 1 means *a* \
+         reaches *b*'s error in less GPU time.\n",
+        present.join("; ")
+    );
+}
+
+/// Per scene and mode: frame rate, every error and the efficiency ratio against unguided.
 fn frame_table(out: &mut String, summary: &Summary) {
     let meta = &summary.meta;
     let _ = writeln!(out, "## Frame rate and error after the last frame\n");
@@ -264,34 +297,35 @@ fn frame_table(out: &mut String, summary: &Summary) {
         "Mean ± standard deviation over seeds. *MSE (sRGB)* is the MSE of the clamped sRGB image in [0, 1], \
          the scale the poster's MSE is compared on; *MSE (linear)* and *relMSE* are of linear RGB. \
          {FLIP_METHOD} FPS (GPU) is frames / total GPU time, guide build and record totals included \
-         ({clocks}); FPS (wall) uses wall-clock time. Efficiency ratio = (MSE_u x t_u) / (MSE_g x t_g) with linear MSE and \
-         GPU time: above 1, guiding pays for its cost; the other metrics' ratios are in *Efficiency by error \
-         metric*. {INTERVAL_METHOD}\n"
+         ({clocks}); FPS (wall) uses wall-clock time. Efficiency ratio of a mode m against unguided = \
+         (MSE_u x t_u) / (MSE_m x t_m) with linear MSE and GPU time: above 1, its guide pays for its cost; \
+         the other pairs are in *Comparisons*, the other metrics' ratios in *Efficiency by error metric*. \
+         {INTERVAL_METHOD}\n"
     );
     let _ = writeln!(
         out,
-        "| Scene | Mode | FPS (GPU) | FPS (wall) | Poster FPS | MSE (sRGB) | Poster MSE | MSE (linear) | relMSE | FLIP | Efficiency ratio (linear MSE, GPU time) [95 % CI] | Guide build [ms/frame] | Adapter | Date | Revision |"
+        "| Scene | Mode | FPS (GPU) | FPS (wall) | Poster FPS | MSE (sRGB) | Poster MSE | MSE (linear) | relMSE | FLIP | Efficiency ratio vs unguided (linear MSE, GPU time) [95 % CI] | Guide build [ms/frame] | Adapter | Date | Revision |"
     );
     let _ = writeln!(out, "|{}", "---|".repeat(15));
     for scene in &summary.scenes {
-        for mode in Mode::ALL {
-            if let Some(m) = scene.mode(mode) {
-                mode_row(out, summary, scene, m);
-            }
+        for m in scene.modes() {
+            mode_row(out, summary, scene, m);
         }
     }
     out.push('\n');
 }
 
-/// Guided against unguided by linear MSE, with the poster's ratios and the floor-corrected ones.
-fn guided_table(out: &mut String, summary: &Summary) {
-    let _ = writeln!(out, "## Guided against unguided\n");
+/// Every pair of modes by linear MSE, with the poster's ratios (vct/unguided) and the
+/// floor-corrected ones.
+fn pair_table(out: &mut String, summary: &Summary) {
+    let _ = writeln!(out, "## Comparisons\n");
     let _ = writeln!(
         out,
-        "The reference is itself a Monte Carlo estimate: its noise adds its pixel-mean variance (the *floor*) to every \
-         measured MSE and pulls both ratios towards 1. The *floor-corrected* columns subtract it from both modes' linear \
-         MSE, which makes them unbiased (see `eval::reference::NoiseFloor`); the floor is given as a share of the final \
-         unguided MSE.\n"
+        "Each row compares the pair's first mode (*num*) against its second (*den*). The reference is itself a \
+         Monte Carlo estimate: its noise adds its pixel-mean variance (the *floor*) to every measured MSE and pulls \
+         both ratios towards 1. The *floor-corrected* columns subtract it from both modes' linear MSE, which makes \
+         them unbiased (see `eval::reference::NoiseFloor`); the floor is given as a share of the final MSE of *den*. \
+         The poster's ratios exist for vct/unguided only.\n"
     );
     let _ = writeln!(
         out,
@@ -300,39 +334,46 @@ fn guided_table(out: &mut String, summary: &Summary) {
     );
     let _ = writeln!(
         out,
-        "| Scene | Efficiency ratio (linear MSE, GPU time) [95 % CI] | per-seed ratio (mean ± std, min..max) | Efficiency ratio (linear MSE, wall time) [95 % CI] | MSE ratio g/u (linear, ours) [95 % CI] | MSE ratio g/u (poster) | FPS ratio g/u (ours) | FPS ratio g/u (poster) | Guide build total [ms] | Reference floor / unguided MSE | Efficiency ratio (linear MSE), floor-corrected [95 % CI] | MSE ratio g/u (linear), floor-corrected [95 % CI] |"
+        "| Scene | Pair num/den | Efficiency ratio (linear MSE, GPU time) [95 % CI] | per-seed ratio (mean ± std, min..max) | Efficiency ratio (linear MSE, wall time) [95 % CI] | MSE ratio num/den (linear, ours) [95 % CI] | MSE ratio (poster) | FPS ratio num/den (ours) | FPS ratio (poster) | Guide build total of num [ms] | Reference floor / den MSE | Efficiency ratio (linear MSE), floor-corrected [95 % CI] | MSE ratio num/den (linear), floor-corrected [95 % CI] |"
     );
-    let _ = writeln!(out, "|{}", "---|".repeat(12));
+    let _ = writeln!(out, "|{}", "---|".repeat(13));
     for s in &summary.scenes {
-        let pu = poster_result(&s.scene, Mode::Unguided);
-        let pg = poster_result(&s.scene, Mode::Guided);
-        let poster_mse = pu.zip(pg).map(|(u, g)| g.mse / u.mse);
-        let poster_fps = pu.zip(pg).map(|(u, g)| g.fps / u.fps);
-        let fps = s.unguided.as_ref().zip(s.guided.as_ref()).map(|(u, g)| g.fps_gpu.mean / u.fps_gpu.mean);
-        let per_seed = s
-            .efficiency_ratio_gpu_per_seed
-            .map_or("–".into(), |st| format!("{}, {}..{}", pm(&st, ratio), ratio(st.min), ratio(st.max)));
-        let guide = s.guided.as_ref().map_or("–".into(), |g| pm(&g.guide_ms_total, |v| format!("{v:.1}")));
-        let floor_share =
-            s.reference_floor.zip(s.unguided.as_ref()).map(|(f, u)| 100.0 * f.mse / u.final_mse.mean);
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            s.scene,
-            ratio_ci(s.efficiency_ratio_gpu, s.efficiency_ratio_gpu_ci),
-            per_seed,
-            ratio_ci(s.efficiency_ratio_wall, s.efficiency_ratio_wall_ci),
-            ratio_ci(s.mse_ratio, s.mse_ratio_ci),
-            opt(poster_mse, ratio),
-            opt(fps, ratio),
-            opt(poster_fps, ratio),
-            guide,
-            opt(floor_share, |p| format!("{p:.1}%")),
-            ratio_ci(s.efficiency_ratio_gpu_corrected, s.efficiency_ratio_gpu_corrected_ci),
-            ratio_ci(s.mse_ratio_corrected, s.mse_ratio_corrected_ci),
-        );
+        for c in &s.comparisons {
+            pair_row(out, s, c);
+        }
     }
     out.push('\n');
+}
+
+/// One pair's row of [`pair_table`].
+fn pair_row(out: &mut String, s: &SceneSummary, c: &Comparison) {
+    let (num, den) = (s.mode(c.pair.num), s.mode(c.pair.den));
+    let poster = poster_result(&s.scene, c.pair.num).zip(poster_result(&s.scene, c.pair.den));
+    let poster_mse = poster.map(|(n, d)| n.mse / d.mse);
+    let poster_fps = poster.map(|(n, d)| n.fps / d.fps);
+    let fps = num.zip(den).map(|(n, d)| n.fps_gpu.mean / d.fps_gpu.mean);
+    let per_seed = c
+        .efficiency_ratio_gpu_per_seed
+        .map_or("–".into(), |st| format!("{}, {}..{}", pm(&st, ratio), ratio(st.min), ratio(st.max)));
+    let guide = num.map_or("–".into(), |n| pm(&n.guide_ms_total, |v| format!("{v:.1}")));
+    let floor_share = s.reference_floor.zip(den).map(|(f, d)| 100.0 * f.mse / d.final_mse.mean);
+    let _ = writeln!(
+        out,
+        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+        s.scene,
+        c.pair,
+        ratio_ci(c.efficiency_ratio_gpu, c.efficiency_ratio_gpu_ci),
+        per_seed,
+        ratio_ci(c.efficiency_ratio_wall, c.efficiency_ratio_wall_ci),
+        ratio_ci(c.mse_ratio, c.mse_ratio_ci),
+        opt(poster_mse, ratio),
+        opt(fps, ratio),
+        opt(poster_fps, ratio),
+        guide,
+        opt(floor_share, |p| format!("{p:.1}%")),
+        ratio_ci(c.efficiency_ratio_gpu_corrected, c.efficiency_ratio_gpu_corrected_ci),
+        ratio_ci(c.mse_ratio_corrected, c.mse_ratio_corrected_ci),
+    );
 }
 
 /// Non-finite pixels, where a mode had any.
@@ -371,14 +412,14 @@ fn figures(out: &mut String, links: &ReportLinks) {
     }
 }
 
-/// One line per scene: the efficiency ratio under every metric, each named.
+/// One line per scene and pair: the efficiency ratio under every metric, each named.
 fn headline(out: &mut String, summary: &Summary) {
     let lines: Vec<String> = summary
         .scenes
         .iter()
-        .filter(|s| !s.by_metric.is_empty())
-        .map(|s| {
-            let each: Vec<String> = s
+        .flat_map(|s| s.comparisons.iter().filter(|c| !c.by_metric.is_empty()).map(move |c| (s, c)))
+        .map(|(s, c)| {
+            let each: Vec<String> = c
                 .by_metric
                 .iter()
                 .map(|m| {
@@ -389,7 +430,7 @@ fn headline(out: &mut String, summary: &Summary) {
                     )
                 })
                 .collect();
-            format!("- **{}**: {}", s.scene, each.join("; "))
+            format!("- **{}**, {}: {}", s.scene, c.pair, each.join("; "))
         })
         .collect();
     if lines.is_empty() {
@@ -397,10 +438,10 @@ fn headline(out: &mut String, summary: &Summary) {
     }
     let _ = writeln!(
         out,
-        "## Headline\n\nEfficiency ratio guided / unguided at equal GPU time, (err_u x t_u) / \
-         (err_g x t_g), under each error metric, with its 95 % confidence interval over seeds in \
-         brackets; above 1, guiding pays for its cost. The figure depends on the metric, so no one of \
-         them is the answer.\n\n{}\n",
+        "## Headline\n\nEfficiency ratio of each pair num / den at equal GPU time, (err_den x t_den) / \
+         (err_num x t_num), under each error metric, with its 95 % confidence interval over seeds in \
+         brackets; above 1, num is the more efficient (for vct/unguided: the poster's guide pays for its \
+         cost). The figure depends on the metric, so no one of them is the answer.\n\n{}\n",
         lines.join("\n")
     );
 }
@@ -410,8 +451,8 @@ fn metric_row(out: &mut String, m: &MetricComparison) {
         out,
         "| {} | {} | {} | {} | {} | {} | {} |",
         m.metric.label(),
-        pm(&m.final_unguided, sig3),
-        pm(&m.final_guided, sig3),
+        pm(&m.final_den, sig3),
+        pm(&m.final_num, sig3),
         ratio_ci(m.efficiency_ratio_gpu, m.efficiency_ratio_gpu_ci),
         ratio_ci(m.error_ratio, m.error_ratio_ci),
         corrected_ci(m, m.efficiency_ratio_gpu_corrected, m.efficiency_ratio_gpu_corrected_ci),
@@ -428,33 +469,43 @@ fn corrected_ci(m: &MetricComparison, v: Option<f64>, ci: Option<Interval>) -> S
     }
 }
 
-/// Per scene, the table of ratios under each error metric.
+/// Per scene and pair, the table of ratios under each error metric.
 fn by_metric(out: &mut String, summary: &Summary) {
-    let scenes: Vec<&SceneSummary> = summary.scenes.iter().filter(|s| !s.by_metric.is_empty()).collect();
-    if scenes.is_empty() {
+    let tables: Vec<(&SceneSummary, &Comparison)> = summary
+        .scenes
+        .iter()
+        .flat_map(|s| s.comparisons.iter().filter(|c| !c.by_metric.is_empty()).map(move |c| (s, c)))
+        .collect();
+    if tables.is_empty() {
         return;
     }
     let _ = writeln!(out, "## Efficiency by error metric\n");
     let _ = writeln!(
         out,
-        "Guided against unguided under each metric, over the seeds run in both modes, at the last frame \
+        "Each pair num/den under each metric, over the seeds run in both modes, at the last frame \
          where both have the metric. Final errors are mean ± standard deviation over seeds; efficiency \
-         ratio = (err_u x t_u) / (err_g x t_g) with GPU time, error ratio = err_g / err_u; FLIP and the \
-         intervals are described above. A floor-corrected ratio subtracts the reference's noise floor of \
-         that metric from both modes' error (first-order for relMSE and sRGB MSE).\n"
+         ratio = (err_den x t_den) / (err_num x t_num) with GPU time, error ratio = err_num / err_den; FLIP \
+         and the intervals are described above. A floor-corrected ratio subtracts the reference's noise \
+         floor of that metric from both modes' error (first-order for relMSE and sRGB MSE).\n"
     );
-    for s in scenes {
-        let _ = writeln!(out, "### {}\n", s.scene);
-        let _ = writeln!(
-            out,
-            "| Metric | Final error, unguided | Final error, guided | Efficiency ratio g/u (GPU time) [95 % CI] | Error ratio g/u [95 % CI] | Efficiency ratio, floor-corrected [95 % CI] | Error ratio, floor-corrected [95 % CI] |"
-        );
-        let _ = writeln!(out, "|{}", "---|".repeat(7));
-        for m in &s.by_metric {
-            metric_row(out, m);
-        }
-        out.push('\n');
+    for (s, c) in tables {
+        metric_table(out, s, c);
     }
+}
+
+/// One scene's and pair's table of [`by_metric`].
+fn metric_table(out: &mut String, s: &SceneSummary, c: &Comparison) {
+    let (p, num, den) = (c.pair, c.pair.num, c.pair.den);
+    let _ = writeln!(out, "### {}: {p}\n", s.scene);
+    let _ = writeln!(
+        out,
+        "| Metric | Final error, {den} | Final error, {num} | Efficiency ratio {p} (GPU time) [95 % CI] | Error ratio {p} [95 % CI] | Efficiency ratio, floor-corrected [95 % CI] | Error ratio, floor-corrected [95 % CI] |"
+    );
+    let _ = writeln!(out, "|{}", "---|".repeat(7));
+    for m in &c.by_metric {
+        metric_row(out, m);
+    }
+    out.push('\n');
 }
 
 /// Writes [`render_report`] to `path` atomically.
@@ -471,9 +522,10 @@ mod tests {
 
     #[test]
     fn poster_lookup_and_numbers() {
-        assert_eq!(poster_result("cornell-wall", Mode::Guided).unwrap().mse, 0.039);
+        assert_eq!(poster_result("cornell-wall", Mode::Vct).unwrap().mse, 0.039);
         assert_eq!(poster_result("Under_Water", Mode::Unguided).unwrap().fps, 15.4);
-        assert!(poster_result("sponza", Mode::Guided).is_none());
+        assert!(poster_result("sponza", Mode::Vct).is_none());
+        assert!(poster_result("cornell-wall", Mode::Learn).is_none(), "the poster has no learning guide");
     }
 
     #[test]

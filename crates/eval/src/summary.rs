@@ -1,12 +1,13 @@
 //! `summary.json`: per scene and mode, the mean and spread over seeds of frame rate, final
-//! error, guide-build time and efficiency, plus the guided/unguided efficiency ratio. It is
-//! computed from [`FrameRow`]s only, so the report's numbers are exactly those of the CSVs.
+//! error, guide-build time and efficiency, plus, for each [`Pair`] of modes that both ran
+//! (learn/unguided, learn/vct, vct/unguided), their efficiency ratio. It is computed from
+//! [`FrameRow`]s only, so the report's numbers are exactly those of the CSVs.
 //!
-//! Every guided/unguided ratio has a 95 % confidence interval over seeds beside it (the
-//! `*_ci` fields, [`crate::interval`] gives the method), and [`SceneSummary::by_metric`] gives
-//! the ratios under each of the four error metrics, because the headline depends on the metric.
-//! Fields added after the first runs are `#[serde(default)]`, so an older `summary.json`
-//! (whose run metadata `xtask report` reuses) still reads.
+//! Every ratio has a 95 % confidence interval over seeds beside it (the `*_ci` fields,
+//! [`crate::interval`] gives the method), and [`Comparison::by_metric`] gives the ratios under
+//! each of the four error metrics, because the headline depends on the metric. Fields added
+//! after the first runs are `#[serde(default)]` (and the two-mode `guided` is read as `vct`),
+//! so an older `summary.json` (whose run metadata `xtask report` reuses) still reads.
 //!
 //! JSON has no NaN: a non-finite number is written as `null` and read back as NaN.
 
@@ -108,9 +109,10 @@ pub struct ModeSummary {
     /// run followed [`crate::metrics::flip_frame`]); `None` if no row has FLIP (older CSVs).
     #[serde(default)]
     pub final_flip: Option<Stat>,
-    /// Mean guide-build GPU time per frame (0 when unguided).
+    /// Mean guide GPU time (build or update, [`FrameRow::guide_ms`]) per frame (0 when
+    /// unguided).
     pub guide_ms_per_frame: Stat,
-    /// Guide-build GPU time summed over the frames.
+    /// Guide GPU time summed over the frames.
     pub guide_ms_total: Stat,
     /// `1 / (final_mse * cum_gpu_s)` per seed.
     pub efficiency_gpu: Stat,
@@ -120,13 +122,62 @@ pub struct ModeSummary {
     pub nonfinite_max: u64,
 }
 
-/// One scene: both modes and their comparison.
+/// Two modes compared: `num` against `den` ("numerator over denominator"). Every ratio of a
+/// [`Comparison`] is oriented so that above 1 means `num` is the more efficient, or (error
+/// ratios) below 1 that `num` has the lower error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Pair {
+    pub num: Mode,
+    pub den: Mode,
+}
+
+impl Pair {
+    pub const LEARN_UNGUIDED: Pair = Pair { num: Mode::Learn, den: Mode::Unguided };
+    pub const LEARN_VCT: Pair = Pair { num: Mode::Learn, den: Mode::Vct };
+    /// The poster's comparison (its "guided" is our vct).
+    pub const VCT_UNGUIDED: Pair = Pair { num: Mode::Vct, den: Mode::Unguided };
+    /// The pairs a summary compares, where both modes ran, in this order.
+    pub const ALL: [Pair; 3] = [Pair::LEARN_UNGUIDED, Pair::LEARN_VCT, Pair::VCT_UNGUIDED];
+
+    /// `"learn/unguided"`.
+    pub fn label(self) -> String {
+        self.to_string()
+    }
+}
+
+impl std::fmt::Display for Pair {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.num, self.den)
+    }
+}
+
+/// One scene: every mode that ran and the comparison of every pair of them in [`Pair::ALL`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SceneSummary {
     pub scene: String,
     pub unguided: Option<ModeSummary>,
-    pub guided: Option<ModeSummary>,
-    /// `(mse_u * t_u) / (mse_g * t_g)` from the means over seeds, GPU time. The headline figure.
+    /// `guided` in summaries written before the learning guide existed.
+    #[serde(alias = "guided")]
+    pub vct: Option<ModeSummary>,
+    /// Absent in summaries written before the learning guide.
+    #[serde(default)]
+    pub learn: Option<ModeSummary>,
+    /// The reference's noise floor (`RunMeta::reference_floor`), if known.
+    #[serde(default)]
+    pub reference_floor: Option<crate::reference::NoiseFloor>,
+    /// One per pair of [`Pair::ALL`] whose two modes both ran, in that order. (Summaries
+    /// written before it had the vct/unguided comparison in fields of the scene itself; they
+    /// read with this empty, which is all `xtask report` needs of them: the run metadata.)
+    #[serde(default)]
+    pub comparisons: Vec<Comparison>,
+}
+
+/// One pair's comparison in one scene, by linear MSE (the headline) and under every metric.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    pub pair: Pair,
+    /// `(mse_den * t_den) / (mse_num * t_num)` from the means over seeds, GPU time: the
+    /// efficiency of `num` over that of `den`. The headline figure.
     #[serde(with = "opt_nan_as_null", default)]
     pub efficiency_ratio_gpu: Option<f64>,
     /// The same with wall time.
@@ -134,12 +185,9 @@ pub struct SceneSummary {
     pub efficiency_ratio_wall: Option<f64>,
     /// The GPU-time ratio per seed (seeds present in both modes), for its spread.
     pub efficiency_ratio_gpu_per_seed: Option<Stat>,
-    /// `mse_g / mse_u` at the final frame (means over seeds): below 1 means guiding helps.
+    /// `mse_num / mse_den` at the final frame (means over seeds): below 1 means `num` helps.
     #[serde(with = "opt_nan_as_null", default)]
     pub mse_ratio: Option<f64>,
-    /// The reference's noise floor (`RunMeta::reference_floor`), if known.
-    #[serde(default)]
-    pub reference_floor: Option<crate::reference::NoiseFloor>,
     /// [`Self::efficiency_ratio_gpu`] and [`Self::mse_ratio`] with the floor's linear MSE
     /// subtracted from both modes' MSE: unbiased however noisy the reference, and what the
     /// ratios would read against a converged one.
@@ -149,37 +197,31 @@ pub struct SceneSummary {
     pub mse_ratio_corrected: Option<f64>,
     /// 95 % intervals over seeds of the ratios above ([`crate::interval`]), from the per-seed
     /// ratios of [`Self::by_metric`]'s linear-MSE entry; `None` with fewer than 2 paired seeds.
-    #[serde(default)]
     pub efficiency_ratio_gpu_ci: Option<Interval>,
-    #[serde(default)]
     pub efficiency_ratio_wall_ci: Option<Interval>,
-    #[serde(default)]
     pub mse_ratio_ci: Option<Interval>,
-    #[serde(default)]
     pub efficiency_ratio_gpu_corrected_ci: Option<Interval>,
-    #[serde(default)]
     pub mse_ratio_corrected_ci: Option<Interval>,
     /// The comparison under each error metric ([`ErrorMetric::ALL`] order; FLIP only where
     /// the rows have it).
-    #[serde(default)]
     pub by_metric: Vec<MetricComparison>,
 }
 
-/// Guided against unguided under one error metric, over the seeds run in both modes (paired
-/// by seed), each at the last frame up to the common final frame where both modes have the
+/// `num` against `den` under one error metric, over the seeds run in both modes (paired by
+/// seed), each at the last frame up to the common final frame where both modes have the
 /// metric. Point estimates use the means over those seeds, like the headline; the intervals
 /// use the per-seed ratios.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MetricComparison {
     pub metric: ErrorMetric,
-    /// Final error per seed, unguided and guided.
-    pub final_unguided: Stat,
-    pub final_guided: Stat,
-    /// `(err_u * t_u) / (err_g * t_g)` with GPU time, from the means over seeds.
+    /// Final error per seed of the pair's `num` and `den` modes.
+    pub final_num: Stat,
+    pub final_den: Stat,
+    /// `(err_den * t_den) / (err_num * t_num)` with GPU time, from the means over seeds.
     #[serde(with = "opt_nan_as_null", default)]
     pub efficiency_ratio_gpu: Option<f64>,
     pub efficiency_ratio_gpu_ci: Option<Interval>,
-    /// `err_g / err_u`: below 1 means guiding helps.
+    /// `err_num / err_den`: below 1 means `num` has the lower error.
     #[serde(with = "opt_nan_as_null", default)]
     pub error_ratio: Option<f64>,
     pub error_ratio_ci: Option<Interval>,
@@ -218,10 +260,28 @@ impl SceneSummary {
     pub fn mode(&self, mode: Mode) -> Option<&ModeSummary> {
         match mode {
             Mode::Unguided => self.unguided.as_ref(),
-            Mode::Guided => self.guided.as_ref(),
+            Mode::Vct => self.vct.as_ref(),
+            Mode::Learn => self.learn.as_ref(),
         }
     }
 
+    /// The summaries of the modes that ran, in [`Mode::ALL`] order.
+    pub fn modes(&self) -> impl Iterator<Item = &ModeSummary> {
+        Mode::ALL.into_iter().filter_map(|m| self.mode(m))
+    }
+
+    /// The comparison of `pair`, if both its modes ran.
+    pub fn comparison(&self, pair: Pair) -> Option<&Comparison> {
+        self.comparisons.iter().find(|c| c.pair == pair)
+    }
+
+    /// The comparison of `pair` under `metric`, if the rows allowed one.
+    pub fn metric(&self, pair: Pair, metric: ErrorMetric) -> Option<&MetricComparison> {
+        self.comparison(pair)?.metric(metric)
+    }
+}
+
+impl Comparison {
     /// The comparison under `metric`, if the rows allowed one.
     pub fn metric(&self, metric: ErrorMetric) -> Option<&MetricComparison> {
         self.by_metric.iter().find(|m| m.metric == metric)
@@ -334,50 +394,52 @@ fn mode_summary(rows: &[FrameRow], scene: &str, mode: Mode) -> Option<ModeSummar
     })
 }
 
-/// One seed's errors and times in both modes at the same frame.
+/// One seed's errors and times in a pair's two modes at the same frame.
 #[derive(Clone, Copy, Debug)]
-struct Pair {
+struct SeedPair {
     seed: u64,
     frame: u32,
-    /// (error, cumulative GPU ms, cumulative wall ms), unguided then guided.
-    u: (f64, f64, f64),
-    g: (f64, f64, f64),
+    /// (error, cumulative GPU ms, cumulative wall ms) of the numerator and the denominator.
+    num: (f64, f64, f64),
+    den: (f64, f64, f64),
 }
 
-/// Per seed run in both modes, the last frame up to `frames` where both have `metric`.
-fn pairs(rows: &[FrameRow], scene: &str, metric: ErrorMetric, frames: u32) -> Vec<Pair> {
-    let (us, gs) = (by_seed(rows, scene, Mode::Unguided), by_seed(rows, scene, Mode::Guided));
+/// Per seed run in both modes of `pair`, the last frame up to `frames` where both have
+/// `metric`.
+fn seed_pairs(rows: &[FrameRow], scene: &str, pair: Pair, metric: ErrorMetric, frames: u32) -> Vec<SeedPair> {
+    let (nums, dens) = (by_seed(rows, scene, pair.num), by_seed(rows, scene, pair.den));
     let at = |run: &[&FrameRow], f: u32| {
         let r = run.iter().find(|r| r.frame == f)?;
         r.error(metric).map(|e| (e, r.cum_gpu_ms, r.cum_wall_ms))
     };
-    us.iter()
-        .filter_map(|(&seed, u)| {
-            let g = gs.get(&seed)?;
-            u.iter()
-                .rev()
-                .filter(|r| r.frame <= frames)
-                .find_map(|r| Some(Pair { seed, frame: r.frame, u: at(u, r.frame)?, g: at(g, r.frame)? }))
+    dens.iter()
+        .filter_map(|(&seed, d)| {
+            let n = nums.get(&seed)?;
+            d.iter().rev().filter(|r| r.frame <= frames).find_map(|r| {
+                Some(SeedPair { seed, frame: r.frame, num: at(n, r.frame)?, den: at(d, r.frame)? })
+            })
         })
         .collect()
 }
 
-/// `(efficiency ratio, error ratio)` of errors `eu`, `eg` at times `tu`, `tg` less `floor`;
-/// `None` unless both corrected errors are positive (else the correction is noise).
-fn corrected(eu: f64, tu: f64, eg: f64, tg: f64, floor: Option<f64>) -> Option<(f64, f64)> {
+/// `(efficiency ratio, error ratio)` of `num` over `den`, errors `en`, `ed` at times `tn`,
+/// `td`, less `floor`; `None` unless both corrected errors are positive (else the correction
+/// is noise).
+fn corrected(en: f64, tn: f64, ed: f64, td: f64, floor: Option<f64>) -> Option<(f64, f64)> {
     let f = floor?;
-    let (cu, cg) = (eu - f, eg - f);
-    (cu > 0.0 && cg > 0.0).then(|| (efficiency_ratio(cu, tu, cg, tg), cg / cu))
+    let (cn, cd) = (en - f, ed - f);
+    (cn > 0.0 && cd > 0.0).then(|| (efficiency_ratio(cd, td, cn, tn), cn / cd))
 }
 
-fn seed_ratio(p: &Pair, floor: Option<f64>) -> SeedRatio {
-    let c = corrected(p.u.0, p.u.1, p.g.0, p.g.1, floor);
+fn seed_ratio(p: &SeedPair, floor: Option<f64>) -> SeedRatio {
+    let (n, d) = (p.num, p.den);
+    let c = corrected(n.0, n.1, d.0, d.1, floor);
     SeedRatio {
         seed: p.seed,
         frame: p.frame,
-        efficiency_ratio_gpu: efficiency_ratio(p.u.0, p.u.1, p.g.0, p.g.1),
-        efficiency_ratio_wall: efficiency_ratio(p.u.0, p.u.2, p.g.0, p.g.2),
-        error_ratio: p.g.0 / p.u.0,
+        efficiency_ratio_gpu: efficiency_ratio(d.0, d.1, n.0, n.1),
+        efficiency_ratio_wall: efficiency_ratio(d.0, d.2, n.0, n.2),
+        error_ratio: n.0 / d.0,
         efficiency_ratio_gpu_corrected: c.map(|c| c.0),
         error_ratio_corrected: c.map(|c| c.1),
     }
@@ -391,74 +453,61 @@ fn ci_of(per_seed: &[SeedRatio], f: impl Fn(&SeedRatio) -> Option<f64>) -> Optio
 fn metric_comparison(
     rows: &[FrameRow],
     scene: &str,
+    pair: Pair,
     metric: ErrorMetric,
     frames: u32,
     floor: Option<&NoiseFloor>,
 ) -> Option<MetricComparison> {
-    let p = pairs(rows, scene, metric, frames);
-    let stat = |f: &dyn Fn(&Pair) -> f64| Stat::of(&p.iter().map(f).collect::<Vec<_>>());
-    let (eu, eg) = (stat(&|p| p.u.0)?, stat(&|p| p.g.0)?);
-    let (tu, tg) = (stat(&|p| p.u.1)?.mean, stat(&|p| p.g.1)?.mean);
+    let p = seed_pairs(rows, scene, pair, metric, frames);
+    let stat = |f: &dyn Fn(&SeedPair) -> f64| Stat::of(&p.iter().map(f).collect::<Vec<_>>());
+    let (en, ed) = (stat(&|p| p.num.0)?, stat(&|p| p.den.0)?);
+    let (tn, td) = (stat(&|p| p.num.1)?.mean, stat(&|p| p.den.1)?.mean);
     let floor = floor.and_then(|f| metric.floor(f));
     let per_seed: Vec<SeedRatio> = p.iter().map(|p| seed_ratio(p, floor)).collect();
-    let c = corrected(eu.mean, tu, eg.mean, tg, floor);
+    let c = corrected(en.mean, tn, ed.mean, td, floor);
     Some(MetricComparison {
         metric,
-        efficiency_ratio_gpu: Some(efficiency_ratio(eu.mean, tu, eg.mean, tg)),
+        efficiency_ratio_gpu: Some(efficiency_ratio(ed.mean, td, en.mean, tn)),
         efficiency_ratio_gpu_ci: ci_of(&per_seed, |s| Some(s.efficiency_ratio_gpu)),
-        error_ratio: Some(eg.mean / eu.mean),
+        error_ratio: Some(en.mean / ed.mean),
         error_ratio_ci: ci_of(&per_seed, |s| Some(s.error_ratio)),
         efficiency_ratio_gpu_corrected: c.map(|c| c.0),
         efficiency_ratio_gpu_corrected_ci: ci_of(&per_seed, |s| s.efficiency_ratio_gpu_corrected),
         error_ratio_corrected: c.map(|c| c.1),
         error_ratio_corrected_ci: ci_of(&per_seed, |s| s.error_ratio_corrected),
-        final_unguided: eu,
-        final_guided: eg,
+        final_num: en,
+        final_den: ed,
         per_seed,
     })
 }
 
-fn scene_summary(rows: &[FrameRow], scene: &str, floor: Option<NoiseFloor>) -> SceneSummary {
-    let unguided = mode_summary(rows, scene, Mode::Unguided);
-    let guided = mode_summary(rows, scene, Mode::Guided);
-    let (mut ratio_gpu, mut ratio_wall, mut mse_ratio) = (None, None, None);
-    let mut by_metric = Vec::new();
-    if let (Some(u), Some(g)) = (&unguided, &guided) {
-        ratio_gpu = Some(efficiency_ratio(
-            u.final_mse.mean,
-            u.total_gpu_ms.mean,
-            g.final_mse.mean,
-            g.total_gpu_ms.mean,
-        ));
-        ratio_wall = Some(efficiency_ratio(
-            u.final_mse.mean,
-            u.total_wall_ms.mean,
-            g.final_mse.mean,
-            g.total_wall_ms.mean,
-        ));
-        mse_ratio = Some(g.final_mse.mean / u.final_mse.mean);
-        let frames = u.frames.min(g.frames);
-        by_metric = ErrorMetric::ALL
-            .iter()
-            .filter_map(|&m| metric_comparison(rows, scene, m, frames, floor.as_ref()))
-            .collect();
-    }
+/// `pair`'s comparison from its two modes' summaries `n`, `d` (the headline point estimates:
+/// ratios of the means at each mode's final frame) and the rows (per metric, per seed).
+fn comparison(
+    rows: &[FrameRow],
+    scene: &str,
+    pair: Pair,
+    (n, d): (&ModeSummary, &ModeSummary),
+    floor: Option<&NoiseFloor>,
+) -> Comparison {
+    let frames = n.frames.min(d.frames);
+    let by_metric: Vec<MetricComparison> = ErrorMetric::ALL
+        .iter()
+        .filter_map(|&m| metric_comparison(rows, scene, pair, m, frames, floor))
+        .collect();
+    let (en, ed) = (n.final_mse.mean, d.final_mse.mean);
+    let (tn, td) = (n.total_gpu_ms.mean, d.total_gpu_ms.mean);
     // None where the floor is not below both MSEs (the correction would be noise).
-    let corrected = floor.zip(unguided.as_ref().zip(guided.as_ref())).and_then(|(f, (u, g))| {
-        corrected(u.final_mse.mean, u.total_gpu_ms.mean, g.final_mse.mean, g.total_gpu_ms.mean, Some(f.mse))
-    });
+    let corrected = corrected(en, tn, ed, td, floor.map(|f| f.mse));
     let mse = by_metric.iter().find(|m| m.metric == ErrorMetric::Mse);
     let seeds: &[SeedRatio] = mse.map_or(&[], |m| &m.per_seed);
     let per_seed: Vec<f64> = seeds.iter().map(|s| s.efficiency_ratio_gpu).collect();
-    SceneSummary {
-        scene: scene.to_string(),
-        unguided,
-        guided,
-        efficiency_ratio_gpu: ratio_gpu,
-        efficiency_ratio_wall: ratio_wall,
+    Comparison {
+        pair,
+        efficiency_ratio_gpu: Some(efficiency_ratio(ed, td, en, tn)),
+        efficiency_ratio_wall: Some(efficiency_ratio(ed, d.total_wall_ms.mean, en, n.total_wall_ms.mean)),
         efficiency_ratio_gpu_per_seed: Stat::of(&per_seed),
-        mse_ratio,
-        reference_floor: floor,
+        mse_ratio: Some(en / ed),
         efficiency_ratio_gpu_corrected: corrected.map(|c| c.0),
         mse_ratio_corrected: corrected.map(|c| c.1),
         efficiency_ratio_gpu_ci: mse.and_then(|m| m.efficiency_ratio_gpu_ci),
@@ -468,6 +517,25 @@ fn scene_summary(rows: &[FrameRow], scene: &str, floor: Option<NoiseFloor>) -> S
         mse_ratio_corrected_ci: mse.and_then(|m| m.error_ratio_corrected_ci),
         by_metric,
     }
+}
+
+fn scene_summary(rows: &[FrameRow], scene: &str, floor: Option<NoiseFloor>) -> SceneSummary {
+    let mut s = SceneSummary {
+        scene: scene.to_string(),
+        unguided: mode_summary(rows, scene, Mode::Unguided),
+        vct: mode_summary(rows, scene, Mode::Vct),
+        learn: mode_summary(rows, scene, Mode::Learn),
+        reference_floor: floor,
+        comparisons: Vec::new(),
+    };
+    s.comparisons = Pair::ALL
+        .into_iter()
+        .filter_map(|pair| {
+            let modes = s.mode(pair.num).zip(s.mode(pair.den))?;
+            Some(comparison(rows, scene, pair, modes, floor.as_ref()))
+        })
+        .collect();
+    s
 }
 
 impl Summary {

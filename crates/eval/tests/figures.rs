@@ -4,7 +4,8 @@ mod common;
 use common::*;
 use eval::RgbImage;
 use eval::errormap::{ErrorRange, NON_FINITE_COLOR, VIRIDIS, error_map_file_name, write_error_map};
-use eval::plots::{ErrorColumn, PlotSize, plot_error_vs_frame, plot_scene};
+use eval::plots::{ErrorColumn, PlotSize, mode_color, plot_error_vs_frame, plot_scene};
+use plotters::style::RGBColor;
 use std::collections::{BTreeMap, HashSet};
 use std::path::Path;
 
@@ -41,10 +42,22 @@ fn scene_plots_render_at_the_requested_size() {
         let png = decode(path);
         assert_eq!((png.width, png.height), (800, 500), "{}", path.display());
         let c = colours(&png);
-        // Anti-aliased text, two mode colours, bands, grid: far more than a handful of colours.
+        // Anti-aliased text, three mode colours, bands, grid: far more than a handful of colours.
         assert!(c.len() > 50, "{}: only {} colours", path.display(), c.len());
-        // Both modes' line colours appear.
-        assert!(c.contains(&[31, 119, 180]) && c.contains(&[255, 127, 14]), "{}", path.display());
+        // Every mode's line colour appears: unguided blue, vct orange, learn green.
+        for mode in eval::Mode::ALL {
+            let RGBColor(r, g, b) = mode_color(mode);
+            assert!(c.contains(&[r, g, b]), "{}: no {mode} line", path.display());
+        }
+    }
+    assert_eq!(mode_color(eval::Mode::Learn), RGBColor(44, 160, 44));
+    // A two-mode run (before the learning guide) draws no learn line.
+    let two = dir.join("two");
+    std::fs::create_dir_all(&two).unwrap();
+    let p = plot_scene(&two, &two_mode_rows(), "cornell-wall", Some(2e-3), size).unwrap();
+    for path in [&p.mse_vs_frame, &p.mse_vs_time] {
+        let c = colours(&decode(path));
+        assert!(c.contains(&[255, 127, 14]) && !c.contains(&[44, 160, 44]), "{}", path.display());
     }
     // The default size and another column work too, and nothing temporary is left.
     let p = dir.join("underwater-relmse.png");

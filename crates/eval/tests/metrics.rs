@@ -6,6 +6,7 @@ use common::*;
 use eval::csv::{FRAME_COLUMNS_BEFORE_FLIP, read_rows, write_rows};
 use eval::interval::{Interval, log_t_interval, t_quantile};
 use eval::report::{ReportLinks, render_report};
+use eval::summary::{Comparison, Pair, SceneSummary};
 use eval::{ErrorMetric, FrameRow, Mode, RgbImage, Summary};
 
 /// A smooth colourful test image with an edge, values in [0, 1.5] (some clamp).
@@ -103,12 +104,20 @@ fn log_t_interval_hand_computed() {
     assert_eq!(log_t_interval(&[2.0]), None, "one seed: no interval");
 }
 
-/// Three seeds, 2 frames, equal times: unguided MSE 0.06, guided 0.045 / 0.03 / 0.02 at the
+/// Three seeds, 2 frames, equal times: unguided MSE 0.06, vct 0.045 / 0.03 / 0.02 at the
 /// last frame, so the per-seed efficiency ratios are 4/3, 2, 3 (the hand-computed set above).
 fn three_seed_rows(seeds: &[u64]) -> Vec<FrameRow> {
+    let vct = |seed: u64| [0.045, 0.03, 0.02][seed as usize - 1];
+    seed_rows(seeds, &[(Mode::Unguided, &|_| 0.06), (Mode::Vct, &vct)])
+}
+
+/// Rows of 2 frames at 10 ms each of every `(mode, final MSE of a seed)` and seed; MSE 1 at
+/// frame 1, relMSE 2 x and sRGB MSE 0.5 x MSE, FLIP (final frame only) its square root.
+fn seed_rows(seeds: &[u64], modes: &[(Mode, &dyn Fn(u64) -> f64)]) -> Vec<FrameRow> {
     let mut rows = Vec::new();
     for &seed in seeds {
-        for (mode, last) in [(Mode::Unguided, 0.06), (Mode::Guided, [0.045, 0.03, 0.02][seed as usize - 1])] {
+        for &(mode, last) in modes {
+            let last = last(seed);
             for frame in 1..=2u32 {
                 let mse = if frame == 2 { last } else { 1.0 };
                 rows.push(FrameRow {
@@ -142,10 +151,15 @@ fn same(a: Option<Interval>, lo: f64, hi: f64) -> bool {
     a.is_some_and(|a| close(a.lo, lo) && close(a.hi, hi))
 }
 
+/// The vct/unguided comparison, the only one of a two-mode run.
+fn vu(sc: &SceneSummary) -> &Comparison {
+    sc.comparison(Pair::VCT_UNGUIDED).expect("vct/unguided")
+}
+
 #[test]
 fn summary_intervals_from_per_seed_ratios() {
     let s = Summary::from_rows(meta(), &three_seed_rows(&[1, 2, 3])).unwrap();
-    let sc = &s.scenes[0];
+    let sc = vu(&s.scenes[0]);
     let (lo, hi) = (0.730_457_677_855_277_7, 5.476_018_832_117_065);
     assert!(same(sc.efficiency_ratio_gpu_ci, lo, hi), "{:?}", sc.efficiency_ratio_gpu_ci);
     assert!(same(sc.efficiency_ratio_wall_ci, lo, hi));
@@ -169,15 +183,15 @@ fn summary_intervals_from_per_seed_ratios() {
     let q: Vec<f64> = [0.045f64, 0.03, 0.02].iter().map(|g| 0.06f64.sqrt() / g.sqrt()).collect();
     let want = log_t_interval(&q).unwrap();
     assert!(same(flip.efficiency_ratio_gpu_ci, want.lo, want.hi));
-    let guided_flip = [0.045f64, 0.03, 0.02].iter().map(|g| g.sqrt()).sum::<f64>() / 3.0;
-    assert!(close(sc.guided.as_ref().unwrap().final_flip.unwrap().mean, guided_flip));
+    let vct_flip = [0.045f64, 0.03, 0.02].iter().map(|g| g.sqrt()).sum::<f64>() / 3.0;
+    assert!(close(s.scenes[0].vct.as_ref().unwrap().final_flip.unwrap().mean, vct_flip));
     assert!(flip.efficiency_ratio_gpu_corrected.is_none(), "FLIP has no additive floor");
 }
 
 #[test]
 fn one_seed_has_no_interval_never_nan() {
     let s = Summary::from_rows(meta(), &three_seed_rows(&[2])).unwrap();
-    let sc = &s.scenes[0];
+    let sc = vu(&s.scenes[0]);
     assert!(close(sc.efficiency_ratio_gpu.unwrap(), 2.0));
     assert!(sc.efficiency_ratio_gpu_ci.is_none() && sc.mse_ratio_ci.is_none());
     assert!(sc.by_metric.iter().all(|m| m.efficiency_ratio_gpu_ci.is_none() && m.error_ratio_ci.is_none()));
@@ -199,7 +213,7 @@ fn floor_corrected_intervals() {
     m.reference_floor
         .insert("box".into(), eval::reference::NoiseFloor { mse: 0.01, relmse: 0.02, mse_srgb: 0.005 });
     let s = Summary::from_rows(m, &three_seed_rows(&[1, 2, 3])).unwrap();
-    let sc = &s.scenes[0];
+    let sc = vu(&s.scenes[0]);
     let want = log_t_interval(&[10.0 / 7.0, 2.5, 5.0]).unwrap();
     assert!(
         same(sc.efficiency_ratio_gpu_corrected_ci, want.lo, want.hi),
@@ -218,16 +232,23 @@ fn report_names_the_metric_and_gives_intervals() {
     let s = Summary::from_rows(meta(), &synthetic_rows()).unwrap();
     let md = render_report(&s, &ReportLinks::default());
     assert!(md.contains("## Efficiency by error metric") && md.contains("## Headline"), "{md}");
-    let header = "| Metric | Final error, unguided | Final error, guided \
-                  | Efficiency ratio g/u (GPU time) [95 % CI] | Error ratio g/u [95 % CI] |";
+    let header = "| Metric | Final error, unguided | Final error, vct \
+                  | Efficiency ratio vct/unguided (GPU time) [95 % CI] | Error ratio vct/unguided [95 % CI] |";
+    assert!(md.contains(header), "{md}");
+    let header = "| Metric | Final error, vct | Final error, learn \
+                  | Efficiency ratio learn/vct (GPU time) [95 % CI] | Error ratio learn/vct [95 % CI] |";
     assert!(md.contains(header), "{md}");
     assert!(md.contains("Student-t interval on the log"), "the method is stated");
     let uw = s.scene("underwater").unwrap();
-    for m in &uw.by_metric {
-        let cell = eval::report::ratio_ci(m.efficiency_ratio_gpu, m.efficiency_ratio_gpu_ci);
-        assert!(m.efficiency_ratio_gpu_ci.is_some(), "{:?}", m.metric);
-        assert!(md.contains(&format!("{cell} with {}", m.metric.label())), "{cell}\n{md}");
-        assert!(md.contains(&format!("| {} |", m.metric.label())), "{md}");
+    for c in &uw.comparisons {
+        let headline =
+            md.lines().find(|l| l.starts_with(&format!("- **underwater**, {}: ", c.pair))).unwrap();
+        for m in &c.by_metric {
+            let cell = eval::report::ratio_ci(m.efficiency_ratio_gpu, m.efficiency_ratio_gpu_ci);
+            assert!(m.efficiency_ratio_gpu_ci.is_some(), "{:?}", m.metric);
+            assert!(headline.contains(&format!("{cell} with {}", m.metric.label())), "{cell}\n{headline}");
+            assert!(md.contains(&format!("| {} |", m.metric.label())), "{md}");
+        }
     }
     assert!(md.contains("FLIP (sRGB)") && !md.contains("NaN"));
 }
@@ -239,18 +260,20 @@ fn csv_without_flip_column_still_reads() {
     let mut text = FRAME_COLUMNS_BEFORE_FLIP.join(",");
     text.push_str("\nbox,guided,1,1,1,10,20,10,20,0.5,1.5,0.25,0.8,0");
     text.push_str("\nbox,guided,1,2,2,10,20,20,40,0.25,0.75,0.125,0,3\n");
+    // (From before the learning guide too: `guided` is vct.)
     std::fs::write(&path, text).unwrap();
     let rows = read_rows(&path).unwrap();
     assert_eq!(rows.len(), 2);
+    assert!(rows.iter().all(|r| r.mode == Mode::Vct));
     assert!(rows.iter().all(|r| r.flip.is_none()));
     assert_eq!((rows[1].mse, rows[1].nonfinite), (0.25, 3));
     // Summaries of such rows have no FLIP entry and no final FLIP, and plots no FLIP plot.
     let mut both = rows.clone();
     both.extend(rows.iter().map(|r| FrameRow { mode: Mode::Unguided, ..r.clone() }));
     let s = Summary::from_rows(meta(), &both).unwrap();
-    assert!(s.scenes[0].metric(ErrorMetric::Flip).is_none());
-    assert!(s.scenes[0].guided.as_ref().unwrap().final_flip.is_none());
-    assert_eq!(s.scenes[0].by_metric.len(), 3);
+    assert!(s.scenes[0].metric(Pair::VCT_UNGUIDED, ErrorMetric::Flip).is_none());
+    assert!(s.scenes[0].vct.as_ref().unwrap().final_flip.is_none());
+    assert_eq!(vu(&s.scenes[0]).by_metric.len(), 3);
     let p =
         eval::plots::plot_scene(&dir, &both, "box", None, eval::plots::PlotSize { width: 400, height: 300 })
             .unwrap();
@@ -269,10 +292,13 @@ fn flip_on_a_subset_of_frames_in_summary_and_plots() {
     assert!(rows.iter().any(|r| r.flip.is_none()) && rows.iter().any(|r| r.flip.is_some()));
     let s = Summary::from_rows(meta(), &rows).unwrap();
     let cw = s.scene("cornell-wall").unwrap();
-    let f = cw.metric(ErrorMetric::Flip).unwrap();
-    assert!(f.per_seed.iter().all(|p| p.frame == FRAMES), "FLIP compared at the final frame");
-    assert!(f.final_guided.mean.is_finite() && f.efficiency_ratio_gpu.unwrap().is_finite());
-    assert_eq!(cw.guided.as_ref().unwrap().final_flip.unwrap().mean, f.final_guided.mean);
+    for pair in Pair::ALL {
+        let f = cw.metric(pair, ErrorMetric::Flip).unwrap();
+        assert!(f.per_seed.iter().all(|p| p.frame == FRAMES), "FLIP compared at the final frame");
+        assert!(f.final_num.mean.is_finite() && f.efficiency_ratio_gpu.unwrap().is_finite());
+        assert_eq!(cw.mode(pair.num).unwrap().final_flip.unwrap().mean, f.final_num.mean);
+        assert_eq!(cw.mode(pair.den).unwrap().final_flip.unwrap().mean, f.final_den.mean);
+    }
     let dir = test_dir("plots-flip");
     let p =
         eval::plots::plot_scene(&dir, &rows, "cornell-wall", None, eval::plots::PlotSize::default()).unwrap();
@@ -281,18 +307,80 @@ fn flip_on_a_subset_of_frames_in_summary_and_plots() {
 
 #[test]
 fn summary_json_from_before_the_intervals_still_reads() {
-    // `xtask report` reuses an earlier run's summary.json: one without the new fields must read.
-    let s = Summary::from_rows(meta(), &synthetic_rows()).unwrap();
+    // `xtask report` reuses an earlier run's summary.json. One from a two-mode run says
+    // `guided`, has its vct/unguided ratios in the scene itself (the oldest without intervals
+    // or `by_metric`) and no `comparisons`, `learn` or `final_flip`: it must read.
+    let s = Summary::from_rows(meta(), &two_mode_rows()).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&s.to_json()).unwrap();
     for scene in v["scenes"].as_array_mut().unwrap() {
         let o = scene.as_object_mut().unwrap();
-        o.retain(|k, _| !k.ends_with("_ci") && k != "by_metric");
+        let vct = o.remove("vct").unwrap();
+        o.insert("guided".into(), vct);
+        o.remove("comparisons");
+        o.remove("learn");
+        o.insert("efficiency_ratio_gpu".into(), 1.5.into());
+        o.insert("efficiency_ratio_gpu_per_seed".into(), serde_json::Value::Null);
         for mode in ["unguided", "guided"] {
             o[mode].as_object_mut().unwrap().remove("final_flip");
         }
     }
     let old: Summary = serde_json::from_value(v).unwrap();
-    assert!(old.scenes[0].by_metric.is_empty() && old.scenes[0].efficiency_ratio_gpu_ci.is_none());
-    assert_eq!(old.scenes[0].efficiency_ratio_gpu, s.scenes[0].efficiency_ratio_gpu);
+    let sc = &old.scenes[0];
+    assert!(sc.comparisons.is_empty() && sc.learn.is_none());
+    let vct = sc.vct.as_ref().expect("`guided` reads as vct");
+    assert_eq!(vct.final_mse, s.scenes[0].vct.as_ref().unwrap().final_mse);
+    assert_eq!(old.meta, s.meta, "the run metadata is what `xtask report` takes from it");
     assert!(!render_report(&old, &ReportLinks::default()).contains("## Efficiency by error metric"));
+}
+
+/// Learn against unguided and vct over three seeds, every mode at 10 ms per frame (equal
+/// times), final MSE: unguided 0.04, vct 0.025, learn 0.02 / 0.04 / 0.01 (seeds 1, 2, 3).
+#[test]
+fn three_mode_intervals_pair_seeds() {
+    let learn = |seed: u64| [0.02, 0.04, 0.01][seed as usize - 1];
+    let modes: [(Mode, &dyn Fn(u64) -> f64); 3] =
+        [(Mode::Unguided, &|_| 0.04), (Mode::Vct, &|_| 0.025), (Mode::Learn, &learn)];
+    let s = Summary::from_rows(meta(), &seed_rows(&[1, 2, 3], &modes)).unwrap();
+    let sc = &s.scenes[0];
+    // learn/unguided per seed: 2, 1, 4; learn/vct: 1.25, 0.625, 2.5. Both have log spread ln 2,
+    // so the intervals are geometric mean x exp(± t(0.975, 2) ln 2 / sqrt 3).
+    let half = (4.302_652_729_9 * 2f64.ln() / 3f64.sqrt()).exp();
+    for (pair, per_seed, centre) in
+        [(Pair::LEARN_UNGUIDED, [2.0, 1.0, 4.0], 2.0), (Pair::LEARN_VCT, [1.25, 0.625, 2.5], 1.25)]
+    {
+        let c = sc.comparison(pair).unwrap();
+        let mse = c.metric(ErrorMetric::Mse).unwrap();
+        let got: Vec<f64> = mse.per_seed.iter().map(|p| p.efficiency_ratio_gpu).collect();
+        assert!(got.iter().zip(per_seed).all(|(g, w)| close(*g, w)), "{pair}: {got:?}");
+        assert!(
+            same(c.efficiency_ratio_gpu_ci, centre / half, centre * half),
+            "{pair}: {:?}",
+            c.efficiency_ratio_gpu_ci
+        );
+        assert!(same(c.mse_ratio_ci, 1.0 / (centre * half), half / centre), "{pair}");
+        // The headline is the ratio of the means: learn's mean MSE is 0.07 / 3.
+        let want = [0.04, 0.025][usize::from(pair == Pair::LEARN_VCT)] / (0.07 / 3.0);
+        assert!(close(c.efficiency_ratio_gpu.unwrap(), want), "{pair}");
+        // FLIP is the square root of MSE here: per-seed ratios the square roots.
+        let flip = c.metric(ErrorMetric::Flip).unwrap();
+        let q: Vec<f64> = per_seed.iter().map(|r| r.sqrt()).collect();
+        let want = log_t_interval(&q).unwrap();
+        assert!(same(flip.efficiency_ratio_gpu_ci, want.lo, want.hi), "{pair}");
+    }
+    // vct/unguided is 1.6 for every seed: a point interval.
+    assert!(same(vu(sc).efficiency_ratio_gpu_ci, 1.6, 1.6));
+    // A seed learn did not run is left out of its pairs, not of vct/unguided.
+    let rows: Vec<FrameRow> = seed_rows(&[1, 2, 3], &modes)
+        .into_iter()
+        .filter(|r| !(r.mode == Mode::Learn && r.seed == 3))
+        .collect();
+    let s = Summary::from_rows(meta(), &rows).unwrap();
+    let sc = &s.scenes[0];
+    let lu = sc.comparison(Pair::LEARN_UNGUIDED).unwrap();
+    assert_eq!(lu.efficiency_ratio_gpu_ci.unwrap().n, 2);
+    assert_eq!(
+        lu.metric(ErrorMetric::Mse).unwrap().per_seed.iter().map(|p| p.seed).collect::<Vec<_>>(),
+        [1, 2]
+    );
+    assert_eq!(vu(sc).efficiency_ratio_gpu_ci.unwrap().n, 3);
 }

@@ -1,5 +1,6 @@
-//! Synthetic frame rows shaped like a real run: MSE falling as 1/frame with seed noise, guided
-//! a little slower per frame but with a lower error; FLIP only on `eval::flip_frame` frames.
+//! Synthetic frame rows shaped like a real run: MSE falling as 1/frame with seed noise; vct a
+//! little slower per frame (its build on frame 1) with a lower error, learn with a small update
+//! every frame and a lower error still; FLIP only on `eval::flip_frame` frames.
 #![allow(dead_code)]
 
 use eval::{FrameRow, Mode, RunMeta};
@@ -19,19 +20,27 @@ pub fn noise(a: u64, b: u64, c: u64) -> f64 {
 pub const SEEDS: [u64; 3] = [1, 2, 3];
 pub const FRAMES: u32 = 30;
 
-pub fn rows_for(scene: &str, base_ms: f64, base_mse: f64) -> Vec<FrameRow> {
+/// Per mode: (guide ms per frame, error scale).
+fn mode_shape(mode: Mode) -> (f64, f64) {
+    match mode {
+        Mode::Unguided => (0.0, 1.0),
+        Mode::Vct => (0.8, 0.8),
+        Mode::Learn => (0.3, 0.6),
+    }
+}
+
+/// Rows of every mode of `modes` for one scene.
+pub fn rows_for(scene: &str, base_ms: f64, base_mse: f64, modes: &[Mode]) -> Vec<FrameRow> {
     let mut rows = Vec::new();
-    for mode in Mode::ALL {
+    for &mode in modes {
+        let (guide_ms, scale) = mode_shape(mode);
         for &seed in &SEEDS {
             let (mut cg, mut cw) = (0.0, 0.0);
             for frame in 1..=FRAMES {
-                let guided = mode == Mode::Guided;
-                let guide_ms = if guided { 0.8 } else { 0.0 };
                 let gpu_ms = base_ms * (1.0 + 0.03 * noise(seed, u64::from(frame), 1)) + guide_ms;
                 let wall_ms = gpu_ms + 2.0 + 0.5 * noise(seed, u64::from(frame), 2);
                 cg += gpu_ms;
                 cw += wall_ms;
-                let scale = if guided { 0.8 } else { 1.0 };
                 let mse = base_mse * scale / f64::from(frame)
                     * (1.0 + 0.15 * noise(seed, u64::from(frame), mode as u64 + 3));
                 rows.push(FrameRow {
@@ -59,9 +68,19 @@ pub fn rows_for(scene: &str, base_ms: f64, base_mse: f64) -> Vec<FrameRow> {
     rows
 }
 
+/// Two scenes, all three modes.
 pub fn synthetic_rows() -> Vec<FrameRow> {
-    let mut rows = rows_for("cornell-wall", 38.0, 0.9);
-    rows.extend(rows_for("underwater", 65.0, 1.2));
+    rows_of(&Mode::ALL)
+}
+
+/// Two scenes, unguided and vct only: a run from before the learning guide.
+pub fn two_mode_rows() -> Vec<FrameRow> {
+    rows_of(&[Mode::Unguided, Mode::Vct])
+}
+
+fn rows_of(modes: &[Mode]) -> Vec<FrameRow> {
+    let mut rows = rows_for("cornell-wall", 38.0, 0.9, modes);
+    rows.extend(rows_for("underwater", 65.0, 1.2, modes));
     rows
 }
 
