@@ -45,6 +45,13 @@ pub enum Command {
         #[arg(long, default_value = "results")]
         out: PathBuf,
     },
+    /// One EXR against another: identical bits or not, and MSE, relMSE, sRGB MSE and FLIP.
+    Compare {
+        /// The image measured.
+        a: PathBuf,
+        /// The image it is measured against (a reference, or another revision's render).
+        b: PathBuf,
+    },
     /// Build the guide of a scene and write its files and pictures.
     Guide(GuideArgs),
     /// Guided == unguided on the real pipeline (VCT guide, the scene's max depth), equal
@@ -322,6 +329,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             r.check().map_err(Into::into).and_then(|()| crate::reproduce::run(&r))
         }
         Command::Report { out } => crate::reproduce::report(&out),
+        Command::Compare { a, b } => crate::compare::run(&a, &b),
         Command::Guide(g) => g.check().map_err(Into::into).and_then(|()| crate::guide::run(&g)),
         Command::Test { rest } => crate::test::run(&rest),
         Command::View(v) => v.check().map_err(Into::into).and_then(|()| crate::view::run(&v)),

@@ -2,6 +2,7 @@
 //! line naming the file and the problem when the input is bad, never with a panic.
 
 mod cli;
+mod compare;
 mod guide;
 mod info;
 mod progress;
