@@ -44,6 +44,16 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
         rays as f64 / gpu_ms * 1e-3,
         rays as f64 / paths
     );
+    // The variance of one sample, averaged over pixels and channels: with no reference at
+    // hand, what an unbiased estimator's error is made of (MSE of the mean = variance / spp).
+    let var = acc.variance();
+    let mean_var = var.iter().flatten().map(|&v| v as f64).sum::<f64>() / (3 * var.len()).max(1) as f64;
+    if args.spp >= 2 {
+        println!(
+            "per-sample variance (linear RGB, mean over pixels): {mean_var:.4e}; efficiency 1/(variance x ms/spp) {:.4e}",
+            1.0 / (mean_var * (gpu_ms + learn_ms) / args.spp as f64)
+        );
+    }
     if learn_ms > 0.0 {
         println!(
             "learning: {:.2} ms/spp ({:.1} % of the path tracer's time)",

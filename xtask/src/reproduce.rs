@@ -360,10 +360,15 @@ pub fn report(out: &Path) -> Result<ExitCode> {
 fn scene_images(dir: &Path) -> Vec<(String, PathBuf)> {
     let mut v = vec![("reference".to_string(), dir.join("reference.png"))];
     for mode in Mode::ALL {
-        v.push((format!("{mode}, final frame"), dir.join(format!("{mode}.png"))));
+        // A run made before the learn mode named vct's files "guided".
+        let stem = match mode.legacy_label() {
+            Some(old) if !dir.join(format!("{mode}.png")).exists() => old.to_string(),
+            _ => mode.to_string(),
+        };
+        v.push((format!("{mode}, final frame"), dir.join(format!("{stem}.png"))));
         v.push((
             format!("{mode}, relative squared error (log10 -4..1)"),
-            dir.join(format!("{mode}-error.png")),
+            dir.join(format!("{stem}-error.png")),
         ));
     }
     v.retain(|(_, p)| p.exists());

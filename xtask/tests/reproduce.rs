@@ -38,7 +38,7 @@ fn tiny_reproduce_writes_every_output() {
     let lines: Vec<&str> = log.lines().filter(|l| l.starts_with("progress: reproduce ")).collect();
     assert!(!lines.is_empty(), "no progress lines in a redirected run:\n{log}");
     let last = lines.last().unwrap();
-    assert!(last.contains("seed 0 frame 3/3") && last.contains("12 of 12 frames"), "{last}");
+    assert!(last.contains("seed 0 frame 3/3") && last.contains("18 of 18 frames"), "{last}");
     assert!(lines.iter().all(|l| l.contains("elapsed") && l.contains("left")), "{lines:?}");
     assert!(log.lines().any(|l| l.starts_with("progress: reference ")), "references show progress too");
 
@@ -56,9 +56,12 @@ fn tiny_reproduce_writes_every_output() {
             .find(|s| s["scene"] == scene)
             .expect("scene in summary");
         assert!(s["unguided"]["final_mse"]["mean"].as_f64().unwrap() > 0.0, "{s}");
-        assert_eq!(s["by_metric"].as_array().map(Vec::len), Some(4), "four error metrics: {s}");
+        // Three pairs (learn/unguided, learn/vct, vct/unguided), four error metrics each.
+        let pairs = s["comparisons"].as_array().expect("comparisons");
+        assert_eq!(pairs.len(), 3, "three pairs: {s}");
+        assert!(pairs.iter().all(|c| c["by_metric"].as_array().map(Vec::len) == Some(4)), "four metrics: {s}");
         let dir = out.join(scene);
-        for mode in ["unguided", "guided"] {
+        for mode in ["unguided", "vct", "learn"] {
             let rows = eval::csv::read_rows(&dir.join(format!("{mode}.csv"))).unwrap();
             assert_eq!(rows.len(), 3, "{scene} {mode}: one row per frame");
             assert!(rows.iter().all(|r| r.mse.is_finite() && r.mse > 0.0 && r.nonfinite == 0));
@@ -75,7 +78,9 @@ fn tiny_reproduce_writes_every_output() {
         assert!(report.contains(&format!("{scene}/{scene}-mse-frame.png")), "report does not embed the plot");
         // The references made on the way carry their noise floor, and the summary has it.
         assert!(s["reference_floor"]["mse"].as_f64().unwrap() > 0.0, "{s}");
-        assert!(report.contains(&format!("{scene}/guided-error.png")), "report does not embed the error map");
+        for mode in ["vct", "learn"] {
+            assert!(report.contains(&format!("{scene}/{mode}-error.png")), "report does not embed {mode}'s error map");
+        }
     }
     // The underwater reference was made with the guide (the scene has a dielectric).
     let meta = eval::reference::read_meta(&out.join("reference").join("underwater-64x64.exr")).unwrap();
