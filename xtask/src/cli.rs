@@ -54,7 +54,7 @@ pub enum Command {
     },
     /// Build the guide of a scene and write its files and pictures.
     Guide(GuideArgs),
-    /// Guided == unguided on the real pipeline (VCT guide, the scene's max depth), equal
+    /// Guided == unguided on the real pipeline (the VCT or the learning guide, the scene's max depth), equal
     /// time, with the detectable bias stated; run before every committed result.
     Validate(crate::validate::ValidateArgs),
     /// Interactive progressive viewer: a window with the accumulating image, guide switch,

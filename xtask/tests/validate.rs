@@ -35,3 +35,28 @@ fn guided_equals_unguided_with_the_vct_guide_on_the_shipped_scenes() {
     }
     assert!(stdout.contains("validate: pass"));
 }
+
+/// The same check with the learning guide (`--guide learn`): it learns for 8 frames first
+/// (not measured), then keeps learning after every measured frame, so each guided frame is
+/// sampled from records made from the frames before it. Same budget and regions as above
+/// (about 1 min for both scenes). Its power, measured: it detects a 0.71 % bias of the image
+/// mean on cornell-wall and 4.4 % on underwater with 80 % probability (per-frame relative
+/// variance of the image mean 2.9e-4 guided against 3.3e-4 unguided on cornell-wall, and
+/// 3.8e-3 against 2.1e-2 on underwater); asserted with the same margins, at most 1 % and 6 %.
+#[test]
+fn guided_equals_unguided_with_the_learning_guide_on_the_shipped_scenes() {
+    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["validate", "--guide", "learn", "--learn-frames", "8"])
+        .args(["--spp", "200", "--guided-spp", "180", "--size", "128"])
+        .args(["--targets", "cornell-wall=0.01,underwater=0.06"])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .expect("run xtask validate");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}");
+    eprintln!("{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "validate --guide learn failed ({}):\n{stdout}", out.status);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.matches("learner: ").count(), 2, "both scenes learned:\n{stderr}");
+    assert!(stdout.contains("validate: pass"));
+}
