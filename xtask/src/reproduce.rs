@@ -110,6 +110,8 @@ fn run_scene(
     let dir = args.out.join(&name);
     std::fs::create_dir_all(&dir)?;
     let mut rows: Vec<Vec<FrameRow>> = vec![Vec::new(); Mode::ALL.len()];
+    let grid = voxel::VoxelGrid::padded(scene.bounds, scene.settings.voxel_dims)?;
+    let hits = crate::blocks::pixel_hits(&scene, &grid, args.size, args.size);
     for seed in 0..args.seeds as u64 {
         let run = SeedRun { ctx, scene: &scene, name: &name, seed, frames: args.frames, reference };
         let mut modes = Vec::new();
@@ -126,6 +128,9 @@ fn run_scene(
                 if frame == args.frames && seed == 0 {
                     let img = RgbImage::new(args.size, args.size, state.renderer.accumulation()?.mean());
                     final_images(&dir, state.mode, &img, reference)?;
+                    if let Some(c) = crate::blocks::block_contrast(&img, reference, &hits) {
+                        clocks.blocks.insert(format!("blocks.{name}.{}", state.mode), format!("{c:.3}"));
+                    }
                 }
             }
         }
@@ -164,6 +169,8 @@ fn run_meta(
     extra.insert("clock.frames".into(), clocks.frames());
     extra.insert("clock.guide".into(), clocks.guide.clone());
     extra.insert("guide_emitters".into(), format!("{:?}", args.guide_emitters).to_lowercase());
+    extra.insert("train_cosine".into(), args.train_cosine.to_string());
+    extra.extend(clocks.blocks.clone());
     eval::RunMeta {
         adapter: ctx.info.to_string(),
         date: eval::summary::utc_date(std::time::SystemTime::now()),
@@ -207,6 +214,8 @@ struct Clocks {
     frames_timestamps: u64,
     frames_wall: u64,
     guide: String,
+    /// `blocks.<scene>.<mode>`: the final images' block contrast ([`crate::blocks`]).
+    blocks: std::collections::BTreeMap<String, String>,
 }
 
 impl Clocks {

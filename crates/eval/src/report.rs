@@ -248,6 +248,25 @@ fn run_header(out: &mut String, summary: &Summary) {
     if !refs.is_empty() {
         let _ = writeln!(out, "References: {}.\n", refs.join("; "));
     }
+    let blocks: Vec<String> = summary
+        .scenes
+        .iter()
+        .filter_map(|s| {
+            let per_mode: Vec<String> = Mode::ALL
+                .into_iter()
+                .filter_map(|m| Some(format!("{m} {}", meta.extra.get(&format!("blocks.{}.{m}", s.scene))?)))
+                .collect();
+            (!per_mode.is_empty()).then(|| format!("{} {}", s.scene, per_mode.join(", ")))
+        })
+        .collect();
+    if !blocks.is_empty() {
+        let _ = writeln!(
+            out,
+            "Voxel blocks (seed 0, last frame; `xtask/src/blocks.rs`): the spread of the error map's voxel means \
+             in the guide's grid over that in a grid shifted by half a voxel, about 1 without blocks: {}.\n",
+            blocks.join("; ")
+        );
+    }
     if meta.extra.get("preset").is_some_and(|p| p == "quick") {
         let _ = writeln!(
             out,

@@ -1,0 +1,119 @@
+//! Voxel blocks in an image, as a number. A guide that reads the record of the voxel holding
+//! each hit point changes the noise level where the camera's view crosses a voxel face; a
+//! filtered lookup (`--guide learn`) should not. Per pixel the primary hit's voxel is found on
+//! the CPU (the tracer's own BVH twin), once in the guide's grid and once in the same grid
+//! shifted by half a voxel. The pixels' log relative squared errors are grouped by voxel, and
+//! the spread of the group means (`sum n_g (m_g - m)^2`) is compared between the two
+//! partitions: the **block contrast** is the guide's grid's spread over the shifted grid's.
+//! Noise and smooth changes of the error level spread both partitions alike, so it is about 1
+//! without blocks; a jump of the error level at the guide's voxel faces raises only the first.
+
+
+/// The voxel of a pixel centre's primary hit in the guide's grid and in the shifted grid;
+/// `None` without a diffuse hit inside both.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelHit {
+    voxel: usize,
+    shifted: usize,
+}
+
+/// The primary hit of every pixel centre, row-major, for the scene's own camera.
+pub fn pixel_hits(scene: &scene::Scene, grid: &voxel::VoxelGrid, w: u32, h: u32) -> Vec<Option<PixelHit>> {
+    let bvh = tracer::Bvh::build(&scene.triangles);
+    let half = 0.5 * grid.voxel_size();
+    let shifted = voxel::VoxelGrid { bounds: scene::Aabb { min: grid.bounds.min - half, max: grid.bounds.max + half }, dims: grid.dims.map(|d| d + 1) };
+    let cam = &scene.camera;
+    let tan = (cam.yfov * 0.5).tan();
+    let aspect = w as f32 / h as f32;
+    let right = cam.forward.cross(cam.up).normalize();
+    let mut out = Vec::with_capacity((w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let nx = (2.0 * (x as f32 + 0.5) / w as f32 - 1.0) * tan * aspect;
+            let ny = (1.0 - 2.0 * (y as f32 + 0.5) / h as f32) * tan;
+            let d = (cam.forward + nx * right + ny * cam.up).normalize();
+            out.push(bvh.intersect(cam.position, d, f32::MAX).and_then(|hit| {
+                let tri = &scene.triangles[hit.prim as usize];
+                if scene.materials[tri.material as usize].kind != scene::MaterialKind::Diffuse {
+                    return None;
+                }
+                let p = cam.position + hit.t * d;
+                let (a, b) = (grid.voxel_of(p)?, shifted.voxel_of(p)?);
+                Some(PixelHit { voxel: grid.linear_index(a), shifted: shifted.linear_index(b) })
+            }));
+        }
+    }
+    out
+}
+
+/// `sum n_g (m_g - m)^2` of `values` grouped by `group`.
+fn spread_of_means(values: &[(usize, f64)]) -> f64 {
+    let mut groups: std::collections::HashMap<usize, (f64, f64)> = Default::default();
+    let mut total = 0.0;
+    for &(g, v) in values {
+        let e = groups.entry(g).or_default();
+        e.0 += v;
+        e.1 += 1.0;
+        total += v;
+    }
+    let m = total / values.len().max(1) as f64;
+    groups.values().map(|(s, n)| n * (s / n - m).powi(2)).sum()
+}
+
+/// The block contrast of `image` against `reference` (see the module doc); `None` without
+/// pixels to group.
+pub fn block_contrast(image: &eval::RgbImage, reference: &eval::RgbImage, hits: &[Option<PixelHit>]) -> Option<f64> {
+    let mut by_voxel = Vec::new();
+    let mut by_shifted = Vec::new();
+    for ((x, r), hit) in image.data.iter().zip(&reference.data).zip(hits) {
+        let Some(hit) = hit else { continue };
+        let e: f64 = (0..3).map(|c| ((x[c] - r[c]) as f64).powi(2) / ((r[c] as f64).powi(2) + 0.01)).sum();
+        if e > 0.0 && e.is_finite() {
+            by_voxel.push((hit.voxel, e.ln()));
+            by_shifted.push((hit.shifted, e.ln()));
+        }
+    }
+    let shifted = spread_of_means(&by_shifted);
+    (shifted > 0.0).then(|| spread_of_means(&by_voxel) / shifted)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Blocks of 8 x 8 pixels as the guide's voxels, shifted by 4 as the control grid.
+    fn hits(w: usize, h: usize) -> Vec<Option<PixelHit>> {
+        let cell = |x: usize, y: usize| (y / 8) * w + x / 8;
+        (0..w * h).map(|i| Some(PixelHit { voxel: cell(i % w, i / w), shifted: cell(i % w + 4, i / w + 4) })).collect()
+    }
+
+    fn noise(n: usize, seed: u32, scale: impl Fn(usize) -> f32) -> Vec<[f32; 3]> {
+        let mut s = seed;
+        (0..n)
+            .map(|i| {
+                s = s.wrapping_mul(1664525).wrapping_add(1013904223);
+                let u = (s >> 8) as f32 / (1 << 24) as f32;
+                [1.0 + scale(i) * (u - 0.5); 3]
+            })
+            .collect()
+    }
+
+    /// Noise of one level everywhere, or whose level changes smoothly, gives about 1; noise
+    /// whose level jumps at the voxels' faces gives clearly more.
+    #[test]
+    fn contrast_is_one_without_blocks_and_above_with_them() {
+        let (w, h) = (128, 128);
+        let reference = eval::RgbImage::new(w as u32, h as u32, vec![[1.0; 3]; w * h]);
+        let hits = hits(w, h);
+        let contrast = |scale: &dyn Fn(usize) -> f32| {
+            let img = eval::RgbImage::new(w as u32, h as u32, noise(w * h, 1, scale));
+            block_contrast(&img, &reference, &hits).unwrap()
+        };
+        let flat = contrast(&|_| 0.2);
+        assert!((flat - 1.0).abs() < 0.2, "flat {flat}");
+        let ramp = contrast(&|i| 0.05 + 0.4 * (i % w) as f32 / w as f32);
+        assert!((ramp - 1.0).abs() < 0.2, "ramp {ramp}");
+        let blocky = contrast(&|i| if ((i % w) / 8 + (i / w) / 8) % 2 == 0 { 0.1 } else { 0.3 });
+        assert!(blocky > 3.0, "blocky {blocky}");
+    }
+}
