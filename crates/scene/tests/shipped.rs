@@ -1,4 +1,5 @@
 //! The committed scenes are what the generator makes, and what the poster describes.
+use glam::Vec3;
 use scene::{LoadOptions, MaterialKind};
 use std::path::PathBuf;
 
@@ -68,4 +69,71 @@ fn underwater_as_in_the_poster() {
     // The emitter is above the water, the camera below it.
     let ey = s.triangles[s.emitters[0].triangle as usize].p[0].y;
     assert!(ey > hi && s.camera.position.y < lo);
+}
+
+/// The nearest triangle a ray hits, either face (Moller-Trumbore): (distance, triangle index).
+fn nearest_hit(s: &scene::Scene, o: Vec3, d: Vec3) -> Option<(f32, usize)> {
+    let mut best: Option<(f32, usize)> = None;
+    for (i, t) in s.triangles.iter().enumerate() {
+        let (e1, e2) = (t.p[1] - t.p[0], t.p[2] - t.p[0]);
+        let q = d.cross(e2);
+        let det = e1.dot(q);
+        if det.abs() < 1e-12 {
+            continue;
+        }
+        let r = o - t.p[0];
+        let u = r.dot(q) / det;
+        let w = r.cross(e1);
+        let v = d.dot(w) / det;
+        let dist = e2.dot(w) / det;
+        if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && dist > 1e-4 && best.is_none_or(|(b, _)| dist < b) {
+            best = Some((dist, i));
+        }
+    }
+    best
+}
+
+#[test]
+fn door_ajar_as_designed() {
+    let s = load("door-ajar");
+    assert!(s.triangles.len() < 300, "{} triangles", s.triangles.len());
+    assert_eq!(s.settings.voxel_dims, [13, 8, 20]);
+    assert_eq!(s.settings.max_depth, 66);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let size = s.bounds.extent() / Vec3::from_array(s.settings.voxel_dims.map(|n| n as f32));
+    assert!(size.max_element() / size.min_element() < 1.1, "voxels of {size}");
+    for m in &s.materials {
+        assert!(m.kind == MaterialKind::Diffuse && m.albedo.max_element() <= 0.8, "{}", m.name);
+    }
+    // One emitter, a one-sided quad.
+    let lights: Vec<_> = s.materials.iter().filter(|m| m.is_emissive()).collect();
+    assert!(lights.len() == 1 && !lights[0].two_sided_emission);
+    assert_eq!(s.emitters.len(), 2);
+    // The dividing wall is z in [-0.1, 0], the camera's room z > 0. The emitter lies beyond the
+    // wall facing -z, so every point of the camera's room is behind it: that room gets no
+    // direct light, only what bounced in the other room and came through the door.
+    for e in &s.emitters {
+        let t = &s.triangles[e.triangle as usize];
+        assert!(t.p.iter().all(|p| p.z < -0.1), "emitter not beyond the dividing wall");
+        assert!(t.geometric_normal().z < -0.99, "emitter not facing away from the wall");
+    }
+    let cam = s.camera;
+    assert!(cam.position.z > 0.0 && cam.position.z < s.bounds.max.z);
+    // Rays through a 64 x 64 grid over the image: each hits something (the rooms are closed),
+    // none an emitter, and a few pass the gap into the lit room (the camera sees the gap).
+    let n = 64;
+    let right = cam.forward.cross(cam.up);
+    let half = (cam.yfov / 2.0).tan();
+    let mut through_gap = 0;
+    for j in 0..n {
+        for i in 0..n {
+            let sx = (2.0 * (i as f32 + 0.5) / n as f32 - 1.0) * half;
+            let sy = (1.0 - 2.0 * (j as f32 + 0.5) / n as f32) * half;
+            let d = (cam.forward + sx * right + sy * cam.up).normalize();
+            let (dist, tri) = nearest_hit(&s, cam.position, d).expect("a camera ray leaves the rooms");
+            assert!(!s.is_emissive(&s.triangles[tri]), "the camera sees the emitter");
+            through_gap += usize::from((cam.position + dist * d).z < -0.1);
+        }
+    }
+    assert!(through_gap > 0 && through_gap < n * n / 20, "{through_gap} rays through the gap");
 }
