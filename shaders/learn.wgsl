@@ -7,8 +7,8 @@
 // CPU twin `learn_cpu` of the whole update).
 //
 // Per voxel the state is LEARN_STATE_STRIDE f32: [0..128) the bins' sums of L / p over all
-// frames so far, [128] the sample count, [129..129 + TRAIN_ALPHAS) the candidates' summed
-// second moments.
+// frames so far, [128..256) their sums of 1 / p, [256] the sample count,
+// [257..257 + TRAIN_ALPHAS) the candidates' summed second moments.
 
 #import record
 #import training
@@ -26,9 +26,10 @@ struct LearnParams {
     pad2: u32,
 }
 
-const LEARN_STATE_STRIDE: u32 = 136u;
-const LEARN_STATE_COUNT: u32 = 128u;
-const LEARN_STATE_MOMENTS: u32 = 129u;
+const LEARN_STATE_STRIDE: u32 = 264u;
+const LEARN_STATE_WEIGHTS: u32 = 128u;
+const LEARN_STATE_COUNT: u32 = 256u;
+const LEARN_STATE_MOMENTS: u32 = 257u;
 // Exponents are kept where ldexp of any f32 sum stays finite.
 const LEARN_MAX_EXPONENT: i32 = 100;
 
@@ -55,8 +56,15 @@ fn learn_exponent(mean: f32, current: i32) -> i32 {
     return clamp(TRAIN_TARGET_BITS - frexp(mean).exp, -LEARN_MAX_EXPONENT, LEARN_MAX_EXPONENT);
 }
 
+// A bin's mean radiance: its sum of L / p over its sum of 1 / p (a ratio estimator: both
+// divide by the density, so it is the bin's integral over its solid angle, and the variance
+// of 1 / p cancels); 0 for a bin no sample reached.
+fn mean_radiance(s: f32, w: f32) -> f32 {
+    return select(0.0, s / w, w > 0.0);
+}
+
 // Blend weight of bin b: prior and learned distributions, each normalised over the sphere,
-// mixed by their sample counts (n0 for the prior, n for the learned sums).
+// mixed by their sample counts (n0 for the prior, n for the learned mean radiances).
 fn blend(prior_w: f32, prior_sum: f32, n0: f32, s: f32, total: f32, n: f32) -> f32 {
     var x = 0.0;
     if (n0 > 0.0) {
@@ -81,17 +89,23 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
     let sb = v * LEARN_STATE_STRIDE;
     let e_bins = bitcast<i32>(training[tb + TRAIN_EXPONENTS]);
     let e_moments = bitcast<i32>(training[tb + TRAIN_EXPONENTS + 1u]);
+    let e_weights = bitcast<i32>(training[tb + TRAIN_EXPONENTS + 2u]);
 
     // Fold the frame into the state.
     let frame_n = take_pair(tb + TRAIN_COUNT, 0);
     var frame_total = 0.0;
+    var frame_weight = 0.0;
     var total = 0.0;
     for (var b = 0u; b < RECORD_BIN_COUNT; b++) {
         let x = take_pair(tb + TRAIN_BINS + 2u * b, e_bins);
         frame_total += x;
         let s = state[sb + b] + x;
         state[sb + b] = s;
-        total += s;
+        let y = take_pair(tb + TRAIN_WEIGHTS + 2u * b, e_weights);
+        frame_weight += y;
+        let w = state[sb + LEARN_STATE_WEIGHTS + b] + y;
+        state[sb + LEARN_STATE_WEIGHTS + b] = w;
+        total += mean_radiance(s, w);
     }
     let n = state[sb + LEARN_STATE_COUNT] + frame_n;
     state[sb + LEARN_STATE_COUNT] = n;
@@ -112,6 +126,7 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
         training[tb + TRAIN_EXPONENTS] = bitcast<u32>(learn_exponent(frame_total / frame_n, e_bins));
         training[tb + TRAIN_EXPONENTS + 1u] =
             bitcast<u32>(learn_exponent(frame_moment / frame_n, e_moments));
+        training[tb + TRAIN_EXPONENTS + 2u] = bitcast<u32>(learn_exponent(frame_weight / frame_n, e_weights));
     }
 
     // The record: the blend, quantized relative to its brightest bin.
@@ -124,12 +139,12 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
     let nl = select(0.0, n, total > 0.0);
     var max_x = 0.0;
     for (var b = 0u; b < RECORD_BIN_COUNT; b++) {
-        let x = blend(record_weight(record_level(pr, b), lp.curve), prior_sum, n0, state[sb + b], total, nl);
+        let x = blend(record_weight(record_level(pr, b), lp.curve), prior_sum, n0, mean_radiance(state[sb + b], state[sb + LEARN_STATE_WEIGHTS + b]), total, nl);
         max_x = max(max_x, x);
     }
     var rec = IrradianceRecord(array<vec4u, 4>(vec4u(0u), vec4u(0u), vec4u(0u), vec4u(0u)));
     for (var b = 0u; b < RECORD_BIN_COUNT; b++) {
-        let x = blend(record_weight(record_level(pr, b), lp.curve), prior_sum, n0, state[sb + b], total, nl);
+        let x = blend(record_weight(record_level(pr, b), lp.curve), prior_sum, n0, mean_radiance(state[sb + b], state[sb + LEARN_STATE_WEIGHTS + b]), total, nl);
         record_set_level(&rec, b, record_quantize(x, max_x, lp.curve));
     }
     records[v] = rec;

@@ -340,8 +340,10 @@ fn train_add(i: u32, v: u32) {
 // L = (radiance gained after the vertex) / (throughput after it) estimates the radiance that
 // arrived along the sampled direction, so L / pdf added to the direction's bin, over the
 // voxel's sample count, estimates the bin's integral of incident radiance (times the cosine
-// under FLAG_TRAIN_COSINE). With integrand f cos L, the sum of integrand^2 / (pdf_k pdf) over
-// samples drawn with pdf estimates the second moment the estimator would have with mixture
+// under FLAG_TRAIN_COSINE), and 1 / p added beside it estimates the bin's solid angle: their
+// ratio is the bin's mean radiance without the variance of 1 / p (the learn pass uses it).
+// With integrand f cos L, the sum of integrand^2 / (pdf_k pdf) over samples drawn with pdf
+// estimates the second moment the estimator would have with mixture
 // weight alpha_k: the learn pass picks the smallest.
 fn splat_training(radiance: f32) {
     let cosine = (params.flags & FLAG_TRAIN_COSINE) != 0u;
@@ -356,6 +358,8 @@ fn splat_training(radiance: f32) {
         let e_bins = bitcast<i32>(atomicLoad(&training[base + TRAIN_EXPONENTS]));
         let x = select(l, l * t.cos_o, cosine) / t.pdf;
         train_add(base + TRAIN_BINS + 2u * t.bin, train_fixed(x, e_bins));
+        let e_weights = bitcast<i32>(atomicLoad(&training[base + TRAIN_EXPONENTS + 2u]));
+        train_add(base + TRAIN_WEIGHTS + 2u * t.bin, train_fixed(1.0 / t.pdf, e_weights));
         let e_moments = bitcast<i32>(atomicLoad(&training[base + TRAIN_EXPONENTS + 1u]));
         let integrand = t.f * t.cos_o * l;
         let sq = integrand * integrand / t.pdf;

@@ -5,17 +5,19 @@
 //
 // Per voxel TRAIN_STRIDE u32, each sum a 64-bit (lo, hi) pair:
 //   [TRAIN_BINS + 2b]       bin b's sum of L / p (the bin integral's estimate, times 2^e_bins)
+//   [TRAIN_WEIGHTS + 2b]    bin b's sum of 1 / p (its solid angle's estimate, times 2^e_weights)
 //   [TRAIN_COUNT]           training samples (lo, hi)
 //   [TRAIN_MOMENTS + 2k]    second moment of candidate alpha k (times 2^e_moments)
-//   [TRAIN_EXPONENTS]       e_bins, e_moments (i32 bits): set by the learn pass for the next
-//                           frame from this voxel's own magnitudes, so the fixed point has the
-//                           same relative precision in a dim voxel as in a bright one
+//   [TRAIN_EXPONENTS]       e_bins, e_moments, e_weights (i32 bits): set by the learn pass for
+//                           the next frame from this voxel's own magnitudes, so the fixed point
+//                           has the same relative precision in a dim voxel as in a bright one
 
-const TRAIN_STRIDE: u32 = 272u;
+const TRAIN_STRIDE: u32 = 528u;
 const TRAIN_BINS: u32 = 0u;
-const TRAIN_COUNT: u32 = 256u;
-const TRAIN_MOMENTS: u32 = 258u;
-const TRAIN_EXPONENTS: u32 = 268u;
+const TRAIN_WEIGHTS: u32 = 256u;
+const TRAIN_COUNT: u32 = 512u;
+const TRAIN_MOMENTS: u32 = 514u;
+const TRAIN_EXPONENTS: u32 = 524u;
 // Candidate mixture weights whose second moments are tracked: 0, ..., TRAIN_MAX_ALPHA.
 const TRAIN_ALPHAS: u32 = 5u;
 const TRAIN_MAX_ALPHA: f32 = 0.9;

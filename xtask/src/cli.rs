@@ -196,7 +196,7 @@ pub struct ReproduceArgs {
     #[arg(long, default_value_t = 3)]
     pub seeds: u32,
     /// Scene names (scenes/<name>.glb) or files, comma-separated.
-    #[arg(long, default_value = "cornell-wall,underwater")]
+    #[arg(long, default_value = "cornell-wall,underwater,door-ajar")]
     pub scenes: String,
     /// Make missing references first (otherwise they are an error naming the command); guided
     /// (`reference --guide vct`) for scenes with a dielectric, unguided otherwise.

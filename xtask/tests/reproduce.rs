@@ -38,7 +38,7 @@ fn tiny_reproduce_writes_every_output() {
     let lines: Vec<&str> = log.lines().filter(|l| l.starts_with("progress: reproduce ")).collect();
     assert!(!lines.is_empty(), "no progress lines in a redirected run:\n{log}");
     let last = lines.last().unwrap();
-    assert!(last.contains("seed 0 frame 3/3") && last.contains("18 of 18 frames"), "{last}");
+    assert!(last.contains("seed 0 frame 3/3") && last.contains("27 of 27 frames"), "{last}");
     assert!(lines.iter().all(|l| l.contains("elapsed") && l.contains("left")), "{lines:?}");
     assert!(log.lines().any(|l| l.starts_with("progress: reference ")), "references show progress too");
 
@@ -47,7 +47,7 @@ fn tiny_reproduce_writes_every_output() {
     assert_eq!(summary["meta"]["frames"], 3);
     assert_eq!(summary["meta"]["width"], 64);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    for scene in ["cornell-wall", "underwater"] {
+    for scene in ["cornell-wall", "underwater", "door-ajar"] {
         assert!(report.contains(scene), "report lacks {scene}");
         let s = summary["scenes"]
             .as_array()

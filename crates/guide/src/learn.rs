@@ -16,11 +16,12 @@ use crate::schedule::{Pass, Span, Timed};
 
 pub const SHADER: &str = "learn";
 
-/// f32 per voxel of the learner's running state: 128 bin sums, the sample count, the
-/// candidates' second moments, padding.
-pub const STATE_STRIDE: u32 = 136;
-pub const STATE_COUNT: u32 = 128;
-pub const STATE_MOMENTS: u32 = 129;
+/// f32 per voxel of the learner's running state: the bins' 128 sums of L / p and 128 sums of
+/// 1 / p, the sample count, the candidates' second moments, padding.
+pub const STATE_STRIDE: u32 = 264;
+pub const STATE_WEIGHTS: u32 = 128;
+pub const STATE_COUNT: u32 = 256;
+pub const STATE_MOMENTS: u32 = 257;
 /// The fixed point's exponents stay within +-MAX_EXPONENT, where ldexp of an f32 sum is finite.
 pub const MAX_EXPONENT: i32 = 100;
 
@@ -224,6 +225,7 @@ pub fn learn_cpu(
     let curve = record::Curve::from_id(p.curve).unwrap_or(record::Curve::DEFAULT);
     let e_bins = t[training::EXPONENTS as usize] as i32;
     let e_moments = t[training::EXPONENTS as usize + 1] as i32;
+    let e_weights = t[training::EXPONENTS as usize + 2] as i32;
     let mut take = |i: u32, e: i32| {
         let i = i as usize;
         let x = training::value(t[i], t[i + 1], e);
@@ -232,12 +234,15 @@ pub fn learn_cpu(
         x
     };
     let frame_n = take(training::COUNT, 0);
-    let (mut frame_total, mut total) = (0.0f32, 0.0f32);
+    let (mut frame_total, mut frame_weight, mut total) = (0.0f32, 0.0f32, 0.0f32);
     for b in 0..record::bins::BIN_COUNT as usize {
         let x = take(training::BINS + 2 * b as u32, e_bins);
         frame_total += x;
         s[b] += x;
-        total += s[b];
+        let y = take(training::WEIGHTS + 2 * b as u32, e_weights);
+        frame_weight += y;
+        s[STATE_WEIGHTS as usize + b] += y;
+        total += mean_radiance(s[b], s[STATE_WEIGHTS as usize + b]);
     }
     let n = s[STATE_COUNT as usize] + frame_n;
     s[STATE_COUNT as usize] = n;
@@ -254,12 +259,15 @@ pub fn learn_cpu(
     if frame_n > 0.0 {
         t[training::EXPONENTS as usize] = next_exponent(frame_total / frame_n, e_bins) as u32;
         t[training::EXPONENTS as usize + 1] = next_exponent(frame_moment / frame_n, e_moments) as u32;
+        t[training::EXPONENTS as usize + 2] = next_exponent(frame_weight / frame_n, e_weights) as u32;
     }
     let w = record::quantize::weights(prior, curve);
     let prior_sum: f32 = w.iter().sum();
     let n0 = if prior_sum > 0.0 { p.prior_samples } else { 0.0 };
     let nl = if total > 0.0 { n } else { 0.0 };
-    let x: Vec<f32> = (0..w.len()).map(|b| blend(w[b], prior_sum, n0, s[b], total, nl)).collect();
+    let x: Vec<f32> = (0..w.len())
+        .map(|b| blend(w[b], prior_sum, n0, mean_radiance(s[b], s[STATE_WEIGHTS as usize + b]), total, nl))
+        .collect();
     let max_x = x.iter().fold(0.0f32, |m, &v| m.max(v));
     let mut rec = record::IrradianceRecord::default();
     for (b, &xb) in x.iter().enumerate() {
@@ -278,6 +286,11 @@ pub fn next_exponent(mean: f32, current: i32) -> i32 {
     // frexp's exponent: mean = m 2^e with m in [0.5, 1).
     let e = if mean.is_normal() { ((mean.to_bits() >> 23) & 0xff) as i32 - 126 } else { mean.log2().floor() as i32 + 1 };
     (training::TARGET_BITS - e).clamp(-MAX_EXPONENT, MAX_EXPONENT)
+}
+
+/// WGSL `mean_radiance`: a bin's sum of L / p over its sum of 1 / p, 0 where no sample fell.
+fn mean_radiance(s: f32, w: f32) -> f32 {
+    if w > 0.0 { s / w } else { 0.0 }
 }
 
 /// WGSL `blend`: the prior's and the learned distribution (each normalised over the sphere)

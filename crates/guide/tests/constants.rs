@@ -40,6 +40,7 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         // The learning guide's training sums (tracer::training) and the learner's state.
         ("training", "TRAIN_STRIDE", tracer::training::STRIDE.into()),
         ("training", "TRAIN_BINS", tracer::training::BINS.into()),
+        ("training", "TRAIN_WEIGHTS", tracer::training::WEIGHTS.into()),
         ("training", "TRAIN_COUNT", tracer::training::COUNT.into()),
         ("training", "TRAIN_MOMENTS", tracer::training::MOMENTS.into()),
         ("training", "TRAIN_EXPONENTS", tracer::training::EXPONENTS.into()),
@@ -48,6 +49,7 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         ("training", "TRAIN_VERTICES", tracer::training::VERTICES.into()),
         ("training", "TRAIN_TARGET_BITS", tracer::training::TARGET_BITS.into()),
         ("learn", "LEARN_STATE_STRIDE", guide::learn::STATE_STRIDE.into()),
+        ("learn", "LEARN_STATE_WEIGHTS", guide::learn::STATE_WEIGHTS.into()),
         ("learn", "LEARN_STATE_COUNT", guide::learn::STATE_COUNT.into()),
         ("learn", "LEARN_STATE_MOMENTS", guide::learn::STATE_MOMENTS.into()),
         ("learn", "LEARN_MAX_EXPONENT", guide::learn::MAX_EXPONENT.into()),

@@ -50,6 +50,11 @@ fn synthetic_training(voxels: usize, rng: &mut Lcg) -> Vec<u32> {
                     v[2 * b] = rng.next();
                     v[2 * b + 1] = rng.below(3);
                 }
+                // Weights with no radiance (a dark direction) and none at all (never sampled).
+                if rng.below(4) > 0 {
+                    v[training::WEIGHTS as usize + 2 * b] = rng.next();
+                    v[training::WEIGHTS as usize + 2 * b + 1] = rng.below(2);
+                }
             }
             for k in 0..training::ALPHAS as usize {
                 v[training::MOMENTS as usize + 2 * k] = rng.next();
@@ -58,6 +63,7 @@ fn synthetic_training(voxels: usize, rng: &mut Lcg) -> Vec<u32> {
         }
         v[training::EXPONENTS as usize] = (rng.below(71) as i32 - 30) as u32;
         v[training::EXPONENTS as usize + 1] = (rng.below(71) as i32 - 30) as u32;
+        v[training::EXPONENTS as usize + 2] = (rng.below(71) as i32 - 30) as u32;
         t.extend_from_slice(&v);
     }
     t
@@ -131,8 +137,8 @@ fn emitting_box() -> Scene {
     s
 }
 
-/// Pooled over voxels: every bin's sum of L / p (times cos) over the samples, per sample.
-fn pooled_bin_integrals(scene: &Scene, cosine: bool, frames: u32) -> (Vec<f64>, f64) {
+/// Pooled over voxels, per sample: every bin's sum of L / p (times cos), and its sum of 1 / p.
+fn pooled_bin_integrals(scene: &Scene, cosine: bool, frames: u32) -> (Vec<f64>, Vec<f64>, f64) {
     let mut settings = RenderSettings::new(256, 256, 2);
     settings.next_event = false;
     let mut r = Renderer::new(ctx(), scene, settings).unwrap();
@@ -147,15 +153,17 @@ fn pooled_bin_integrals(scene: &Scene, cosine: bool, frames: u32) -> (Vec<f64>, 
         learner.update(ctx(), PassTiming::Auto).unwrap();
     }
     let state = learner.read_state(ctx()).unwrap();
-    let mut sums = vec![0.0f64; 128];
+    let (mut sums, mut weights) = (vec![0.0f64; 128], vec![0.0f64; 128]);
     let mut n = 0.0f64;
+    let w0 = guide::learn::STATE_WEIGHTS as usize;
     for v in state.chunks_exact(STATE_STRIDE as usize) {
-        for (s, x) in sums.iter_mut().zip(&v[..128]) {
-            *s += *x as f64;
+        for b in 0..128 {
+            sums[b] += v[b] as f64;
+            weights[b] += v[w0 + b] as f64;
         }
         n += v[guide::learn::STATE_COUNT as usize] as f64;
     }
-    (sums.iter().map(|s| s / n).collect(), n)
+    (sums.iter().map(|s| s / n).collect(), weights.iter().map(|w| w / n).collect(), n)
 }
 
 /// The training signal divides by the sampling density, so it estimates each bin's integral
@@ -169,7 +177,7 @@ fn training_estimates_each_bins_integral_of_incident_radiance() {
     let scene = emitting_box();
     let frames = 4;
     for cosine in [false, true] {
-        let (per_sample, n) = pooled_bin_integrals(&scene, cosine, frames);
+        let (per_sample, weights, n) = pooled_bin_integrals(&scene, cosine, frames);
         assert_eq!(n, (256 * 256 * frames) as f64, "one training vertex per path, on the plate");
         let sector = std::f64::consts::PI / 8.0;
         for row in 0..8 {
@@ -177,9 +185,15 @@ fn training_estimates_each_bins_integral_of_incident_radiance() {
             for a in 0..16 {
                 let got = per_sample[row * 16 + a];
                 if row >= 4 {
-                    assert_eq!(got, 0.0, "below the plate: row {row}");
+                    assert_eq!((got, weights[row * 16 + a]), (0.0, 0.0), "below the plate: row {row}");
                     continue;
                 }
+                // Radiance 1 in every direction: the ratio of the sums is the bin's mean
+                // radiance (mean cosine under `cosine`) up to f32 and fixed-point rounding.
+                let ratio = got / weights[row * 16 + a];
+                let want_ratio = if cosine { 0.5 * (c_lo + c_hi) } else { 1.0 };
+                let tol = if cosine { 0.02 } else { 1e-3 };
+                assert!((ratio - want_ratio).abs() < tol, "row {row} sector {a}: mean {ratio} vs {want_ratio}");
                 // Expected value and a bound on the second moment of one sample, with
                 // p >= cos / (2 pi): E[x^2] = int x^2 p <= int 2 pi g^2 / cos over the bin.
                 let (want, second) = if cosine {

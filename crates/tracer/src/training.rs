@@ -5,15 +5,17 @@
 //! functions on the GPU in `guide/tests/learn.rs`).
 
 /// u32 words per voxel.
-pub const STRIDE: u32 = 272;
+pub const STRIDE: u32 = 528;
 /// Bin b's (lo, hi) sum of L / p at `BINS + 2 b`.
 pub const BINS: u32 = 0;
+/// Bin b's (lo, hi) sum of 1 / p at `WEIGHTS + 2 b`.
+pub const WEIGHTS: u32 = 256;
 /// The (lo, hi) sample count.
-pub const COUNT: u32 = 256;
+pub const COUNT: u32 = 512;
 /// Candidate k's (lo, hi) second moment at `MOMENTS + 2 k`.
-pub const MOMENTS: u32 = 258;
-/// The exponents of the bins' and the moments' fixed point (i32 bits).
-pub const EXPONENTS: u32 = 268;
+pub const MOMENTS: u32 = 514;
+/// The exponents of the fixed point of the bins, the moments and the weights (i32 bits).
+pub const EXPONENTS: u32 = 524;
 /// Candidate mixture weights: `alpha(k)` for k in 0..ALPHAS.
 pub const ALPHAS: u32 = 5;
 /// The largest candidate: below 1, so that every direction with a non-zero integrand keeps a
@@ -51,12 +53,13 @@ pub fn value(lo: u32, hi: u32, e: i32) -> f32 {
     (hi as f32 * 4294967296.0 + lo as f32) * 2f32.powi(-e)
 }
 
-/// A voxel's training sums before any frame: zero sums, both exponents at `TARGET_BITS`
+/// A voxel's training sums before any frame: zero sums, every exponent at `TARGET_BITS`
 /// (the learn pass sets them from the voxel's own magnitudes after its first samples).
 pub fn initial_voxel() -> [u32; STRIDE as usize] {
     let mut v = [0u32; STRIDE as usize];
     v[EXPONENTS as usize] = TARGET_BITS as u32;
     v[EXPONENTS as usize + 1] = TARGET_BITS as u32;
+    v[EXPONENTS as usize + 2] = TARGET_BITS as u32;
     v
 }
 
