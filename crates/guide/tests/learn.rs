@@ -104,8 +104,12 @@ fn learn_pass_matches_its_cpu_twin() {
         let (ts, ss) = (training::STRIDE as usize, STATE_STRIDE as usize);
         let mut alphas_seen = std::collections::BTreeSet::new();
         for v in 0..voxels {
-            let want =
-                learn_cpu(&mut cpu_training[v * ts..][..ts], &mut cpu_state[v * ss..][..ss], &prior[v], &params);
+            let want = learn_cpu(
+                &mut cpu_training[v * ts..][..ts],
+                &mut cpu_state[v * ss..][..ss],
+                &prior[v],
+                &params,
+            );
             assert_eq!(records[v], want.record, "round {round} voxel {v}: record");
             assert_eq!(totals[8 * v + 6], want.alpha, "round {round} voxel {v}: alpha");
             alphas_seen.insert(want.alpha.to_bits());
@@ -193,11 +197,17 @@ fn training_estimates_each_bins_integral_of_incident_radiance() {
                 let ratio = got / weights[row * 16 + a];
                 let want_ratio = if cosine { 0.5 * (c_lo + c_hi) } else { 1.0 };
                 let tol = if cosine { 0.02 } else { 1e-3 };
-                assert!((ratio - want_ratio).abs() < tol, "row {row} sector {a}: mean {ratio} vs {want_ratio}");
+                assert!(
+                    (ratio - want_ratio).abs() < tol,
+                    "row {row} sector {a}: mean {ratio} vs {want_ratio}"
+                );
                 // Expected value and a bound on the second moment of one sample, with
                 // p >= cos / (2 pi): E[x^2] = int x^2 p <= int 2 pi g^2 / cos over the bin.
                 let (want, second) = if cosine {
-                    (sector * (c_hi * c_hi - c_lo * c_lo) / 2.0, sector * 2.0 * std::f64::consts::PI * (c_hi * c_hi - c_lo * c_lo) / 2.0)
+                    (
+                        sector * (c_hi * c_hi - c_lo * c_lo) / 2.0,
+                        sector * 2.0 * std::f64::consts::PI * (c_hi * c_hi - c_lo * c_lo) / 2.0,
+                    )
                 } else {
                     (sector * (c_hi - c_lo), sector * 2.0 * std::f64::consts::PI * (c_hi / c_lo).ln())
                 };
@@ -222,7 +232,8 @@ fn two_learning_runs_give_the_same_bits() {
     let _g = lock();
     let scene = shipped("cornell-wall");
     let run = || {
-        let mut r = Renderer::new(ctx(), &scene, RenderSettings::new(48, 48, scene.settings.max_depth)).unwrap();
+        let mut r =
+            Renderer::new(ctx(), &scene, RenderSettings::new(48, 48, scene.settings.max_depth)).unwrap();
         let b = Builder::new(ctx(), EmitterPolicy::Auto).unwrap();
         let (built, learner) = b.attach_learning(ctx(), &scene, &mut r, LearnSettings::default()).unwrap();
         for _ in 0..3 {

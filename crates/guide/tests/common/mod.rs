@@ -2,6 +2,8 @@
 //! parts, and the shipped scenes.
 #![allow(dead_code)]
 
+pub mod build;
+
 use std::path::PathBuf;
 
 use glam::Vec3;
@@ -60,4 +62,3 @@ pub fn shipped(name: &str) -> Scene {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.glb"));
     scene::load(&path, &scene::LoadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
-
