@@ -8,7 +8,6 @@
 //! Noise and smooth changes of the error level spread both partitions alike, so it is about 1
 //! without blocks; a jump of the error level at the guide's voxel faces raises only the first.
 
-
 /// The voxel of a pixel centre's primary hit in the guide's grid and in the shifted grid;
 /// `None` without a diffuse hit inside both.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,7 +20,10 @@ pub struct PixelHit {
 pub fn pixel_hits(scene: &scene::Scene, grid: &voxel::VoxelGrid, w: u32, h: u32) -> Vec<Option<PixelHit>> {
     let bvh = tracer::Bvh::build(&scene.triangles);
     let half = 0.5 * grid.voxel_size();
-    let shifted = voxel::VoxelGrid { bounds: scene::Aabb { min: grid.bounds.min - half, max: grid.bounds.max + half }, dims: grid.dims.map(|d| d + 1) };
+    let shifted = voxel::VoxelGrid {
+        bounds: scene::Aabb { min: grid.bounds.min - half, max: grid.bounds.max + half },
+        dims: grid.dims.map(|d| d + 1),
+    };
     let cam = &scene.camera;
     let tan = (cam.yfov * 0.5).tan();
     let aspect = w as f32 / h as f32;
@@ -62,7 +64,11 @@ fn spread_of_means(values: &[(usize, f64)]) -> f64 {
 
 /// The block contrast of `image` against `reference` (see the module doc); `None` without
 /// pixels to group.
-pub fn block_contrast(image: &eval::RgbImage, reference: &eval::RgbImage, hits: &[Option<PixelHit>]) -> Option<f64> {
+pub fn block_contrast(
+    image: &eval::RgbImage,
+    reference: &eval::RgbImage,
+    hits: &[Option<PixelHit>],
+) -> Option<f64> {
     let mut by_voxel = Vec::new();
     let mut by_shifted = Vec::new();
     for ((x, r), hit) in image.data.iter().zip(&reference.data).zip(hits) {
@@ -84,7 +90,9 @@ mod tests {
     /// Blocks of 8 x 8 pixels as the guide's voxels, shifted by 4 as the control grid.
     fn hits(w: usize, h: usize) -> Vec<Option<PixelHit>> {
         let cell = |x: usize, y: usize| (y / 8) * w + x / 8;
-        (0..w * h).map(|i| Some(PixelHit { voxel: cell(i % w, i / w), shifted: cell(i % w + 4, i / w + 4) })).collect()
+        (0..w * h)
+            .map(|i| Some(PixelHit { voxel: cell(i % w, i / w), shifted: cell(i % w + 4, i / w + 4) }))
+            .collect()
     }
 
     fn noise(n: usize, seed: u32, scale: impl Fn(usize) -> f32) -> Vec<[f32; 3]> {

@@ -11,7 +11,15 @@ pub fn run(a: &Path, b: &Path) -> Result<ExitCode> {
     let (x, _) = read(a)?;
     let (r, _) = read(b)?;
     if (x.width, x.height) != (r.width, r.height) {
-        anyhow::bail!("{} is {}x{}, {} is {}x{}", a.display(), x.width, x.height, b.display(), r.width, r.height);
+        anyhow::bail!(
+            "{} is {}x{}, {} is {}x{}",
+            a.display(),
+            x.width,
+            x.height,
+            b.display(),
+            r.width,
+            r.height
+        );
     }
     let same = x.data.iter().flatten().map(|v| v.to_bits()).eq(r.data.iter().flatten().map(|v| v.to_bits()));
     let m = eval::metrics::compare_images_with(&x, &r, true)?;

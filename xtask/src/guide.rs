@@ -59,7 +59,9 @@ pub fn attach_with(
     use crate::cli::GuideMode;
     let attached = match opts.mode {
         GuideMode::Off => return Ok(None),
-        GuideMode::Vct => Attached { built: builder.attach(ctx, scene, renderer, opts.alpha)?, learner: None },
+        GuideMode::Vct => {
+            Attached { built: builder.attach(ctx, scene, renderer, opts.alpha)?, learner: None }
+        }
         GuideMode::Learn => {
             let settings = LearnSettings { alpha: opts.alpha, cosine: opts.cosine, ..Default::default() };
             let (built, learner) = builder.attach_learning(ctx, scene, renderer, settings)?;

@@ -20,7 +20,8 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
     let guide = guided.then(|| {
         let emitters = args.guide_emitters.resolve(&scene);
         let mode = format!("{:?}", args.guide).to_lowercase();
-        let cosine = if args.guide == crate::cli::GuideMode::Learn && args.train_cosine { " cosine" } else { "" };
+        let cosine =
+            if args.guide == crate::cli::GuideMode::Learn && args.train_cosine { " cosine" } else { "" };
         format!("{mode} alpha={} emitters={}{cosine}", args.alpha, if emitters { "on" } else { "off" })
     });
     let revision = crate::revision();

@@ -90,7 +90,10 @@ pub fn run(args: &ValidateArgs) -> Result<ExitCode> {
         return Err(crate::cli::BadArgument(msg).into());
     }
     if args.guide == GuideMode::Off {
-        return Err(crate::cli::BadArgument("validate compares a guide with unguided: --guide vct or learn".into()).into());
+        return Err(crate::cli::BadArgument(
+            "validate compares a guide with unguided: --guide vct or learn".into(),
+        )
+        .into());
     }
     let targets = parse_targets(&args.targets)?;
     let ctx = gpu::GpuContext::new()?;
@@ -242,7 +245,8 @@ fn validate_scene(
     let regions = regions(n, n);
     let mut u = Side::new(tracer::Renderer::new(ctx, &scene, settings(args.seed))?, regions.len());
     let mut g = Side::new(tracer::Renderer::new(ctx, &scene, settings(args.seed + 1))?, regions.len());
-    let opts = GuideOptions { mode: args.guide, alpha: args.alpha, emitters: args.guide_emitters, cosine: false };
+    let opts =
+        GuideOptions { mode: args.guide, alpha: args.alpha, emitters: args.guide_emitters, cosine: false };
     g.guide = crate::guide::attach_with(ctx, builder, &scene, &mut g.r, opts)?;
     let guide_ms = g.guide.as_ref().map_or(0.0, |a| a.built.ms);
     if args.guide == GuideMode::Learn {

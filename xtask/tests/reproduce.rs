@@ -59,7 +59,10 @@ fn tiny_reproduce_writes_every_output() {
         // Three pairs (learn/unguided, learn/vct, vct/unguided), four error metrics each.
         let pairs = s["comparisons"].as_array().expect("comparisons");
         assert_eq!(pairs.len(), 3, "three pairs: {s}");
-        assert!(pairs.iter().all(|c| c["by_metric"].as_array().map(Vec::len) == Some(4)), "four metrics: {s}");
+        assert!(
+            pairs.iter().all(|c| c["by_metric"].as_array().map(Vec::len) == Some(4)),
+            "four metrics: {s}"
+        );
         let dir = out.join(scene);
         for mode in ["unguided", "vct", "learn"] {
             let rows = eval::csv::read_rows(&dir.join(format!("{mode}.csv"))).unwrap();
@@ -79,7 +82,10 @@ fn tiny_reproduce_writes_every_output() {
         // The references made on the way carry their noise floor, and the summary has it.
         assert!(s["reference_floor"]["mse"].as_f64().unwrap() > 0.0, "{s}");
         for mode in ["vct", "learn"] {
-            assert!(report.contains(&format!("{scene}/{mode}-error.png")), "report does not embed {mode}'s error map");
+            assert!(
+                report.contains(&format!("{scene}/{mode}-error.png")),
+                "report does not embed {mode}'s error map"
+            );
         }
     }
     // The underwater reference was made with the guide (the scene has a dielectric).

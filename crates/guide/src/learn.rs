@@ -174,7 +174,11 @@ impl Learner {
 }
 
 impl LearnPass {
-    fn new(ctx: &GpuContext, params: &LearnParams, buffers: [&wgpu::Buffer; 5]) -> Result<LearnPass, GpuError> {
+    fn new(
+        ctx: &GpuContext,
+        params: &LearnParams,
+        buffers: [&wgpu::Buffer; 5],
+    ) -> Result<LearnPass, GpuError> {
         let params_buf = gpu::uniform_buffer(ctx, "learn params", params);
         let pipeline = gpu::shader::compute_pipeline(ctx, SHADER, "main")?;
         let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: params_buf.as_entire_binding() }];
@@ -284,7 +288,11 @@ pub fn next_exponent(mean: f32, current: i32) -> i32 {
         return current;
     }
     // frexp's exponent: mean = m 2^e with m in [0.5, 1).
-    let e = if mean.is_normal() { ((mean.to_bits() >> 23) & 0xff) as i32 - 126 } else { mean.log2().floor() as i32 + 1 };
+    let e = if mean.is_normal() {
+        ((mean.to_bits() >> 23) & 0xff) as i32 - 126
+    } else {
+        mean.log2().floor() as i32 + 1
+    };
     (training::TARGET_BITS - e).clamp(-MAX_EXPONENT, MAX_EXPONENT)
 }
 

@@ -93,7 +93,9 @@ impl<'a> Session<'a> {
             GuideMode::Off => {
                 self.renderer.set_guiding(None)?;
             }
-            GuideMode::Learn => anyhow::bail!("the viewer has no learn mode yet (ViewArgs::check refuses it)"),
+            GuideMode::Learn => {
+                anyhow::bail!("the viewer has no learn mode yet (ViewArgs::check refuses it)")
+            }
         }
         self.mode = mode;
         Ok(())
