@@ -102,7 +102,7 @@ impl Learner {
     pub fn new(ctx: &GpuContext, built: &Built, settings: LearnSettings) -> Result<Learner, GuideError> {
         let count = built.guide.grid.count();
         let bytes = Learner::bytes_for(count as u64);
-        check_budget(count as u64, ctx.device.limits().max_storage_buffer_binding_size as u64)?;
+        check_budget(count as u64, ctx.device.limits().max_storage_buffer_binding_size)?;
         log::debug!("learner: {count} voxels, {bytes} bytes beside the records");
         let init: Vec<u32> = (0..count).flat_map(|_| training::initial_voxel()).collect();
         let training = gpu::storage_buffer(ctx, "training sums", &init)?;
@@ -283,6 +283,8 @@ pub fn learn_cpu(
 
 /// WGSL `learn_exponent`: the exponent that puts `mean` at 2^TARGET_BITS, within
 /// +-[`MAX_EXPONENT`].
+// Negated comparisons on purpose: NaN takes the rejecting branch, as in WGSL.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn next_exponent(mean: f32, current: i32) -> i32 {
     if !(mean > 0.0) || !(mean < 3.4e38) {
         return current;
@@ -303,6 +305,7 @@ fn mean_radiance(s: f32, w: f32) -> f32 {
 
 /// WGSL `blend`: the prior's and the learned distribution (each normalised over the sphere)
 /// mixed by their sample counts.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn blend(prior_w: f32, prior_sum: f32, n0: f32, s: f32, total: f32, n: f32) -> f32 {
     let mut x = 0.0;
     if n0 > 0.0 {

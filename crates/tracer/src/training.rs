@@ -36,7 +36,8 @@ pub fn alpha(k: u32) -> f32 {
 }
 
 /// `x * 2^e` rounded to the nearest integer and saturated to `[0, 2^32 - 256]`; NaN and
-/// `x <= 0` give 0 (WGSL `train_fixed`).
+/// `x <= 0` give 0 (WGSL `train_fixed`). The negated comparisons send NaN to those branches.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn fixed(x: f32, e: i32) -> u32 {
     if !(x > 0.0) {
         return 0;
