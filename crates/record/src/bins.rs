@@ -378,3 +378,39 @@ mod tests {
         assert_eq!(polar_row(Vec3::new(1.0, -0.0, 0.0)), 4);
     }
 }
+
+/// Angular distance (radians, f64) from world direction `d` to the nearest bin edge (polar
+/// cone or azimuth half-plane). Bins come from comparisons in f32, so a direction within
+/// rounding of an edge may land in either neighbour on another device or in another
+/// precision: tests and tools use this to tell such directions from real disagreements.
+pub fn edge_distance(d: Vec3) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let d = to_record_frame(d).as_dvec3().normalize();
+    let theta = d.y.clamp(-1.0, 1.0).acos();
+    let mut best = f64::INFINITY;
+    for k in 0..=8 {
+        let edge = (1.0 - k as f64 / 4.0).acos();
+        best = best.min((theta - edge).abs());
+    }
+    let s = (d.x * d.x + d.z * d.z).sqrt();
+    if s > 0.0 {
+        let mut phi = d.z.atan2(d.x);
+        if phi < 0.0 {
+            phi += TAU;
+        }
+        let step = PI / 8.0;
+        let off = phi - (phi / step).round() * step;
+        // Distance on the sphere to the half-plane is about s * |offset|.
+        best = best.min(s * off.abs());
+    }
+    best
+}
+
+/// A uniform direction on the sphere from two uniforms in [0, 1) (z = 1 - 2 u.x, phi =
+/// 2 pi u.y): the directions tests and tools spread over every bin.
+pub fn uniform_sphere(u: Vec2) -> Vec3 {
+    let z = 1.0 - 2.0 * u.x;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = std::f32::consts::TAU * u.y;
+    Vec3::new(r * phi.cos(), z, r * phi.sin())
+}

@@ -59,7 +59,7 @@ fn bin_centers_map_back_to_their_bins() {
 #[test]
 fn samples_in_a_bin_stay_in_it() {
     let edges = [0.0, 1e-7, SAMPLE_MARGIN, 0.25, 0.5, 0.75, 1.0 - 1e-7, 1.0 - common::INV_2_POW_24, 1.0];
-    let mut rng = Rng::new(0, 0, 11);
+    let mut rng = Rng::new(11);
     for b in 0..BIN_COUNT {
         let (cl, ch, pl, ph) = bin_bounds(b);
         let mut us: Vec<Vec2> = Vec::new();
@@ -114,7 +114,7 @@ fn solid_angles_sum_to_four_pi_and_bins_have_equal_area() {
 
 #[test]
 fn every_direction_maps_to_exactly_one_bin() {
-    let mut rng = Rng::new(3, 1, 4);
+    let mut rng = Rng::new(314);
     let mut near_edge = 0;
     for i in 0..200_000 {
         let d = uniform_dir(rng.next_2f());

@@ -5,7 +5,7 @@
 
 #![allow(dead_code)]
 
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::TAU;
 
 use glam::Vec3;
 use gpu::sampling::Rng;
@@ -93,35 +93,5 @@ pub fn test_normals() -> Vec<(&'static str, Vec3)> {
     ]
 }
 
-/// Angular distance (radians, f64) from `d` to the nearest bin edge (polar
-/// cone or azimuth half-plane); small values mark directions whose bin may
-/// legitimately differ between CPU and GPU rounding. `d` is a world direction.
-pub fn edge_distance(d: Vec3) -> f64 {
-    let d = record::bins::to_record_frame(d).as_dvec3().normalize();
-    let theta = d.y.clamp(-1.0, 1.0).acos();
-    let mut best = f64::INFINITY;
-    for k in 0..=8 {
-        let edge = (1.0 - k as f64 / 4.0).acos();
-        best = best.min((theta - edge).abs());
-    }
-    let s = (d.x * d.x + d.z * d.z).sqrt();
-    if s > 0.0 {
-        let mut phi = d.z.atan2(d.x);
-        if phi < 0.0 {
-            phi += TAU;
-        }
-        let step = PI / 8.0;
-        let off = phi - (phi / step).round() * step;
-        // Distance on the sphere to the half-plane is about s * |offset|.
-        best = best.min(s * off.abs());
-    }
-    best
-}
-
-/// Uniform direction on the sphere from two uniforms.
-pub fn uniform_dir(u: glam::Vec2) -> Vec3 {
-    let z = 1.0 - 2.0 * u.x;
-    let r = (1.0 - z * z).max(0.0).sqrt();
-    let phi = std::f32::consts::TAU * u.y;
-    Vec3::new(r * phi.cos(), z, r * phi.sin())
-}
+#[allow(unused_imports)]
+pub use record::bins::{edge_distance, uniform_sphere as uniform_dir};
