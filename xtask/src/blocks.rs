@@ -25,15 +25,10 @@ pub fn pixel_hits(scene: &scene::Scene, grid: &voxel::VoxelGrid, w: u32, h: u32)
         dims: grid.dims.map(|d| d + 1),
     };
     let cam = &scene.camera;
-    let tan = (cam.yfov * 0.5).tan();
-    let aspect = w as f32 / h as f32;
-    let right = cam.forward.cross(cam.up).normalize();
     let mut out = Vec::with_capacity((w * h) as usize);
     for y in 0..h {
         for x in 0..w {
-            let nx = (2.0 * (x as f32 + 0.5) / w as f32 - 1.0) * tan * aspect;
-            let ny = (1.0 - 2.0 * (y as f32 + 0.5) / h as f32) * tan;
-            let d = (cam.forward + nx * right + ny * cam.up).normalize();
+            let d = tracer::render::camera_dir(cam, (w, h), x as f32 + 0.5, y as f32 + 0.5);
             out.push(bvh.intersect(cam.position, d, f32::MAX).and_then(|hit| {
                 let tri = &scene.triangles[hit.prim as usize];
                 if scene.materials[tri.material as usize].kind != scene::MaterialKind::Diffuse {

@@ -5,6 +5,27 @@
 //! protocol is in `xtask/src/validate.rs`; `cargo xtask validate` is the full-strength run.
 use std::process::Command;
 
+/// `xtask validate` at the CI budget with `extra` arguments; fails the test unless it passes.
+/// Returns stdout and stderr.
+fn validate(extra: &[&str]) -> (String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .arg("validate")
+        .args(extra)
+        .args(["--spp", "200", "--guided-spp", "180", "--size", "128"])
+        .args(["--targets", "cornell-wall=0.01,underwater=0.06"])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .expect("run xtask validate");
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    );
+    println!("{stdout}");
+    eprintln!("{stderr}");
+    assert!(out.status.success(), "validate {extra:?} failed ({}):\n{stdout}", out.status);
+    (stdout, stderr)
+}
+
 /// The light budget: 200 unguided and 180 guided spp at 128 x 128 (what equal GPU time gave on
 /// lavapipe: about 175 on cornell-wall, 190 on underwater), about 1 min 45 s for both scenes
 /// with 2 cores. The counts are fixed rather than timed so that the test gives the same bits
@@ -20,16 +41,7 @@ use std::process::Command;
 /// `cargo xtask validate` (800 spp) reaches about 0.4 % and 2.3 %.
 #[test]
 fn guided_equals_unguided_with_the_vct_guide_on_the_shipped_scenes() {
-    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["validate", "--spp", "200", "--guided-spp", "180", "--size", "128"])
-        .args(["--targets", "cornell-wall=0.01,underwater=0.06"])
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .output()
-        .expect("run xtask validate");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}");
-    eprintln!("{}", String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "validate failed ({}):\n{stdout}", out.status);
+    let (stdout, _) = validate(&[]);
     for scene in ["cornell-wall", "underwater"] {
         assert!(stdout.contains(&format!("{scene}: 128x128, max depth 66;")), "{scene} missing:\n{stdout}");
     }
@@ -45,18 +57,7 @@ fn guided_equals_unguided_with_the_vct_guide_on_the_shipped_scenes() {
 /// 3.8e-3 against 2.1e-2 on underwater); asserted with the same margins, at most 1 % and 6 %.
 #[test]
 fn guided_equals_unguided_with_the_learning_guide_on_the_shipped_scenes() {
-    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["validate", "--guide", "learn", "--learn-frames", "8"])
-        .args(["--spp", "200", "--guided-spp", "180", "--size", "128"])
-        .args(["--targets", "cornell-wall=0.01,underwater=0.06"])
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .output()
-        .expect("run xtask validate");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}");
-    eprintln!("{}", String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "validate --guide learn failed ({}):\n{stdout}", out.status);
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let (stdout, stderr) = validate(&["--guide", "learn", "--learn-frames", "8"]);
     assert_eq!(stderr.matches("learner: ").count(), 2, "both scenes learned:\n{stderr}");
     assert!(stdout.contains("validate: pass"));
 }

@@ -461,6 +461,17 @@ fn with_camera(base: FrameParams, cam: &Camera) -> FrameParams {
     }
 }
 
+/// The direction of the camera ray through image point (px, py) in pixels (x right, y down,
+/// (0.5, 0.5) the first pixel's centre): the CPU twin of `camera_ray` in pathtrace.wgsl, for
+/// tools that need what a pixel sees (the viewer's overlays, the voxel-block measure).
+pub fn camera_dir(cam: &Camera, (w, h): (u32, u32), px: f32, py: f32) -> glam::Vec3 {
+    let t = (cam.yfov * 0.5).tan();
+    let right = cam.forward.cross(cam.up).normalize();
+    let nx = (2.0 * px / w as f32 - 1.0) * t * (w as f32 / h as f32);
+    let ny = (1.0 - 2.0 * py / h as f32) * t;
+    (cam.forward + nx * right + ny * cam.up).normalize()
+}
+
 /// The tile side actually dispatched: a multiple of the kernel's 8 x 8 workgroup. The kernel
 /// only checks the image's bounds, so a tile that is not a multiple of 8 would overrun into the
 /// next tile and trace its seam pixels twice, with the same random numbers.

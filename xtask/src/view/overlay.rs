@@ -42,15 +42,10 @@ impl Picker {
     /// Every pixel's [`Primary`], row-major from the top row.
     pub fn primaries(&self, cam: &scene::Camera, size: (u32, u32), grid: &VoxelGrid) -> Vec<Primary> {
         let (w, h) = size;
-        let t = (cam.yfov * 0.5).tan();
-        let right = cam.forward.cross(cam.up).normalize();
-        let aspect = w as f32 / h as f32;
         let mut out = Vec::with_capacity((w * h) as usize);
         for y in 0..h {
             for x in 0..w {
-                let nx = (2.0 * (x as f32 + 0.5) / w as f32 - 1.0) * t * aspect;
-                let ny = (1.0 - 2.0 * (y as f32 + 0.5) / h as f32) * t;
-                let d = (cam.forward + nx * right + ny * cam.up).normalize();
+                let d = tracer::render::camera_dir(cam, size, x as f32 + 0.5, y as f32 + 0.5);
                 out.push(match self.bvh.intersect(cam.position, d, f32::INFINITY) {
                     None => Primary::Miss,
                     Some(hit) => {
