@@ -11,9 +11,9 @@
 //! `a * b - c * d` rounded twice and its sign is not exact (the Rust twin's is). The
 //! traversal therefore differs from `Bvh::intersect` by rounding (t, u, v within a few ulps of
 //! the vertices' distance; different triangles only on rays within rounding of an edge, a
-//! vertex or t_max), and is checked bit for bit against [`model_trace`]: the Rust twin step
-//! for step with the device's `fma` (which, with a fused `fma`, is checked to be the twin
-//! itself). Shared edges stay watertight either way: the edge functions are still exactly
+//! vertex or t_max), and is checked bit for bit against [`model_trace`]: the Rust twin itself,
+//! `Bvh::intersect_with::<FUSED>`, with the device's `fma` (`FUSED` is the twin's own
+//! arithmetic). Shared edges stay watertight either way: the edge functions are still exactly
 //! antisymmetric.
 
 mod common;
@@ -237,126 +237,31 @@ fn device_fma_semantics_and_diff_of_products() {
     }
 }
 
-// ---- A model of the WGSL traversal for the device's arithmetic ---------------------------
+// ---- The WGSL traversal for the device's arithmetic ---------------------------------------
 
-fn gamma(n: u32) -> f32 {
-    let nu = n as f32 * (f32::EPSILON * 0.5);
-    nu / (1.0 - nu)
-}
-
-/// `diff_of_products` with the device's `fma`: fused, as the Rust twin, or multiply-then-add,
-/// where `fma(-c, d, c * d)` is exactly zero and the whole is `a * b - c * d` rounded twice
-/// (lavapipe's compiler folds it to that, so even the sign of a zero result matches).
-fn model_dop(a: f32, b: f32, c: f32, d: f32, fused: bool) -> f32 {
-    let cd = c * d;
-    if fused { a.mul_add(b, -cd) + (-c).mul_add(d, cd) } else { a * b - cd }
-}
-
-/// `tracer::bvh::intersect_triangle` step for step, with [`model_dop`].
-fn model_triangle(
-    ray: &tracer::bvh::Ray,
-    [v0, v1, v2]: [Vec3; 3],
-    t_max: f32,
-    fused: bool,
-) -> Option<(f32, f32, f32)> {
-    let [kx, ky, kz] = ray.k;
-    let (a, b, c) = (v0 - ray.o, v1 - ray.o, v2 - ray.o);
-    let ax = a[kx] - ray.s.x * a[kz];
-    let ay = a[ky] - ray.s.y * a[kz];
-    let bx = b[kx] - ray.s.x * b[kz];
-    let by = b[ky] - ray.s.y * b[kz];
-    let cx = c[kx] - ray.s.x * c[kz];
-    let cy = c[ky] - ray.s.y * c[kz];
-    let u = model_dop(cx, by, cy, bx, fused);
-    let v = model_dop(ax, cy, ay, cx, fused);
-    let w = model_dop(bx, ay, by, ax, fused);
-    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
-        return None;
-    }
-    let det = u + v + w;
-    if det == 0.0 {
-        return None;
-    }
-    let (az, bz, cz) = (ray.s.z * a[kz], ray.s.z * b[kz], ray.s.z * c[kz]);
-    let t = (u * az + v * bz + w * cz) / det;
-    if !(t > 0.0 && t < t_max) {
-        return None;
-    }
-    let max_x = ax.abs().max(bx.abs()).max(cx.abs());
-    let max_y = ay.abs().max(by.abs()).max(cy.abs());
-    let max_z = az.abs().max(bz.abs()).max(cz.abs());
-    let delta_x = gamma(5) * (max_x + max_z);
-    let delta_y = gamma(5) * (max_y + max_z);
-    let delta_z = gamma(3) * max_z;
-    let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
-    let max_e = u.abs().max(v.abs()).max(w.abs());
-    let delta_t = 3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) / det.abs();
-    if t <= delta_t {
-        return None;
-    }
-    let rcp = 1.0 / det;
-    Some((t, v * rcp, w * rcp))
-}
-
-/// The WGSL `traverse` with [`model_triangle`]: `HitOut` as the kernel writes it (reordered
+/// The WGSL traversal as the Rust twin runs it with the device's `fma`
+/// (`Bvh::intersect_with` / `occluded_with`): `HitOut` as the kernel writes it (reordered
 /// prim, `t = t_max` on a miss).
 fn model_trace(bvh: &Bvh, r: &RayIn, fused: bool) -> HitOut {
-    use tracer::bvh::{NO_HIT, Ray, STACK_SIZE, slab};
-    let ray = Ray::new(Vec3::from(r.o), Vec3::from(r.d)).expect("test rays are finite");
-    let run = |any_hit: bool| {
-        let mut best = (r.t_max, u32::MAX, 0.0f32, 0.0f32);
-        let nodes = bvh.nodes();
-        let root = &nodes[0];
-        if (root.count == 0 && root.left_or_first == 0) || slab(&ray, root, best.0) == NO_HIT {
-            return best;
-        }
-        let mut stack = [0u32; STACK_SIZE];
-        let (mut sp, mut node) = (0usize, 0u32);
-        loop {
-            let n = &nodes[node as usize];
-            if n.count > 0 {
-                for i in n.left_or_first..n.left_or_first + n.count {
-                    let tri = bvh.triangles()[i as usize].vertices();
-                    if let Some((t, u, v)) = model_triangle(&ray, tri, best.0, fused) {
-                        best = (t, i, u, v);
-                        if any_hit {
-                            return best;
-                        }
-                    }
-                }
-                if sp == 0 {
-                    break;
-                }
-                sp -= 1;
-                node = stack[sp];
-                continue;
-            }
-            let (mut near, mut far) = (n.left_or_first, n.left_or_first + 1);
-            let mut dn = slab(&ray, &nodes[near as usize], best.0);
-            let mut df = slab(&ray, &nodes[far as usize], best.0);
-            if df < dn {
-                std::mem::swap(&mut near, &mut far);
-                std::mem::swap(&mut dn, &mut df);
-            }
-            if dn == NO_HIT {
-                if sp == 0 {
-                    break;
-                }
-                sp -= 1;
-                node = stack[sp];
-                continue;
-            }
-            node = near;
-            if df != NO_HIT {
-                stack[sp] = far;
-                sp += 1;
-            }
-        }
-        best
+    let (o, d) = (Vec3::from(r.o), Vec3::from(r.d));
+    let (hit, occluded) = if fused {
+        (bvh.intersect_with::<true>(o, d, r.t_max), bvh.occluded_with::<true>(o, d, r.t_max))
+    } else {
+        (bvh.intersect_with::<false>(o, d, r.t_max), bvh.occluded_with::<false>(o, d, r.t_max))
     };
-    let (t, prim, u, v) = run(false);
-    let occluded = run(true).1 != u32::MAX;
-    HitOut { t, prim, u, v, occluded: occluded as u32, ..Default::default() }
+    // The kernel reports the reordered index; the twin the scene's.
+    let reordered = |prim: u32| bvh.perm().iter().position(|&p| p == prim).expect("a scene triangle") as u32;
+    match hit {
+        Some(h) => HitOut {
+            t: h.t,
+            prim: reordered(h.prim),
+            u: h.u,
+            v: h.v,
+            occluded: occluded as u32,
+            ..Default::default()
+        },
+        None => HitOut { t: r.t_max, prim: u32::MAX, occluded: occluded as u32, ..Default::default() },
+    }
 }
 
 fn same_bits(a: &HitOut, b: &HitOut) -> bool {

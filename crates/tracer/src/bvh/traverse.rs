@@ -2,7 +2,7 @@
 //! twin of the WGSL traversal. Keep every step expressible in WGSL (no recursion, no
 //! infinities produced from finite input, a fixed-size stack).
 
-use super::{Bvh, BvhNode, GpuTriangle, Hit, STACK_SIZE};
+use super::{Bvh, BvhNode, Hit, STACK_SIZE};
 use glam::Vec3;
 
 /// Direction components smaller in magnitude than this are replaced by `±DIR_EPS` (sign kept,
@@ -100,6 +100,20 @@ pub fn slab(ray: &Ray, node: &BvhNode, t_max: f32) -> f32 {
 /// Returns `(t, u, v)` for a hit with `0 < t < t_max`, barycentrics as in [`Hit`].
 #[inline]
 pub fn intersect_triangle(ray: &Ray, v0: Vec3, v1: Vec3, v2: Vec3, t_max: f32) -> Option<(f32, f32, f32)> {
+    intersect_triangle_with::<true>(ray, v0, v1, v2, t_max)
+}
+
+/// [`intersect_triangle`] with the edge functions of [`diff_of_products_with`]`::<FUSED>`:
+/// `FUSED = false` is the arithmetic of a device whose `fma` rounds twice (lavapipe), so tests
+/// can compare the GPU bit for bit with this very code.
+#[inline]
+pub fn intersect_triangle_with<const FUSED: bool>(
+    ray: &Ray,
+    v0: Vec3,
+    v1: Vec3,
+    v2: Vec3,
+    t_max: f32,
+) -> Option<(f32, f32, f32)> {
     let [kx, ky, kz] = ray.k;
     let a = v0 - ray.o;
     let b = v1 - ray.o;
@@ -111,9 +125,9 @@ pub fn intersect_triangle(ray: &Ray, v0: Vec3, v1: Vec3, v2: Vec3, t_max: f32) -
     let cx = c[kx] - ray.s.x * c[kz];
     let cy = c[ky] - ray.s.y * c[kz];
     // Scaled barycentrics: u weights v0, v weights v1, w weights v2.
-    let u = diff_of_products(cx, by, cy, bx);
-    let v = diff_of_products(ax, cy, ay, cx);
-    let w = diff_of_products(bx, ay, by, ax);
+    let u = diff_of_products_with::<FUSED>(cx, by, cy, bx);
+    let v = diff_of_products_with::<FUSED>(ax, cy, ay, cx);
+    let w = diff_of_products_with::<FUSED>(bx, ay, by, ax);
     if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
         return None;
     }
@@ -172,15 +186,17 @@ mod gamma_tests {
 /// `let cd = c * d; return fma(a, b, -cd) + fma(-c, d, cd);`
 #[inline(always)]
 pub fn diff_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
-    let cd = c * d;
-    let err = (-c).mul_add(d, cd);
-    a.mul_add(b, -cd) + err
+    diff_of_products_with::<true>(a, b, c, d)
 }
 
-#[inline]
-fn tri_test(ray: &Ray, tri: &GpuTriangle, t_max: f32) -> Option<(f32, f32, f32)> {
-    let [v0, v1, v2] = tri.vertices();
-    intersect_triangle(ray, v0, v1, v2, t_max)
+/// [`diff_of_products`] as a device evaluates the WGSL: with a fused `fma` (`FUSED`, the twin
+/// itself), or with an `fma` that multiplies then adds, where `fma(-c, d, c * d)` is exactly
+/// zero and the whole is `a * b - c * d` rounded twice (lavapipe's compiler folds it to that,
+/// so even the sign of a zero result matches).
+#[inline(always)]
+pub fn diff_of_products_with<const FUSED: bool>(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    let cd = c * d;
+    if FUSED { a.mul_add(b, -cd) + (-c).mul_add(d, cd) } else { a * b - cd }
 }
 
 impl Bvh {
@@ -212,10 +228,16 @@ impl Bvh {
     /// A popped node is not re-tested against `closest` (the stack holds indices only); its
     /// children are, at its own visit.
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<Hit> {
+        self.intersect_with::<true>(o, d, t_max)
+    }
+
+    /// [`Bvh::intersect`] with [`intersect_triangle_with`]`::<FUSED>`: the traversal as a
+    /// device with that `fma` runs it.
+    pub fn intersect_with<const FUSED: bool>(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<Hit> {
         let ray = Ray::new(o, d)?;
         let mut closest = t_max;
         let mut best: Option<(u32, f32, f32)> = None;
-        self.traverse(&ray, &mut closest, |i, t, u, v, closest| {
+        self.traverse::<FUSED>(&ray, &mut closest, |i, t, u, v, closest| {
             *closest = t;
             best = Some((i, u, v));
             false
@@ -226,12 +248,17 @@ impl Bvh {
     /// Whether anything is hit with `0 < t < t_max`: [`Bvh::intersect`]'s traversal that stops
     /// at the first hit found.
     pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        self.occluded_with::<true>(o, d, t_max)
+    }
+
+    /// [`Bvh::occluded`] with [`intersect_triangle_with`]`::<FUSED>`.
+    pub fn occluded_with<const FUSED: bool>(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
         let Some(ray) = Ray::new(o, d) else {
             return false;
         };
         let mut closest = t_max;
         let mut found = false;
-        self.traverse(&ray, &mut closest, |_, _, _, _, _| {
+        self.traverse::<FUSED>(&ray, &mut closest, |_, _, _, _, _| {
             found = true;
             true
         });
@@ -240,7 +267,7 @@ impl Bvh {
 
     /// The shared loop. `on_hit(reordered index, t, u, v, &mut closest)` returns `true` to stop.
     #[inline]
-    fn traverse(
+    fn traverse<const FUSED: bool>(
         &self,
         ray: &Ray,
         closest: &mut f32,
@@ -261,7 +288,8 @@ impl Bvh {
             let n = &nodes[node as usize];
             if n.count > 0 {
                 for i in n.left_or_first..n.left_or_first + n.count {
-                    let hit = tri_test(ray, &self.triangles[i as usize], *closest);
+                    let [v0, v1, v2] = self.triangles[i as usize].vertices();
+                    let hit = intersect_triangle_with::<FUSED>(ray, v0, v1, v2, *closest);
                     if hit.is_some_and(|(t, u, v)| on_hit(i, t, u, v, closest)) {
                         return;
                     }
