@@ -4,7 +4,7 @@
 
 use crate::cli::{BadArgument, ReferenceArgs};
 use anyhow::{Context, Result};
-use eval::reference::{self, Accumulation, ReferenceError, ReferenceMeta};
+use eval::reference::{self, ReferenceError, ReferenceMeta, ReferenceSums};
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -53,7 +53,7 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
                 guide: guide.clone(),
                 noise_floor: None,
             },
-            Accumulation::new(w, h),
+            ReferenceSums::new(w, h),
         ),
     };
 
@@ -112,7 +112,7 @@ fn resume(
     scene_bytes: &[u8],
     guide: Option<&str>,
     revision: &str,
-) -> Result<Option<(ReferenceMeta, Accumulation)>> {
+) -> Result<Option<(ReferenceMeta, ReferenceSums)>> {
     let found =
         reference::resume(ckpt, scene_bytes, args.size, args.seed as u64, revision, args.force_resume)
             .map_err(|e| match e {

@@ -89,7 +89,7 @@ fn guided_reference_records_its_estimator_and_refuses_a_foreign_checkpoint() {
     // An unguided checkpoint of the same scene, size and seed: resuming it guided is refused.
     let ckpt = dir.join("other").join("underwater-40x32.ckpt");
     std::fs::create_dir_all(ckpt.parent().unwrap()).unwrap();
-    let mut acc = eval::Accumulation::new(40, 32);
+    let mut acc = eval::ReferenceSums::new(40, 32);
     acc.add_sample(&vec![[0.5; 3]; 40 * 32]);
     let unguided = eval::ReferenceMeta { mode: eval::Mode::Unguided, guide: None, spp_done: 1, ..meta };
     eval::reference::write_checkpoint(&ckpt, &unguided, &acc).unwrap();
@@ -143,7 +143,7 @@ fn another_revisions_checkpoint_needs_force_resume_and_is_recorded() {
         guide: None,
         noise_floor: None,
     };
-    let mut acc = eval::Accumulation::new(16, 16);
+    let mut acc = eval::ReferenceSums::new(16, 16);
     for _ in 0..2 {
         acc.add_sample(&vec![[0.5; 3]; 16 * 16]);
     }

@@ -25,5 +25,5 @@ pub use metrics::{
     ErrorMetric, Metrics, compare, compare_images, compare_images_with, efficiency, efficiency_ratio, flip,
     flip_frame,
 };
-pub use reference::{Accumulation, ReferenceMeta, StaleReference};
+pub use reference::{ReferenceMeta, ReferenceSums, StaleReference};
 pub use summary::{Pair, RunMeta, Summary};

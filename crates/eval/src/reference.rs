@@ -267,16 +267,13 @@ pub fn load_reference(
     Ok((img, meta))
 }
 
-/// Running per-pixel sums of a progressive render, in f64: a reference's accumulation over many
-/// batches, checkpointed to disk ([`write_checkpoint`]), with its noise floor.
-///
-/// The tracer's `tracer::Accumulation` is the other one, on purpose: one GPU readback's f32
-/// sums, which [`Accumulation::add_sums`] adds in. They share no home: this crate is GPU-free
-/// and depends on no voxguide crate, the tracer may not depend on it, and no crate below both
-/// would be a natural place for an image type; one f64 type for both would change the bits of
-/// the tracer's f32 mean.
+/// Running per-pixel sums of a reference, in f64: its accumulation over many batches,
+/// checkpointed to disk ([`write_checkpoint`]), with its noise floor. Each batch is one
+/// `tracer::Accumulation` (a GPU readback's f32 sums), added with [`ReferenceSums::add_sums`].
+/// The two stay two types on purpose: this crate is GPU-free and depends on no voxguide crate,
+/// and one f64 type for both would change the bits of the tracer's f32 mean.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Accumulation {
+pub struct ReferenceSums {
     pub width: u32,
     pub height: u32,
     /// Samples per pixel added so far.
@@ -285,10 +282,10 @@ pub struct Accumulation {
     pub sum_sq: Vec<[f64; 3]>,
 }
 
-impl Accumulation {
-    pub fn new(width: u32, height: u32) -> Accumulation {
+impl ReferenceSums {
+    pub fn new(width: u32, height: u32) -> ReferenceSums {
         let n = width as usize * height as usize;
-        Accumulation { width, height, spp: 0, sum: vec![[0.0; 3]; n], sum_sq: vec![[0.0; 3]; n] }
+        ReferenceSums { width, height, spp: 0, sum: vec![[0.0; 3]; n], sum_sq: vec![[0.0; 3]; n] }
     }
 
     /// Adds one sample per pixel (a 1-spp frame).
@@ -386,7 +383,11 @@ impl<W: Write> Write for HashingWriter<W> {
 /// Layout (little-endian): magic `VXGACC01`, u32 JSON length, the [`ReferenceMeta`] JSON, u32
 /// width, u32 height, u64 spp, `3 * w * h` f64 sums, `3 * w * h` f64 sums of squares, then the
 /// 32-byte SHA-256 of all the bytes before it.
-pub fn write_checkpoint(path: &Path, meta: &ReferenceMeta, acc: &Accumulation) -> Result<(), ReferenceError> {
+pub fn write_checkpoint(
+    path: &Path,
+    meta: &ReferenceMeta,
+    acc: &ReferenceSums,
+) -> Result<(), ReferenceError> {
     if (meta.width, meta.height, meta.spp_done) != (acc.width, acc.height, acc.spp) {
         return Err(ReferenceError::Invalid {
             path: path.into(),
@@ -428,7 +429,7 @@ pub fn write_checkpoint(path: &Path, meta: &ReferenceMeta, acc: &Accumulation) -
 }
 
 /// Reads a checkpoint written by [`write_checkpoint`], refusing a truncated or damaged file.
-pub fn read_checkpoint(path: &Path) -> Result<(ReferenceMeta, Accumulation), ReferenceError> {
+pub fn read_checkpoint(path: &Path) -> Result<(ReferenceMeta, ReferenceSums), ReferenceError> {
     let bytes = std::fs::read(path).map_err(io_err(path))?;
     let bad = |message: String| ReferenceError::Invalid { path: path.into(), message };
     if bytes.len() < CHECKPOINT_MAGIC.len() + 4 + 16 + 32 || &bytes[..8] != CHECKPOINT_MAGIC {
@@ -463,7 +464,7 @@ pub fn read_checkpoint(path: &Path) -> Result<(ReferenceMeta, Accumulation), Ref
     if (meta.width, meta.height, meta.spp_done) != (width, height, spp) {
         return Err(bad("metadata does not describe the data".into()));
     }
-    Ok((meta, Accumulation { width, height, spp, sum, sum_sq }))
+    Ok((meta, ReferenceSums { width, height, spp, sum, sum_sq }))
 }
 
 /// The checkpoint at `path` to resume from, if there is one: `None` when there is no file,
@@ -480,7 +481,7 @@ pub fn resume(
     seed: u64,
     revision: &str,
     force_revision: bool,
-) -> Result<Option<(ReferenceMeta, Accumulation)>, ReferenceError> {
+) -> Result<Option<(ReferenceMeta, ReferenceSums)>, ReferenceError> {
     if !path.exists() {
         return Ok(None);
     }

@@ -86,8 +86,8 @@ fn reference_files_load_and_stale_or_missing_ones_are_refused() {
     assert!(write_reference(&exr, &RgbImage::new(2, 2, vec![[0.0; 3]; 4]), &m).is_err());
 }
 
-fn accumulation(w: u32, h: u32, frames: u32) -> Accumulation {
-    let mut acc = Accumulation::new(w, h);
+fn accumulation(w: u32, h: u32, frames: u32) -> ReferenceSums {
+    let mut acc = ReferenceSums::new(w, h);
     for f in 0..frames {
         let frame: Vec<[f32; 3]> = (0..w * h)
             .map(|p| {
@@ -102,7 +102,7 @@ fn accumulation(w: u32, h: u32, frames: u32) -> Accumulation {
 
 #[test]
 fn accumulation_mean_and_noise_floor() {
-    let mut acc = Accumulation::new(2, 1);
+    let mut acc = ReferenceSums::new(2, 1);
     acc.add_sample(&[[1.0, 2.0, 3.0], [0.0; 3]]);
     acc.add_sample(&[[3.0, 2.0, 1.0], [0.0; 3]]);
     assert_eq!(acc.spp, 2);
@@ -133,7 +133,7 @@ fn the_noise_floor_makes_the_mse_unbiased() {
     let mu: Vec<f64> = (0..w * h).map(|i| 0.05 + 0.9 * f64::from(i % 97) / 96.0).collect();
     let mut rng = 1u64;
     let mut exp = |mu: f64| -mu * (1.0 - uniform(&mut rng)).ln();
-    let mut reference = Accumulation::new(w, h);
+    let mut reference = ReferenceSums::new(w, h);
     let mut estimate = vec![[0.0f64; 3]; mu.len()];
     for _ in 0..n {
         let frame: Vec<[f32; 3]> = mu.iter().map(|&u| [0, 1, 2].map(|_| exp(u) as f32)).collect();
@@ -169,7 +169,7 @@ fn the_noise_floor_makes_the_mse_unbiased() {
     let srgb_added = (srgb_raw - srgb_true) / k;
     assert!((floor.mse_srgb - srgb_added).abs() < srgb_added / 3.0, "{} vs {srgb_added}", floor.mse_srgb);
     assert!(floor.relmse > 0.0 && floor.relmse.is_finite());
-    assert!(Accumulation::new(1, 1).noise_floor().is_none());
+    assert!(ReferenceSums::new(1, 1).noise_floor().is_none());
 }
 
 #[test]
@@ -182,7 +182,7 @@ fn checkpoint_round_trip_is_bit_exact() {
     let (bm, back) = read_checkpoint(&path).unwrap();
     assert_eq!(bm, m);
     assert_eq!(back.spp, 5);
-    let bits = |a: &Accumulation| {
+    let bits = |a: &ReferenceSums| {
         a.sum.iter().chain(&a.sum_sq).flat_map(|p| p.map(f64::to_bits)).collect::<Vec<_>>()
     };
     assert_eq!(bits(&back), bits(&acc));

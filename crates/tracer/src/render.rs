@@ -191,12 +191,8 @@ pub struct FrameStats {
 /// The accumulated image: per pixel sums of radiance and of its squares, over `frames` frames.
 ///
 /// This is the GPU accumulation buffer as read back: f32 sums, as the kernel adds them, and an
-/// f32 mean (the bits `render`, `reproduce` and the viewer write). `eval::Accumulation` is the
-/// other one, on purpose: a reference's running f64 sums over many such batches (it adds them
-/// with `add_sums`), with its checkpoint format and noise floor. They share no home: eval is
-/// GPU-free and depends on no voxguide crate, the tracer may not depend on eval, and no crate
-/// below both would be a natural place for an image type; one f64 type for both would change
-/// the f32 mean's bits.
+/// f32 mean (the bits `render`, `reproduce` and the viewer write). A reference adds many of
+/// them into f64 sums with its checkpoint format (`eval::ReferenceSums`).
 #[derive(Clone, Debug)]
 pub struct Accumulation {
     pub width: u32,
