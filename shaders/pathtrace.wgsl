@@ -345,7 +345,11 @@ fn train_add(i: u32, v: u32) {
 // With integrand f cos L, the sum of integrand^2 / (pdf_k pdf) over samples drawn with pdf
 // estimates the second moment the estimator would have with mixture
 // weight alpha_k: the learn pass picks the smallest.
-fn splat_training(radiance: f32) {
+//
+// The moments cost five atomic adds a vertex, most of the splat's time, and only their ratios
+// matter, so they come from one path in TRAIN_MOMENT_STRIDE (`with_moments`), a different
+// quarter of the pixels each frame.
+fn splat_training(radiance: f32, with_moments: bool) {
     let cosine = (params.flags & FLAG_TRAIN_COSINE) != 0u;
     for (var i = 0u; i < train_count; i++) {
         let t = train[i];
@@ -360,6 +364,9 @@ fn splat_training(radiance: f32) {
         train_add(base + TRAIN_BINS + 2u * t.bin, train_fixed(x, e_bins));
         let e_weights = bitcast<i32>(atomicLoad(&training[base + TRAIN_EXPONENTS + 2u]));
         train_add(base + TRAIN_WEIGHTS + 2u * t.bin, train_fixed(1.0 / t.pdf, e_weights));
+        if (!with_moments) {
+            continue;
+        }
         let e_moments = bitcast<i32>(atomicLoad(&training[base + TRAIN_EXPONENTS + 1u]));
         let integrand = t.f * t.cos_o * l;
         let sq = integrand * integrand / t.pdf;
@@ -414,7 +421,8 @@ fn trace_path(pixel: vec2u) -> PathResult {
         }
     }
     if (train_count > 0u) {
-        splat_training(luminance(st.radiance));
+        let path = pixel.y * params.width + pixel.x + params.frame;
+        splat_training(luminance(st.radiance), path % TRAIN_MOMENT_STRIDE == 0u);
     }
     return PathResult(st.radiance, st.rays);
 }

@@ -23,6 +23,8 @@ const TRAIN_ALPHAS: u32 = 5u;
 const TRAIN_MAX_ALPHA: f32 = 0.9;
 // Training vertices kept per path (the first ones inside the grid).
 const TRAIN_VERTICES: u32 = 8u;
+// One path in this many adds the candidates' second moments (pathtrace.wgsl, splat_training).
+const TRAIN_MOMENT_STRIDE: u32 = 4u;
 // The fixed point puts a voxel's mean sample at 2^TRAIN_TARGET_BITS, leaving 2^12 of headroom
 // below u32's saturation for outliers.
 const TRAIN_TARGET_BITS: i32 = 20;

@@ -47,6 +47,7 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         ("training", "TRAIN_ALPHAS", tracer::training::ALPHAS.into()),
         ("training", "TRAIN_MAX_ALPHA", tracer::training::MAX_ALPHA.into()),
         ("training", "TRAIN_VERTICES", tracer::training::VERTICES.into()),
+        ("training", "TRAIN_MOMENT_STRIDE", tracer::training::MOMENT_STRIDE.into()),
         ("training", "TRAIN_TARGET_BITS", tracer::training::TARGET_BITS.into()),
         ("learn", "LEARN_STATE_STRIDE", guide::learn::STATE_STRIDE.into()),
         ("learn", "LEARN_STATE_WEIGHTS", guide::learn::STATE_WEIGHTS.into()),

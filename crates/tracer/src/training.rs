@@ -23,6 +23,10 @@ pub const ALPHAS: u32 = 5;
 pub const MAX_ALPHA: f32 = 0.9;
 /// Training vertices a path keeps (its first ones inside the grid).
 pub const VERTICES: u32 = 8;
+/// One path in this many (by pixel index plus frame) adds the candidates' second moments: five
+/// atomic adds a vertex were most of the splat's cost, and the choice of alpha needs only the
+/// moments' ratios.
+pub const MOMENT_STRIDE: u32 = 4;
 /// A voxel's mean training sample sits at 2^TARGET_BITS in fixed point: 2^12 of headroom
 /// below u32's saturation for outliers, and 20 bits of resolution below the mean.
 pub const TARGET_BITS: i32 = 20;
