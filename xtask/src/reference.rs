@@ -90,15 +90,16 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
     reference::write_reference(&exr, &acc.mean(), &meta)?;
     eval::write_png_preview(&exr.with_extension("png"), &acc.mean(), 0.0)?;
     let _ = std::fs::remove_file(&ckpt);
+    // One sample has no variance estimate, so no floor (rather than NaN).
+    let floor = meta.noise_floor.map_or("none (fewer than 2 spp)".to_string(), |f| {
+        format!("MSE {:.3e}, relMSE {:.3e}, sRGB MSE {:.3e}", f.mse, f.relmse, f.mse_srgb)
+    });
     println!(
-        "{}: {} spp at {w}x{h} ({}) in {:.1} s; noise floor: MSE {:.3e}, relMSE {:.3e}, sRGB MSE {:.3e}",
+        "{}: {} spp at {w}x{h} ({}) in {:.1} s; noise floor: {floor}",
         exr.display(),
         meta.spp_done,
         meta.guide.as_deref().unwrap_or("unguided"),
         meta.seconds,
-        meta.noise_floor.map_or(f64::NAN, |f| f.mse),
-        meta.noise_floor.map_or(f64::NAN, |f| f.relmse),
-        meta.noise_floor.map_or(f64::NAN, |f| f.mse_srgb),
     );
     Ok(ExitCode::SUCCESS)
 }
