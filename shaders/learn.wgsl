@@ -137,15 +137,16 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
     }
     let n0 = select(0.0, lp.prior_samples, prior_sum > 0.0);
     let nl = select(0.0, n, total > 0.0);
+    var x: array<f32, RECORD_BIN_COUNT>;
     var max_x = 0.0;
     for (var b = 0u; b < RECORD_BIN_COUNT; b++) {
-        let x = blend(record_weight(record_level(pr, b), lp.curve), prior_sum, n0, mean_radiance(state[sb + b], state[sb + LEARN_STATE_WEIGHTS + b]), total, nl);
-        max_x = max(max_x, x);
+        let r = mean_radiance(state[sb + b], state[sb + LEARN_STATE_WEIGHTS + b]);
+        x[b] = blend(record_weight(record_level(pr, b), lp.curve), prior_sum, n0, r, total, nl);
+        max_x = max(max_x, x[b]);
     }
     var rec = IrradianceRecord(array<vec4u, 4>(vec4u(0u), vec4u(0u), vec4u(0u), vec4u(0u)));
     for (var b = 0u; b < RECORD_BIN_COUNT; b++) {
-        let x = blend(record_weight(record_level(pr, b), lp.curve), prior_sum, n0, mean_radiance(state[sb + b], state[sb + LEARN_STATE_WEIGHTS + b]), total, nl);
-        record_set_level(&rec, b, record_quantize(x, max_x, lp.curve));
+        record_set_level(&rec, b, record_quantize(x[b], max_x, lp.curve));
     }
     records[v] = rec;
     totals[8u * v + 6u] = select(lp.alpha, train_alpha(best), n >= lp.min_alpha_samples);

@@ -3,8 +3,8 @@
 //! integer hash matches the GPU bit for bit and the floats up to the GPU's
 //! trig / sqrt precision (tested in `tests/gpu_sampling.rs`). The CPU side of
 //! the GPU tests uses these: the twins' own tests and those of the tracer's
-//! kernels, the guide passes and `record.wgsl` (record's own CPU tests carry a
-//! copy of the PCG4D stream instead, since record sits below gpu).
+//! kernels, the guide passes and `record.wgsl` (record's own CPU tests draw from
+//! rand's PCG64 instead, since record sits below gpu).
 
 use glam::{Mat3, Vec2, Vec3};
 
@@ -18,6 +18,21 @@ pub const PI_OVER_2: f32 = std::f32::consts::FRAC_PI_2;
 pub const PI_OVER_4: f32 = std::f32::consts::FRAC_PI_4;
 pub const F32_MAX: f32 = f32::MAX;
 pub const INV_2_POW_24: f32 = 1.0 / 16_777_216.0;
+
+/// Every constant above by its name in `shaders/constants.wgsl`: the list the twin checks
+/// compare through naga.
+pub const WGSL_CONSTANTS: [(&str, f32); 10] = [
+    ("PI", PI),
+    ("TWO_PI", TWO_PI),
+    ("FOUR_PI", FOUR_PI),
+    ("INV_PI", INV_PI),
+    ("INV_TWO_PI", INV_TWO_PI),
+    ("INV_FOUR_PI", INV_FOUR_PI),
+    ("PI_OVER_2", PI_OVER_2),
+    ("PI_OVER_4", PI_OVER_4),
+    ("F32_MAX", F32_MAX),
+    ("INV_2_POW_24", INV_2_POW_24),
+];
 
 /// 4D PCG hash (Jarzynski & Olano 2020): a bijection on 128 bits, so distinct keys give
 /// distinct blocks. Twin of `pcg4d` in `rng.wgsl`.

@@ -127,22 +127,8 @@ fn embedded_shader_struct() {
 #[test]
 fn shared_constants_are_read_through_naga() {
     use gpu::layout::{WgslConst, constant_mismatches, shader_constant};
-    use gpu::sampling as s;
-    let twins: Vec<(&str, &str, WgslConst)> = [
-        ("PI", s::PI),
-        ("TWO_PI", s::TWO_PI),
-        ("FOUR_PI", s::FOUR_PI),
-        ("INV_PI", s::INV_PI),
-        ("INV_TWO_PI", s::INV_TWO_PI),
-        ("INV_FOUR_PI", s::INV_FOUR_PI),
-        ("PI_OVER_2", s::PI_OVER_2),
-        ("PI_OVER_4", s::PI_OVER_4),
-        ("F32_MAX", s::F32_MAX),
-        ("INV_2_POW_24", s::INV_2_POW_24),
-    ]
-    .into_iter()
-    .map(|(name, v)| ("constants", name, v.into()))
-    .collect();
+    let twins: Vec<(&str, &str, WgslConst)> =
+        gpu::sampling::WGSL_CONSTANTS.into_iter().map(|(name, v)| ("constants", name, v.into())).collect();
     assert_eq!(constant_mismatches(&twins), Vec::<String>::new());
     let wrong =
         constant_mismatches(&[("constants", "PI", 3.0f32.into()), ("constants", "NOPE", 1u32.into())]);

@@ -564,12 +564,7 @@ fn check_inputs(
     grid: &VoxelGrid,
     tags: &GpuTags,
 ) -> Result<u32, GpuError> {
-    if tags.dims != grid.dims {
-        return Err(GpuError::InvalidSetting(format!(
-            "voxel tags of dims {:?} for a grid of dims {:?}",
-            tags.dims, grid.dims
-        )));
-    }
+    tags.check_dims(grid)?;
     let triangle_count = buffers.triangle_count();
     if triangle_count > rsm::MAX_TRIANGLES {
         return Err(GpuError::Unsupported {

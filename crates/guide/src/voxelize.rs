@@ -211,6 +211,18 @@ pub struct GpuTags {
 }
 
 impl GpuTags {
+    /// An error unless these tags are of `grid`'s dims (passes that read or write them index
+    /// by the grid).
+    pub fn check_dims(&self, grid: &VoxelGrid) -> Result<(), GpuError> {
+        if self.dims != grid.dims {
+            return Err(GpuError::InvalidSetting(format!(
+                "voxel tags of dims {:?} for a grid of dims {:?}",
+                self.dims, grid.dims
+            )));
+        }
+        Ok(())
+    }
+
     /// All voxels empty.
     pub fn new(ctx: &GpuContext, dims: [u32; 3]) -> Result<Self, GpuError> {
         let count: u64 = dims.iter().map(|&d| d as u64).product();
@@ -423,12 +435,7 @@ impl GpuVoxelizer {
         tris: &[VoxTriangle],
         tags: &GpuTags,
     ) -> Result<u32, GpuError> {
-        if tags.dims != grid.dims {
-            return Err(GpuError::InvalidSetting(format!(
-                "voxel tags of dims {:?} for a grid of dims {:?}",
-                tags.dims, grid.dims
-            )));
-        }
+        tags.check_dims(grid)?;
         let s = self.settings.supersample;
         let side = self.target_side(grid.dims);
         let max_side = ctx.limits.max_texture_dimension_2d as u64;

@@ -97,19 +97,7 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         ("scene", "MAT_DIELECTRIC", tracer::gpu_scene::MAT_DIELECTRIC.into()),
     ];
     // constants.wgsl (gpu::sampling).
-    use gpu::sampling as s;
-    for (name, v) in [
-        ("PI", s::PI),
-        ("TWO_PI", s::TWO_PI),
-        ("FOUR_PI", s::FOUR_PI),
-        ("INV_PI", s::INV_PI),
-        ("INV_TWO_PI", s::INV_TWO_PI),
-        ("INV_FOUR_PI", s::INV_FOUR_PI),
-        ("PI_OVER_2", s::PI_OVER_2),
-        ("PI_OVER_4", s::PI_OVER_4),
-        ("F32_MAX", s::F32_MAX),
-        ("INV_2_POW_24", s::INV_2_POW_24),
-    ] {
+    for (name, v) in gpu::sampling::WGSL_CONSTANTS {
         t.push(("constants", name, v.into()));
     }
     t
