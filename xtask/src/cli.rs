@@ -60,6 +60,9 @@ pub enum Command {
     /// Interactive progressive viewer: a window with the accumulating image, guide switch,
     /// voxel overlays, orbit / fly camera (H prints the keys); --frames N for scripts.
     View(crate::view::ViewArgs),
+    /// Paths per second unguided and guided, the guides' costs against an unguided frame, and
+    /// with --mitsuba SPP the same scene in Mitsuba 3 on this machine.
+    Speed(crate::speed::SpeedArgs),
     /// Run the test suite (what CI runs).
     Test {
         /// Extra arguments passed to `cargo test`.
@@ -332,6 +335,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Compare { a, b } => crate::compare::run(&a, &b),
         Command::Guide(g) => g.check().map_err(Into::into).and_then(|()| crate::guide::run(&g)),
         Command::Test { rest } => crate::test::run(&rest),
+        Command::Speed(s) => crate::speed::run(&s),
         Command::View(v) => v.check().map_err(Into::into).and_then(|()| crate::view::run(&v)),
         Command::Validate(v) => crate::validate::run(&v),
     }

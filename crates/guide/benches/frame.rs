@@ -1,5 +1,6 @@
-//! One 256 x 256 frame (1 path per pixel) of each shipped scene, unguided and guided: `cargo bench -p
-//! guide --bench frame`. Criterion measures wall time per frame (submission to readback of
+//! One 256 x 256 frame (1 path per pixel) of each shipped scene, unguided, guided by the VCT
+//! records and by the learning guide (its frame includes the learner's update): `cargo bench
+//! -p guide --bench frame`. Criterion measures wall time per frame (submission to readback of
 //! the counters); the GPU timestamp time of the last frame is printed beside it.
 
 mod common;
@@ -32,6 +33,17 @@ fn frame(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("guided", name), |b| b.iter(|| r.render_frame().expect("frame")));
         let f = r.render_frame().expect("frame");
         eprintln!("{name} guided: last frame {:.1} ms GPU", f.gpu_ms);
+        drop(_built);
+
+        let settings = guide::LearnSettings::default();
+        let (built, learner) = builder.attach_learning(&ctx, &scene, &mut r, settings).expect("guide");
+        let timing = built.guide.settings.pass_timing;
+        g.bench_function(BenchmarkId::new("learn", name), |b| {
+            b.iter(|| {
+                r.render_frame().expect("frame");
+                learner.update(&ctx, timing).expect("learn")
+            })
+        });
     }
     g.finish();
 }

@@ -1,9 +1,10 @@
-//! Bench inputs: the project's two shipped scenes.
+//! Bench inputs: the shipped scenes.
 
 use std::path::PathBuf;
 
-/// The two scenes the project renders.
-pub const SCENES: [&str; 2] = ["cornell-wall", "underwater"];
+/// The scenes the benches render: the experiment's three and the 24-triangle box of
+/// `cargo xtask speed` (the Mitsuba comparison's scene).
+pub const SCENES: [&str; 4] = ["cornell-wall", "underwater", "door-ajar", "cornell-box"];
 
 /// `scenes/<name>.glb`, loaded.
 pub fn load(name: &str) -> scene::Scene {

@@ -11,6 +11,32 @@ use glam::{Mat3, Vec3};
 const WALL_N: u32 = 17;
 
 pub fn cornell_wall() -> GltfBuilder {
+    let (mut b, white) = partitioned_box(WALL_N);
+    // A tall block in the dark left half, a sphere in the lit right half.
+    let block = MeshData::cuboid(Vec3::new(-0.25, 0.0, -0.25), Vec3::new(0.25, 1.1, 0.25), 1)
+        .transformed(Mat3::from_rotation_y(0.35), Vec3::new(-0.5, 0.0, -0.35));
+    b.mesh("block", &block.positions, Some(&block.normals), &block.indices, white);
+    let sphere = MeshData::sphere(Vec3::new(0.5, 0.35, 0.25), 0.35, 36, 18);
+    b.mesh("sphere", &sphere.positions, Some(&sphere.normals), &sphere.indices, white);
+
+    b.camera("camera", &camera(), 1.0);
+    b.settings(&Settings { voxel_dims: [13, 18, 13], max_depth: 66, reference_spp: 4096 });
+    b
+}
+
+/// The speed benchmark's scene (`cargo xtask speed`): the same box, partition and emitter with
+/// one quad per face and nothing else, 24 triangles, so that a renderer's time goes to its
+/// paths rather than to its traversal of a big mesh.
+pub fn cornell_box() -> GltfBuilder {
+    let (mut b, _) = partitioned_box(1);
+    b.camera("camera", &camera(), 1.0);
+    b.settings(&Settings { voxel_dims: [13, 18, 13], max_depth: 66, reference_spp: 4096 });
+    b
+}
+
+/// The box, its centre wall and the emitter, each face split into n x n quads; returns the
+/// builder and the white material.
+fn partitioned_box(n: u32) -> (GltfBuilder, u32) {
     let mut b = GltfBuilder::new();
     let diffuse = |b: &mut GltfBuilder, name: &str, albedo: Vec3| {
         b.material(&MaterialDesc::Diffuse { name: name.into(), albedo })
@@ -35,28 +61,20 @@ pub fn cornell_wall() -> GltfBuilder {
         ("right wall", Vec3::new(1.0, 0.0, -1.0), z, y, green),
     ];
     for (name, o, u, v, m) in walls {
-        let q = MeshData::quad(o, u, v, WALL_N);
+        let q = MeshData::quad(o, u, v, n);
         b.mesh(name, &q.positions, Some(&q.normals), &q.indices, m);
     }
 
     // The centre wall: 2 cm thick, floor to ceiling, from the back wall to z = 0.3.
-    let wall = MeshData::cuboid(Vec3::new(-0.01, 0.0, -1.0), Vec3::new(0.01, 2.0, 0.3), WALL_N);
+    let wall = MeshData::cuboid(Vec3::new(-0.01, 0.0, -1.0), Vec3::new(0.01, 2.0, 0.3), n);
     b.mesh("centre wall", &wall.positions, Some(&wall.normals), &wall.indices, white);
 
     // 0.4 x 0.4 emitter just below the ceiling over the right half, facing down.
     let e = MeshData::quad(Vec3::new(0.3, 1.999, -0.5), Vec3::X * 0.4, Vec3::Z * 0.4, 1);
     b.mesh("light", &e.positions, Some(&e.normals), &e.indices, light);
+    (b, white)
+}
 
-    // A tall block in the dark left half, a sphere in the lit right half.
-    let block = MeshData::cuboid(Vec3::new(-0.25, 0.0, -0.25), Vec3::new(0.25, 1.1, 0.25), 1)
-        .transformed(Mat3::from_rotation_y(0.35), Vec3::new(-0.5, 0.0, -0.35));
-    b.mesh("block", &block.positions, Some(&block.normals), &block.indices, white);
-    let sphere = MeshData::sphere(Vec3::new(0.5, 0.35, 0.25), 0.35, 36, 18);
-    b.mesh("sphere", &sphere.positions, Some(&sphere.normals), &sphere.indices, white);
-
-    let cam =
-        Camera::look_at(Vec3::new(0.0, 1.0, 3.7), Vec3::new(0.0, 1.0, 0.0), Vec3::Y, 40f32.to_radians());
-    b.camera("camera", &cam, 1.0);
-    b.settings(&Settings { voxel_dims: [13, 18, 13], max_depth: 66, reference_spp: 4096 });
-    b
+fn camera() -> Camera {
+    Camera::look_at(Vec3::new(0.0, 1.0, 3.7), Vec3::new(0.0, 1.0, 0.0), Vec3::Y, 40f32.to_radians())
 }

@@ -1,0 +1,238 @@
+//! `cargo xtask speed`: paths per second of the path tracer, unguided and with each guide, and
+//! what each guide costs beside an unguided frame (its build once, its learning every frame),
+//! on one scene. `--mitsuba` renders the same scene with Mitsuba 3 on the same machine (its
+//! `path` integrator, same depth and roulette start) and prints the ratio: the comparison the
+//! README describes, rerunnable by anyone with `pip install mitsuba`.
+
+use crate::cli::GuideMode;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Args, Clone)]
+pub struct SpeedArgs {
+    /// The scene; the 24-triangle box with a partition by default.
+    #[arg(long, default_value = "scenes/cornell-box.glb")]
+    pub scene: PathBuf,
+    /// Image side (square).
+    #[arg(long, default_value_t = 256)]
+    pub size: u32,
+    /// Frames (one path per pixel each) timed per mode, after one untimed warm-up frame.
+    #[arg(long, default_value_t = 16)]
+    pub spp: u32,
+    /// Path segments; the scene's setting (66 for the box) by default.
+    #[arg(long)]
+    pub max_depth: Option<u32>,
+    /// The modes to time, comma-separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "off,vct,learn")]
+    pub modes: Vec<GuideMode>,
+    /// Also render the scene with Mitsuba 3 (`python3` with the `mitsuba` package, variant
+    /// llvm_ad_rgb) at this many samples per pixel, and print our paths/s against its.
+    #[arg(long)]
+    pub mitsuba: Option<u32>,
+    /// Keep Mitsuba's scene (scene.xml and its PLY meshes) and its image (mitsuba.exr) in this
+    /// folder, to compare it with ours (`cargo xtask compare`); a temporary folder otherwise.
+    #[arg(long)]
+    pub mitsuba_dir: Option<PathBuf>,
+}
+
+/// One mode's timings.
+struct ModeTime {
+    mode: GuideMode,
+    /// Path tracer GPU time per frame.
+    frame_ms: f64,
+    /// Renderer set-up (BVH build, upload, pipeline), guide build and the warm-up frame, wall
+    /// time.
+    setup_ms: f64,
+    guide_ms: f64,
+    learn_ms: f64,
+    wall_ms: f64,
+    rays_per_path: f64,
+}
+
+pub fn run(args: &SpeedArgs) -> Result<ExitCode> {
+    if args.size == 0 || args.spp == 0 || args.modes.is_empty() {
+        return Err(crate::cli::BadArgument("--size, --spp and --modes must not be empty or 0".into()).into());
+    }
+    let t_process = Instant::now();
+    let scene = crate::cli::SceneArgs { scene: args.scene.clone(), camera: None, lenient: false }.load()?;
+    let ctx = gpu::GpuContext::new()?;
+    let ctx_ms = t_process.elapsed().as_secs_f64() * 1e3;
+    eprintln!("adapter: {}", ctx.info);
+    let max_depth = args.max_depth.unwrap_or(scene.settings.max_depth);
+    let paths = args.size as f64 * args.size as f64 * args.spp as f64;
+    let builder = crate::guide::Builder::new(&ctx, crate::guide::EmitterPolicy::Auto)?;
+    let mut times = Vec::new();
+    for &mode in &args.modes {
+        times.push(time_mode(&ctx, &builder, &scene, args, max_depth, mode)?);
+    }
+    println!("{}: {} triangles", args.scene.display(), scene.triangles.len());
+    print!("{}", table(args, max_depth, &times));
+
+    if let Some(spp) = args.mitsuba {
+        let ours = times
+            .iter()
+            .find(|t| t.mode == GuideMode::Off)
+            .context("--mitsuba compares the unguided mode: add off to --modes")?;
+        let m = mitsuba(&scene, args, max_depth, spp)?;
+        let frame_paths = args.size as f64 * args.size as f64;
+        let ours_steady = frame_paths / ours.frame_ms * 1e-3;
+        // The whole process renders the warm-up frame too.
+        let ours_process = (paths + frame_paths) / (ctx_ms + ours.setup_ms + ours.wall_ms) * 1e-3;
+        println!(
+            "Mitsuba 3 {} ({}), {spp} spp: {:.2} M paths/s rendering ({:.2} s), {:.2} M paths/s whole process ({:.2} s, with import, load and JIT)",
+            m.version,
+            m.variant,
+            m.paths / m.render_s * 1e-6,
+            m.render_s,
+            m.paths / m.process_s * 1e-6,
+            m.process_s
+        );
+        println!(
+            "ours / Mitsuba: {:.2}x rendering, {:.2}x whole process (ours {:.2} M paths/s over {:.2} s with adapter, BVH and pipeline)",
+            ours_steady / (m.paths / m.render_s * 1e-6),
+            ours_process / (m.paths / m.process_s * 1e-6),
+            ours_process,
+            (ctx_ms + ours.setup_ms + ours.wall_ms) * 1e-3
+        );
+    }
+    println!("revision {}", crate::revision());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn time_mode(
+    ctx: &gpu::GpuContext,
+    builder: &crate::guide::Builder,
+    scene: &scene::Scene,
+    args: &SpeedArgs,
+    max_depth: u32,
+    mode: GuideMode,
+) -> Result<ModeTime> {
+    let t0 = Instant::now();
+    let settings = tracer::RenderSettings::new(args.size, args.size, max_depth);
+    let mut r = tracer::Renderer::new(ctx, scene, settings)?;
+    let opts = crate::guide::GuideOptions {
+        mode,
+        alpha: 0.5,
+        emitters: crate::guide::EmitterPolicy::Auto,
+        cosine: false,
+    };
+    let attached = crate::guide::attach_with(ctx, builder, scene, &mut r, opts)?;
+    let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let after = |r: &mut tracer::Renderer| -> Result<(tracer::FrameStats, f64)> {
+        let f = r.render_frame()?;
+        let learn = match &attached {
+            Some(a) => a.after_frame(ctx)?,
+            None => 0.0,
+        };
+        Ok((f, learn))
+    };
+    let t_warm = Instant::now();
+    after(&mut r)?;
+    let warmup_ms = t_warm.elapsed().as_secs_f64() * 1e3;
+    let bar = crate::progress(args.spp as u64, "spp").with_label(format!("speed {mode:?}").to_lowercase());
+    let t1 = Instant::now();
+    let (mut gpu_ms, mut learn_ms, mut rays) = (0.0, 0.0, 0u64);
+    for _ in 0..args.spp {
+        let (f, l) = after(&mut r)?;
+        gpu_ms += f.gpu_ms;
+        learn_ms += l;
+        rays += f.rays;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let n = args.spp as f64;
+    Ok(ModeTime {
+        mode,
+        frame_ms: gpu_ms / n,
+        setup_ms: setup_ms + warmup_ms,
+        guide_ms: attached.as_ref().map_or(0.0, |a| a.built.ms),
+        learn_ms: learn_ms / n,
+        wall_ms: t1.elapsed().as_secs_f64() * 1e3,
+        rays_per_path: rays as f64 / (n * args.size as f64 * args.size as f64),
+    })
+}
+
+/// The table: per mode the frame time, paths/s and rays/path, then the frame time, the guide
+/// build and the learning each as a fraction of the unguided frame (the three costs).
+fn table(args: &SpeedArgs, max_depth: u32, times: &[ModeTime]) -> String {
+    let paths = args.size as f64 * args.size as f64;
+    let off = times.iter().find(|t| t.mode == GuideMode::Off).map(|t| t.frame_ms);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{0}x{0}, max depth {max_depth}, {1} timed frames per mode (GPU time)",
+        args.size, args.spp
+    );
+    let _ = writeln!(
+        s,
+        "mode   ms/frame  M paths/s  rays/path  frame/off  guide build (ms, /off frame)  learning/off frame"
+    );
+    for t in times {
+        let rel = |x: f64| off.map_or("-".to_string(), |o| format!("{:.3}", x / o));
+        let _ = writeln!(
+            s,
+            "{:<6} {:>8.2}  {:>9.3}  {:>9.2}  {:>9}  {:>10.1} ms {:>8}        {:>8}",
+            format!("{:?}", t.mode).to_lowercase(),
+            t.frame_ms,
+            paths / t.frame_ms * 1e-3,
+            t.rays_per_path,
+            rel(t.frame_ms),
+            t.guide_ms,
+            rel(t.guide_ms),
+            rel(t.learn_ms),
+        );
+    }
+    s
+}
+
+struct MitsubaRun {
+    version: String,
+    variant: String,
+    paths: f64,
+    render_s: f64,
+    process_s: f64,
+}
+
+/// Writes the scene for Mitsuba, runs `mitsuba_speed.py` on it and reads its one JSON line.
+fn mitsuba(scene: &scene::Scene, args: &SpeedArgs, max_depth: u32, spp: u32) -> Result<MitsubaRun> {
+    let temp = std::env::temp_dir().join(format!("voxguide-mitsuba-{}", std::process::id()));
+    let dir = args.mitsuba_dir.clone().unwrap_or(temp);
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let xml = crate::mitsuba::write_scene(
+        scene,
+        &dir,
+        args.size,
+        max_depth,
+        tracer::RenderSettings::new(1, 1, 1).rr_depth,
+    )?;
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("mitsuba_speed.py");
+    let out = std::process::Command::new("python3")
+        .arg(&script)
+        .arg(&xml)
+        .arg(spp.to_string())
+        .arg("llvm_ad_rgb")
+        .arg(dir.join("mitsuba.exr"))
+        .output()
+        .context("running python3 (Mitsuba 3 needs python3 with `pip install mitsuba`)")?;
+    if args.mitsuba_dir.is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    if !out.status.success() {
+        bail!("Mitsuba 3 failed ({}):\n{}", out.status, String::from_utf8_lossy(&out.stderr).trim_end());
+    }
+    let line = String::from_utf8_lossy(&out.stdout);
+    let v: serde_json::Value = serde_json::from_str(line.lines().last().unwrap_or(""))
+        .with_context(|| format!("reading mitsuba_speed.py's output: {line}"))?;
+    let num = |k: &str| v[k].as_f64().with_context(|| format!("mitsuba_speed.py printed no {k}"));
+    Ok(MitsubaRun {
+        version: v["version"].as_str().unwrap_or("?").into(),
+        variant: v["variant"].as_str().unwrap_or("?").into(),
+        paths: num("paths")?,
+        render_s: num("render_s")?,
+        process_s: num("process_s")?,
+    })
+}
