@@ -41,14 +41,20 @@ struct FrameParams {
 }
 
 const FLAG_NO_JITTER: u32 = 1u;
-// flags bit 1: sample directions from the irradiance records (guided mode).
-const FLAG_GUIDED: u32 = 2u;
-// flags bit 2 (with FLAG_GUIDED): the learning guide. The record lookup point is jittered by
-// up to half a voxel, alpha is per voxel (slot 6 of record_totals), and the path's training
-// samples go into `training`.
-const FLAG_LEARN: u32 = 4u;
-// flags bit 3 (with FLAG_LEARN): train on incident radiance times the cosine at the vertex.
+// flags bit 3 (with LEARN): train on incident radiance times the cosine at the vertex.
 const FLAG_TRAIN_COSINE: u32 = 8u;
+
+// The guide mode is a pipeline constant, not a flag: the renderer builds one pipeline per mode
+// (`tracer::render::Kernels`), so an unguided frame carries none of the guide's code. On
+// lavapipe a branch runs, masked, whenever its condition is not known at compile time, even if
+// no lane takes it: behind a runtime flag the guide's code cost an unguided frame 30 %.
+//
+// GUIDED: sample directions from the irradiance records.
+override GUIDED: bool = false;
+// LEARN (with GUIDED): the learning guide. The record lookup point is jittered by up to half a
+// voxel, alpha is per voxel (slot 6 of record_totals), and the path's training samples go
+// into `training`.
+override LEARN: bool = false;
 
 @group(1) @binding(0) var<uniform> params: FrameParams;
 // Per pixel: [2i] running sum of radiance (w: sample count), [2i + 1] running sum of squares.
@@ -59,9 +65,10 @@ const FLAG_TRAIN_COSINE: u32 = 8u;
 // One record per voxel of the guide's grid (x fastest); a single empty record when unguided.
 @group(2) @binding(0) var<storage, read> records: array<IrradianceRecord>;
 // Per voxel the records' masked totals for the six axis masks (record_totals.wgsl), 8 apart;
-// slot 6 is the voxel's learned alpha (learn.wgsl) under FLAG_LEARN.
+// slot 6 is the voxel's learned alpha (learn.wgsl) under LEARN. From 8 * voxels, each voxel's
+// 16 group sums of each mask, 96 apart (`group_sums`).
 @group(2) @binding(1) var<storage, read> record_totals: array<f32>;
-// The frame's training sums (training.wgsl); one unused voxel unless FLAG_LEARN.
+// The frame's training sums (training.wgsl); one unused voxel unless LEARN.
 @group(2) @binding(2) var<storage, read_write> training: array<atomic<u32>>;
 
 var<workgroup> wg_rays: atomic<u32>;
@@ -144,8 +151,9 @@ struct VertexGuide {
     a: f32,
     rec: IrradianceRecord,
     g: RecordGuide,
-    // The voxel whose record this is, -1 outside the grid or unguided.
+    // The voxel whose record this is, -1 outside the grid or unguided, and the axis of its mask.
     voxel: i32,
+    axis: u32,
 }
 
 // The voxel whose record guides a vertex at p. The learning guide jitters the point uniformly
@@ -153,7 +161,7 @@ struct VertexGuide {
 // voxel-sized blocks. It stays exact because the choice does not depend on the direction:
 // sampling, pdf and MIS all use the record chosen here.
 fn guide_voxel(p: vec3f) -> i32 {
-    if ((params.flags & FLAG_LEARN) != 0u) {
+    if (LEARN) {
         let j = vec3f(rand_2f(), rand_f32()) - vec3f(0.5);
         return voxel_index(p + j / params.grid_inv_size);
     }
@@ -163,7 +171,7 @@ fn guide_voxel(p: vec3f) -> i32 {
 fn guide_at(p: vec3f, ns: vec3f) -> VertexGuide {
     var vg: VertexGuide;
     vg.voxel = -1;
-    if ((params.flags & FLAG_GUIDED) != 0u) {
+    if (GUIDED) {
         let vi = guide_voxel(p);
         if (vi >= 0) {
             // The mask of ns' dominant axis (exact: sampling and pdf share it), whose total
@@ -171,9 +179,10 @@ fn guide_at(p: vec3f, ns: vec3f) -> VertexGuide {
             vg.voxel = vi;
             vg.rec = records[vi];
             let axis = record_axis_of(ns);
+            vg.axis = axis;
             vg.g = RecordGuide(record_axis_mask(axis), record_totals[8u * u32(vi) + axis], params.curve);
             var alpha = params.alpha;
-            if ((params.flags & FLAG_LEARN) != 0u) {
+            if (LEARN) {
                 alpha = record_totals[8u * u32(vi) + 6u];
             }
             vg.a = record_effective_alpha(alpha, vg.g);
@@ -219,13 +228,39 @@ fn next_event(
     }
 }
 
+// record_pick_bin with the group sums of the vertex's record under its mask read from the
+// record-totals pass instead of computed: 16 loads and one group's 8 bins at most.
+fn pick_guided_bin(vg: VertexGuide, target_sum: f32) -> u32 {
+    let voxels = params.grid_dims.x * params.grid_dims.y * params.grid_dims.z;
+    let base = 8u * voxels + 96u * u32(vg.voxel) + 16u * vg.axis;
+    var before = 0.0;
+    var group = RECORD_GROUPS;
+    var last_group = 0u;
+    for (var w = 0u; w < RECORD_GROUPS; w++) {
+        let s = record_totals[base + w];
+        if (s > 0.0) {
+            last_group = w;
+        }
+        let next = before + s;
+        if (target_sum < next) {
+            group = w;
+            break;
+        }
+        before = next;
+    }
+    if (group == RECORD_GROUPS) {
+        return record_pick_in_group(vg.rec, vg.g, last_group, F32_MAX);
+    }
+    return record_pick_in_group(vg.rec, vg.g, group, target_sum - before);
+}
+
 // Direction sampling: the guide with probability a (the coin is drawn only when a > 0), else
 // the cosine lobe.
 fn sample_diffuse(ns: vec3f, vg: VertexGuide) -> vec3f {
     if (vg.a > 0.0 && rand_f32() < vg.a) {
         let u_bin = rand_f32();
         let u_dir = rand_2f();
-        return record_sample(vg.rec, vg.g, vec3f(u_bin, u_dir)).dir;
+        return record_sample_in_bin(pick_guided_bin(vg, u_bin * vg.g.total), u_dir);
     }
     return onb(ns) * cosine_hemisphere(rand_2f());
 }
@@ -252,7 +287,7 @@ fn diffuse_step(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, ng: ve
     } else {
         (*st).throughput *= m.albedo;
     }
-    if ((params.flags & FLAG_LEARN) != 0u) {
+    if (LEARN) {
         let pg = select(0.0, record_pdf(vg.rec, vg.g, wo), vg.g.total > 0.0);
         let t = TrainVertex(
             0u, record_dir_to_bin(wo), pdf, pg, cos_o * INV_PI, luminance(f), cos_o,
@@ -313,10 +348,10 @@ fn luminance(c: vec3f) -> f32 {
     return dot(c, vec3f(0.2126, 0.7152, 0.0722));
 }
 
-// Keeps t for the vertex's voxel: under FLAG_LEARN, inside the grid, for the path's first
+// Keeps t for the vertex's voxel: under LEARN, inside the grid, for the path's first
 // TRAIN_VERTICES such vertices.
 fn keep_training_vertex(vg: VertexGuide, t: TrainVertex) {
-    if ((params.flags & FLAG_LEARN) == 0u || vg.voxel < 0 || train_count >= TRAIN_VERTICES) {
+    if (!LEARN || vg.voxel < 0 || train_count >= TRAIN_VERTICES) {
         return;
     }
     train[train_count] = t;
@@ -420,7 +455,7 @@ fn trace_path(pixel: vec2u) -> PathResult {
             break;
         }
     }
-    if (train_count > 0u) {
+    if (LEARN && train_count > 0u) {
         let path = pixel.y * params.width + pixel.x + params.frame;
         splat_training(luminance(st.radiance), path % TRAIN_MOMENT_STRIDE == 0u);
     }

@@ -22,13 +22,16 @@
 //     ... record_sample(rec, g, u3) / record_pdf(rec, g, dir) ...
 //     pdf = record_mixture_pdf(alpha_v, p_guide, p_bsdf);
 // record_prepare walks the 128 bins once (16 words x 8 nibbles) plus 16 x 9
-// multiply-adds for the mask; record_sample walks them again until the
-// chosen bin; record_pdf is O(1) given the prepared guide.
+// multiply-adds for the mask; record_sample walks them again for the group
+// sums, then at most 16 groups and 8 bins (the path tracer reads the group
+// sums instead); record_pdf is O(1) given the prepared guide.
 // Nothing here needs a transcendental function: bins come from comparisons,
 // sector directions from constants, in-bin offsets from a short polynomial,
 // weights from ldexp. WGSL inputs are assumed finite with max |component| in
 // [2^-40, 2^40] (the Rust twin also rescales outside that range); any input
 // still yields a valid bin.
+
+#import constants
 
 struct IrradianceRecord {
     words: array<vec4u, 4>,
@@ -430,18 +433,28 @@ fn record_axis_mask(axis: u32) -> vec4u {
     }
 }
 
-// Sum of the masked weights, bins in ascending order: the same order record_sample's scan
-// adds them in, so a total computed here equals the scan's running sum bit for bit.
+// Bins per group of record_sample's two-level pick (one packed word's), and groups per record
+// (Rust twin: record::sample::{GROUP_BINS, GROUPS}).
+const RECORD_GROUP_BINS: u32 = 8u;
+const RECORD_GROUPS: u32 = 16u;
+
+// Sum of the masked weights of group (word) w, bins in ascending order.
+fn record_group_sum(rec: IrradianceRecord, mask: vec4u, curve: u32, w: u32) -> f32 {
+    let word = record_word(rec, w);
+    var s = 0.0;
+    for (var j = 0u; j < RECORD_GROUP_BINS; j++) {
+        let b = w * RECORD_GROUP_BINS + j;
+        s += select(0.0, record_weight((word >> (4u * j)) & 15u, curve), record_mask_has(mask, b));
+    }
+    return s;
+}
+
+// The total of the masked weights: the group sums summed in group order, the order
+// record_pick_bin's running sum adds them in (Rust twin: record::Guide::total).
 fn record_masked_total(rec: IrradianceRecord, mask: vec4u, curve: u32) -> f32 {
-    var words = rec.words;
     var total = 0.0;
-    for (var w = 0u; w < 16u; w++) {
-        let word = words[w >> 2u][w & 3u];
-        for (var j = 0u; j < 8u; j++) {
-            let b = w * 8u + j;
-            let keep = record_mask_has(mask, b);
-            total += select(0.0, record_weight((word >> (4u * j)) & 15u, curve), keep);
-        }
+    for (var w = 0u; w < RECORD_GROUPS; w++) {
+        total += record_group_sum(rec, mask, curve, w);
     }
     return total;
 }
@@ -464,46 +477,66 @@ fn record_pdf(rec: IrradianceRecord, g: RecordGuide, dir: vec3f) -> f32 {
     return record_bin_pdf(record_bin_weight(rec, g, record_dir_to_bin(dir)), g.total);
 }
 
-// Draws a bin by weight (u.x) and a direction uniform in it (u.yz).
-fn record_sample(rec: IrradianceRecord, g: RecordGuide, u: vec3f) -> RecordSample {
-    var out = RecordSample(vec3f(0.0), 0.0, 0u);
-    if (!(g.total > 0.0)) {
-        return out;
+// The bin whose running sum first exceeds target_sum (u.x * total), found group by group: the
+// first group whose running sum of group sums exceeds it, then in that group the first bin
+// whose running sum exceeds what is left (Rust twin: record::pick_two_level, step for step).
+// Where rounding leaves target_sum past every running sum it should fall inside, the last bin
+// of positive weight is taken, in the group or in the record. This form computes each group's
+// sum as it goes; the path tracer reads them from the record-totals pass (its
+// `pick_guided_bin`, the same steps), so that no vertex walks all 128 bins.
+fn record_pick_bin(rec: IrradianceRecord, g: RecordGuide, target_sum: f32) -> u32 {
+    var before = 0.0;
+    var group = RECORD_GROUPS;
+    var last_group = 0u;
+    for (var w = 0u; w < RECORD_GROUPS; w++) {
+        let s = record_group_sum(rec, g.mask, g.curve, w);
+        if (s > 0.0) {
+            last_group = w;
+        }
+        let next = before + s;
+        if (target_sum < next) {
+            group = w;
+            break;
+        }
+        before = next;
     }
-    var words = rec.words;
-    let target_sum = u.x * g.total;
-    var sum = 0.0;
-    var chosen = RECORD_BIN_COUNT;
-    var chosen_w = 0.0;
-    var last = 0u;
-    var last_w = 0.0;
-    for (var w = 0u; w < 16u && chosen == RECORD_BIN_COUNT; w++) {
-        let word = words[w >> 2u][w & 3u];
-        for (var j = 0u; j < 8u; j++) {
-            let b = w * 8u + j;
-            let keep = record_mask_has(g.mask, b);
-            let weight = select(0.0, record_weight((word >> (4u * j)) & 15u, g.curve), keep);
-            if (weight > 0.0) {
-                last = b;
-                last_w = weight;
-            }
-            sum += weight;
-            if (target_sum < sum) {
-                chosen = b;
-                chosen_w = weight;
-                break;
-            }
+    if (group == RECORD_GROUPS) {
+        return record_pick_in_group(rec, g, last_group, F32_MAX);
+    }
+    return record_pick_in_group(rec, g, group, target_sum - before);
+}
+
+// The second level: the first bin of the group whose running sum exceeds t, or the group's
+// last bin of positive weight.
+fn record_pick_in_group(rec: IrradianceRecord, g: RecordGuide, group: u32, t: f32) -> u32 {
+    let word = record_word(rec, group);
+    var run = 0.0;
+    var last = group * RECORD_GROUP_BINS;
+    for (var j = 0u; j < RECORD_GROUP_BINS; j++) {
+        let b = group * RECORD_GROUP_BINS + j;
+        let weight = select(0.0, record_weight((word >> (4u * j)) & 15u, g.curve), record_mask_has(g.mask, b));
+        if (weight > 0.0) {
+            last = b;
+        }
+        run += weight;
+        if (t < run) {
+            return b;
         }
     }
-    if (chosen == RECORD_BIN_COUNT) {
-        // u.x * total rounded up to total: the last bin that can be drawn.
-        chosen = last;
-        chosen_w = last_w;
+    return last;
+}
+
+// A direction uniform in a picked bin (u), with its density.
+fn record_sample_in_picked(rec: IrradianceRecord, g: RecordGuide, bin: u32, u: vec2f) -> RecordSample {
+    return RecordSample(record_sample_in_bin(bin, u), record_bin_pdf(record_bin_weight(rec, g, bin), g.total), bin);
+}
+
+// Draws a bin by weight (u.x) and a direction uniform in it (u.yz).
+fn record_sample(rec: IrradianceRecord, g: RecordGuide, u: vec3f) -> RecordSample {
+    if (!(g.total > 0.0)) {
+        return RecordSample(vec3f(0.0), 0.0, 0u);
     }
-    out.dir = record_sample_in_bin(chosen, u.yz);
-    out.pdf = record_bin_pdf(chosen_w, g.total);
-    out.bin = chosen;
-    return out;
+    return record_sample_in_picked(rec, g, record_pick_bin(rec, g, u.x * g.total), u.yz);
 }
 
 // One-sample mixture density alpha * p_guide + (1 - alpha) * p_bsdf.

@@ -1,7 +1,9 @@
 // Per voxel, the record's total masked weight for each of the six axis masks
 // (record_axis_mask), so the path tracer's per-vertex guide set-up is one load instead of a
-// pass over 128 bins. Rust side: crates/guide/src/record_totals.rs; the
-// tracer binds the result (tracer::Guiding::totals); CPU twin tracer::record_totals_cpu.
+// pass over 128 bins, and each mask's 16 group sums, so that its bin pick reads 16 sums and
+// one group's 8 bins instead of scanning up to 128 (pathtrace.wgsl: pick_guided_bin). Rust
+// side: crates/guide/src/record_totals.rs; the tracer binds the result
+// (tracer::Guiding::totals); CPU twins tracer::record_totals_cpu, record_group_sums_cpu.
 
 #import record
 
@@ -15,7 +17,8 @@ struct TotalsParams {
 @group(0) @binding(0) var<uniform> tp: TotalsParams;
 @group(0) @binding(1) var<storage, read> records: array<IrradianceRecord>;
 // 8 per voxel: the six axis totals, then the learning guide's alpha (learn.wgsl) and one
-// unused; this pass leaves the last two as they are.
+// unused; this pass leaves the last two as they are. Then, from element 8 * voxel_count, 96
+// per voxel: the group sums of axis a at 16 * a (Rust side: tracer::render::TOTALS_*).
 @group(0) @binding(2) var<storage, read_write> totals: array<f32>;
 
 @compute @workgroup_size(64, 1, 1)
@@ -25,7 +28,16 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
         return;
     }
     let rec = records[v];
+    let groups = 8u * tp.voxel_count + 96u * v;
     for (var a = 0u; a < 6u; a++) {
-        totals[8u * v + a] = record_masked_total(rec, record_axis_mask(a), tp.curve);
+        let mask = record_axis_mask(a);
+        // record_masked_total's sum, in its order, keeping the terms.
+        var total = 0.0;
+        for (var w = 0u; w < RECORD_GROUPS; w++) {
+            let s = record_group_sum(rec, mask, tp.curve, w);
+            totals[groups + 16u * a + w] = s;
+            total += s;
+        }
+        totals[8u * v + a] = total;
     }
 }

@@ -337,19 +337,46 @@ fn with_origin_note(pretty: String, composed: &Composed, loc: Option<naga::Sourc
 /// Composes the embedded shader `name`, validates it with naga against the
 /// device's capabilities (pretty errors with file context), then creates the
 /// wgpu module inside an error scope.
+///
+/// With `VOXGUIDE_SHADER_DIR` set, the shaders are read from that folder instead (each file the
+/// table lists; the embedded source where the folder lacks one): shader experiments without a
+/// rebuild. The revision a result records then does not describe the shaders that ran, so
+/// every use warns.
 pub fn module(ctx: &GpuContext, name: &str) -> Result<wgpu::ShaderModule, GpuError> {
-    let composed = compose_from(table::SHADERS, name)?;
+    let composed = match std::env::var_os("VOXGUIDE_SHADER_DIR") {
+        Some(dir) => {
+            log::warn!(
+                "shader {name} from {} (VOXGUIDE_SHADER_DIR), not the embedded one",
+                dir.to_string_lossy()
+            );
+            compose_from(&disk_table(std::path::Path::new(&dir)), name)?
+        }
+        None => compose_from(table::SHADERS, name)?,
+    };
     module_from_composed(ctx, &composed)
+}
+
+/// The shader table with each file read from `dir` where it exists there. The sources are
+/// leaked: a development switch, a few KB per pipeline.
+fn disk_table(dir: &std::path::Path) -> Vec<(&'static str, &'static str)> {
+    table::SHADERS
+        .iter()
+        .map(|&(n, embedded)| match std::fs::read_to_string(dir.join(format!("{n}.wgsl"))) {
+            Ok(s) => (n, &*Box::leak(s.into_boxed_str())),
+            Err(_) => (n, embedded),
+        })
+        .collect()
 }
 
 /// Like [`module`] for an already composed (possibly edited) source.
 pub fn module_from_composed(ctx: &GpuContext, composed: &Composed) -> Result<wgpu::ShaderModule, GpuError> {
     validate_composed(composed, ctx.naga_capabilities())?;
     ctx.with_validation(|| {
-        ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        let desc = wgpu::ShaderModuleDescriptor {
             label: Some(&composed.name),
             source: wgpu::ShaderSource::Wgsl(composed.source.as_str().into()),
-        })
+        };
+        ctx.device.create_shader_module(desc)
     })
 }
 

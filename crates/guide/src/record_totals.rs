@@ -1,7 +1,9 @@
 //! Record totals (ARCHITECTURE.md § 3.9), `shaders/record_totals.wgsl`: per voxel, the
 //! masked weight total of each of the six axis masks, then the learning guide's alpha and one
 //! unused slot (8 f32; the pass writes only the six totals), so the
-//! tracer's guide set-up at a path vertex is one load instead of a pass over 128 bins. The
+//! tracer's guide set-up at a path vertex is one load instead of a pass over 128 bins; after
+//! every voxel's eight, each voxel's group sums of the six masks (96 f32), from which the
+//! tracer picks a bin in two levels. The
 //! tracer binds the result as [`tracer::Guiding::totals`]; its CPU twin is
 //! [`tracer::record_totals_cpu`].
 
@@ -74,7 +76,7 @@ impl Pass for TotalsPass {
 }
 
 /// Runs shaders/record_totals.wgsl over `records` (one per voxel of `grid`): the totals
-/// buffer (8 f32 per voxel, slots 6 and 7 zero) and the pass's time (`"totals"`, part of the
+/// buffer (8 f32 per voxel, slots 6 and 7 zero, then the group sums; [`tracer::render::totals_bytes`]) and the pass's time (`"totals"`, part of the
 /// guide's cost; wall clock of its submission).
 pub fn record_totals(
     ctx: &GpuContext,
@@ -83,7 +85,8 @@ pub fn record_totals(
     curve: record::Curve,
 ) -> Result<(wgpu::Buffer, PassTime), GpuError> {
     let count = grid.count() as u32;
-    let totals = gpu::storage_buffer_zeroed(ctx, "record totals", count as u64 * 32)?;
+    let totals =
+        gpu::storage_buffer_zeroed(ctx, "record totals", tracer::render::totals_bytes(count as usize))?;
     let pass = TotalsPass::new(ctx, records, &totals, count, curve)?;
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     pass.encode(&mut enc, Span::none());

@@ -34,8 +34,6 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         ("rsm_common", "RSM_NORMAL_MASK", guide::rsm::RSM_NORMAL_MASK.into()),
         // Frame flags of the path tracer.
         ("pathtrace", "FLAG_NO_JITTER", tracer::render::FLAG_NO_JITTER.into()),
-        ("pathtrace", "FLAG_GUIDED", tracer::render::FLAG_GUIDED.into()),
-        ("pathtrace", "FLAG_LEARN", tracer::render::FLAG_LEARN.into()),
         ("pathtrace", "FLAG_TRAIN_COSINE", tracer::render::FLAG_TRAIN_COSINE.into()),
         // The learning guide's training sums (tracer::training) and the learner's state.
         ("training", "TRAIN_STRIDE", tracer::training::STRIDE.into()),
@@ -58,6 +56,8 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         ("record", "RECORD_AZIMUTH_BINS", b::AZIMUTH_BINS.into()),
         ("record", "RECORD_POLAR_BINS", b::POLAR_BINS.into()),
         ("record", "RECORD_BIN_COUNT", b::BIN_COUNT.into()),
+        ("record", "RECORD_GROUP_BINS", (record::GROUP_BINS as u32).into()),
+        ("record", "RECORD_GROUPS", (record::GROUPS as u32).into()),
         ("record", "RECORD_MAX_LEVEL", u32::from(record::MAX_LEVEL).into()),
         ("record", "RECORD_CURVE_LINEAR", Curve::Linear.id().into()),
         ("record", "RECORD_CURVE_LINEAR_FLOOR", Curve::LinearFloor.id().into()),

@@ -40,13 +40,22 @@ fn gpu_totals_are_the_cpu_twin_bit_for_bit() {
     for curve in Curve::ALL {
         let (totals, time) = record_totals(c, &buf, &grid, curve).unwrap();
         assert_eq!(time.name, "totals");
-        let got: Vec<[f32; 8]> = gpu::read_buffer(c, &totals, ..).unwrap();
+        let n = records.len();
+        let got: Vec<[f32; 8]> = gpu::read_buffer(c, &totals, ..n as u64 * 32).unwrap();
+        let groups: Vec<f32> = gpu::read_buffer(c, &totals, n as u64 * 32..).unwrap();
+        assert_eq!(groups.len(), n * tracer::render::GROUP_SUMS_PER_VOXEL);
         for (i, (g, r)) in got.iter().zip(&records).enumerate() {
             let want = tracer::record_totals_cpu(r, curve);
             assert_eq!(
                 g.map(f32::to_bits),
                 want.map(f32::to_bits),
                 "voxel {i}, {curve:?}: {g:?} vs {want:?}"
+            );
+            let want = tracer::render::record_group_sums_cpu(r, curve);
+            let got = &groups[i * want.len()..][..want.len()];
+            assert!(
+                got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()),
+                "voxel {i}, {curve:?}: group sums"
             );
         }
     }

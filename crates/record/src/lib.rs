@@ -31,4 +31,7 @@ pub use bins::{
 pub use mask::{BinMask, axis_mask, axis_normal, axis_of, hemisphere_mask};
 pub use pack::{IrradianceRecord, MAX_LEVEL};
 pub use quantize::{Curve, dequantize, quantize, quantize_bins};
-pub use sample::{Guide, GuideSample, effective_alpha, mixture_pdf, pdf_guide, sample_guide};
+pub use sample::{
+    GROUP_BINS, GROUPS, Guide, GuideSample, effective_alpha, group_sums, mixture_pdf, pdf_guide,
+    pick_two_level, sample_guide,
+};

@@ -128,6 +128,16 @@ impl GpuScene {
         pipeline: &wgpu::ComputePipeline,
         used: &[u32],
     ) -> wgpu::BindGroup {
+        self.bind_group_for(ctx, &pipeline.get_bind_group_layout(0), used)
+    }
+
+    /// [`GpuScene::bind_group`] for a layout shared by several pipelines.
+    pub fn bind_group_for(
+        &self,
+        ctx: &GpuContext,
+        layout: &wgpu::BindGroupLayout,
+        used: &[u32],
+    ) -> wgpu::BindGroup {
         let all = [&self.nodes, &self.triangles, &self.normals, &self.materials, &self.emitters];
         let entries: Vec<wgpu::BindGroupEntry> = used
             .iter()
@@ -135,7 +145,7 @@ impl GpuScene {
             .collect();
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("scene"),
-            layout: &pipeline.get_bind_group_layout(0),
+            layout,
             entries: &entries,
         })
     }

@@ -17,6 +17,7 @@ pub use bvh::{
 pub mod emitters;
 pub mod error;
 pub mod gpu_scene;
+pub mod kernels;
 pub mod materials;
 pub mod render;
 pub mod training;

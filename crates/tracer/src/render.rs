@@ -4,6 +4,7 @@
 use crate::bvh::Bvh;
 use crate::error::TracerError;
 use crate::gpu_scene::{GpuScene, SceneData};
+use crate::kernels::{KernelMode, Kernels};
 use bytemuck::{Pod, Zeroable};
 use gpu::{GpuContext, GpuError, GpuTimer};
 use scene::{Camera, Scene};
@@ -61,18 +62,20 @@ pub struct RenderSettings {
 
 /// `FrameParams::flags` bit: sample pixel centres.
 pub const FLAG_NO_JITTER: u32 = 1;
-/// `FrameParams::flags` bit: guided direction sampling.
+/// `FrameParams::flags` bit: guided direction sampling. The kernel does not read it: it picks
+/// the pipeline ([`crate::kernels`]), whose constant `GUIDED` the kernel reads.
 pub const FLAG_GUIDED: u32 = 2;
 /// `FrameParams::flags` bit (with [`FLAG_GUIDED`]): the learning guide's jittered lookup,
-/// per-voxel alpha and training samples ([`Learning`]).
+/// per-voxel alpha and training samples ([`Learning`]); the pipeline's constant `LEARN`.
 pub const FLAG_LEARN: u32 = 4;
 /// `FrameParams::flags` bit (with [`FLAG_LEARN`]): train on incident radiance times cosine.
 pub const FLAG_TRAIN_COSINE: u32 = 8;
 
 /// What guided rendering needs: the records (on the GPU, one per voxel of `grid`, x fastest),
 /// their axis-masked totals (8 f32 per voxel: the masked weight total of each of the six axis
-/// masks, then the learning guide's per-voxel alpha and one unused; the guide's record-totals
-/// pass computes the totals on the GPU, and [`Guiding::upload`] on the CPU), the grid they
+/// masks, then the learning guide's per-voxel alpha and one unused; after all voxels' eight,
+/// each voxel's group sums, [`GROUP_SUMS_PER_VOXEL`]; the guide's record-totals pass computes
+/// them on the GPU, and [`Guiding::upload`] on the CPU), the grid they
 /// belong to, the mixture weight and the records' quantisation curve.
 pub struct Guiding<'g> {
     pub records: &'g wgpu::Buffer,
@@ -96,17 +99,43 @@ pub struct Learning<'g> {
     pub cosine: bool,
 }
 
+/// f32 per voxel in the first part of the record-totals buffer: the six axis-masked totals of
+/// [`record_totals_cpu`], the learning guide's alpha, one unused.
+pub const TOTALS_PER_VOXEL: usize = 8;
+/// f32 per voxel in the second part, from element `TOTALS_PER_VOXEL * voxels`: for each axis
+/// mask its [`record::GROUPS`] group sums ([`record_group_sums_cpu`]), from which the kernel
+/// picks a bin in two levels (`pick_guided_bin` in pathtrace.wgsl).
+pub const GROUP_SUMS_PER_VOXEL: usize = 6 * record::GROUPS;
+
+/// The size of the record-totals buffer of a grid of `voxels`.
+pub fn totals_bytes(voxels: usize) -> u64 {
+    (voxels * (TOTALS_PER_VOXEL + GROUP_SUMS_PER_VOXEL) * 4) as u64
+}
+
 /// The axis-masked totals of one record (the CPU twin of `shaders/record_totals.wgsl`): for
-/// each axis mask, the masked weights summed in bin order in f32, as the WGSL scan sums them;
-/// then two unused zeros.
+/// each axis mask, the group sums summed in group order in f32, as the WGSL pass sums them
+/// (and as [`record::Guide::total`] does); then two unused zeros.
 pub fn record_totals_cpu(record: &record::IrradianceRecord, curve: record::Curve) -> [f32; 8] {
-    let w = record::quantize::weights(record, curve);
+    let groups = record_group_sums_cpu(record, curve);
     let mut out = [0.0f32; 8];
     for (axis, total) in out.iter_mut().take(6).enumerate() {
+        *total = groups[axis * record::GROUPS..][..record::GROUPS].iter().fold(0.0f32, |s, &g| s + g);
+    }
+    out
+}
+
+/// The group sums of one record under each axis mask, axis after axis (the CPU twin of the
+/// second part of `shaders/record_totals.wgsl`'s output).
+pub fn record_group_sums_cpu(
+    record: &record::IrradianceRecord,
+    curve: record::Curve,
+) -> [f32; GROUP_SUMS_PER_VOXEL] {
+    let w = record::quantize::weights(record, curve);
+    let mut out = [0.0f32; GROUP_SUMS_PER_VOXEL];
+    for axis in 0..6 {
         let mask = record::axis_mask(axis as u32);
-        for (b, &wb) in w.iter().enumerate() {
-            *total += if mask.contains(b as u32) { wb } else { 0.0 };
-        }
+        let masked = std::array::from_fn(|b| if mask.contains(b as u32) { w[b] } else { 0.0 });
+        out[axis * record::GROUPS..][..record::GROUPS].copy_from_slice(&record::group_sums(&masked));
     }
     out
 }
@@ -148,7 +177,8 @@ impl Guiding<'_> {
                 grid.count()
             )));
         }
-        let totals: Vec<[f32; 8]> = records.iter().map(|r| record_totals_cpu(r, curve)).collect();
+        let mut totals: Vec<f32> = records.iter().flat_map(|r| record_totals_cpu(r, curve)).collect();
+        totals.extend(records.iter().flat_map(|r| record_group_sums_cpu(r, curve)));
         Ok(UploadedGuide {
             records: gpu::storage_buffer(ctx, "irradiance records", records)?,
             totals: gpu::storage_buffer(ctx, "record totals", &totals)?,
@@ -227,12 +257,12 @@ impl Accumulation {
     }
 }
 
-/// The path tracer on one scene: BVH, uploaded buffers, pipeline and accumulation.
+/// The path tracer on one scene: BVH, uploaded buffers, pipelines and accumulation.
 pub struct Renderer<'a> {
     ctx: &'a GpuContext,
     pub settings: RenderSettings,
     pub bvh_build_ms: f64,
-    pipeline: wgpu::ComputePipeline,
+    kernels: Kernels,
     scene_bg: wgpu::BindGroup,
     guide_bg: wgpu::BindGroup,
     tiles: Vec<(wgpu::Buffer, wgpu::BindGroup, [u32; 2])>,
@@ -282,8 +312,8 @@ impl<'a> Renderer<'a> {
         let bvh_build_ms = t0.elapsed().as_secs_f64() * 1e3;
         let data = SceneData::new(scene, &bvh);
         let gscene = GpuScene::upload(ctx, &data)?;
-        let pipeline = gpu::shader::compute_pipeline(ctx, SHADER, "main")?;
-        let scene_bg = gscene.bind_group(ctx, &pipeline, &[0, 1, 2, 3, 4]);
+        let kernels = Kernels::new(ctx)?;
+        let scene_bg = gscene.bind_group_for(ctx, kernels.bind_group_layout(0), &[0, 1, 2, 3, 4]);
 
         let pixels = settings.width as u64 * settings.height as u64;
         let accum = gpu::storage_buffer_zeroed(ctx, "accumulation", pixels * 32)?;
@@ -301,7 +331,8 @@ impl<'a> Renderer<'a> {
             ..Default::default()
         };
         let base = with_camera(base, &settings.camera.unwrap_or(scene.camera));
-        let (guide_bg, base) = guide_binding(ctx, &pipeline, base, guiding)?;
+        let (guide_bg, base) = guide_binding(ctx, &kernels, base, guiding)?;
+        kernels.get(ctx, KernelMode::of_flags(base.flags))?;
         let tile = workgroup_tile(settings.tile);
         let mut tiles = Vec::new();
         for ty in (0..settings.height).step_by(tile as usize) {
@@ -309,7 +340,7 @@ impl<'a> Renderer<'a> {
                 let buf = gpu::uniform_buffer(ctx, "frame params", &base);
                 let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("frame"),
-                    layout: &pipeline.get_bind_group_layout(1),
+                    layout: kernels.bind_group_layout(1),
                     entries: &[
                         wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() },
                         wgpu::BindGroupEntry { binding: 1, resource: accum.as_entire_binding() },
@@ -325,7 +356,7 @@ impl<'a> Renderer<'a> {
             ctx,
             settings,
             bvh_build_ms,
-            pipeline,
+            kernels,
             scene_bg,
             guide_bg,
             tiles,
@@ -356,6 +387,7 @@ impl<'a> Renderer<'a> {
             ctx.queue.write_buffer(buf, 0, bytemuck::bytes_of(&p));
         }
         ctx.queue.write_buffer(&self.counters, 0, &[0u8; 16]);
+        let pipeline = self.kernels.get(ctx, KernelMode::of_flags(self.base.flags))?;
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         for (i, (_, bg, [tx, ty])) in self.tiles.iter().enumerate() {
             let w = tile.min(self.settings.width - tx);
@@ -363,7 +395,7 @@ impl<'a> Renderer<'a> {
             // `GpuTimer::compute_pass`, not the bare timestamp writes: on lavapipe those read
             // ~0.1 ms once any render pass (the guide's) has run on the device.
             self.timer.compute_pass(&mut enc, Some("path trace"), i as u32, |pass| {
-                pass.set_pipeline(&self.pipeline);
+                pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &self.scene_bg, &[]);
                 pass.set_bind_group(1, bg, &[]);
                 pass.set_bind_group(2, &self.guide_bg, &[]);
@@ -406,7 +438,8 @@ impl<'a> Renderer<'a> {
     /// Switches guiding on (with these records) or off, keeping the uploaded scene; the
     /// accumulation is cleared since its samples came from another estimator.
     pub fn set_guiding(&mut self, guiding: Option<&Guiding>) -> Result<(), TracerError> {
-        let (bg, base) = guide_binding(self.ctx, &self.pipeline, self.base, guiding)?;
+        let (bg, base) = guide_binding(self.ctx, &self.kernels, self.base, guiding)?;
+        self.kernels.get(self.ctx, KernelMode::of_flags(base.flags))?;
         self.guide_bg = bg;
         self.base = base;
         self.restart_at(0);
@@ -481,7 +514,7 @@ fn workgroup_tile(requested: u32) -> u32 {
 /// with the records ([`Guiding::totals`]), so a path vertex needs one load for them.
 fn guide_binding(
     ctx: &GpuContext,
-    pipeline: &wgpu::ComputePipeline,
+    kernels: &Kernels,
     mut base: FrameParams,
     guiding: Option<&Guiding>,
 ) -> Result<(wgpu::BindGroup, FrameParams), TracerError> {
@@ -499,7 +532,8 @@ fn guide_binding(
             base.grid_dims = g.grid.dims;
             base.alpha = g.alpha;
             base.curve = g.curve.id();
-            if g.records.size() < g.grid.count() as u64 * 64 || g.totals.size() < g.grid.count() as u64 * 32 {
+            if g.records.size() < g.grid.count() as u64 * 64 || g.totals.size() < totals_bytes(g.grid.count())
+            {
                 return Err(TracerError::Settings(format!(
                     "records ({} B) or totals ({} B) too small for a grid of {} voxels",
                     g.records.size(),
@@ -512,7 +546,7 @@ fn guide_binding(
         None => {
             dummy = [
                 gpu::storage_buffer_zeroed(ctx, "no records", 64)?,
-                gpu::storage_buffer_zeroed(ctx, "no record totals", 32)?,
+                gpu::storage_buffer_zeroed(ctx, "no record totals", totals_bytes(1))?,
             ];
             (&dummy[0], &dummy[1])
         }
@@ -537,7 +571,7 @@ fn guide_binding(
     };
     let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("guide"),
-        layout: &pipeline.get_bind_group_layout(2),
+        layout: kernels.bind_group_layout(2),
         entries: &[
             wgpu::BindGroupEntry { binding: 0, resource: records.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 1, resource: totals.as_entire_binding() },
