@@ -38,6 +38,13 @@ struct FrameParams {
     curve: u32,
     grid_dims: vec3u,
     pad0: u32,
+    // This dispatch's tile (from tile_x, tile_y): its size in pixels. Each invocation traces
+    // the paths of pixels lane, lane + lanes, lane + 2 lanes, ... of the tile in row-major
+    // order, one after another (see main).
+    tile_w: u32,
+    tile_h: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 const FLAG_NO_JITTER: u32 = 1u;
@@ -95,11 +102,6 @@ fn voxel_index(p: vec3f) -> i32 {
 
 fn max3(v: vec3f) -> f32 {
     return max(v.x, max(v.y, v.z));
-}
-
-struct PathResult {
-    radiance: vec3f,
-    rays: u32,
 }
 
 // What a path carries from vertex to vertex: the current ray (o, d), the throughput and the
@@ -423,61 +425,98 @@ fn survives_roulette(st: ptr<function, PathState>) -> bool {
     return true;
 }
 
-fn trace_path(pixel: vec2u) -> PathResult {
-    var st = camera_ray(pixel);
-    train_count = 0u;
-    for (var segments = 1u; segments <= params.max_depth; segments++) {
-        st.rays += 1u;
-        let hit = intersect_scene(st.o, st.d, F32_MAX);
-        if (hit.prim == 0xffffffffu) {
-            break;
-        }
-        let s = surface_at(st.o, st.d, hit);
-        let m = materials[s.material];
-        let front = dot(st.d, s.ng) < 0.0;
-        add_emission(&st, s, m, hit.t, front);
-        if (segments == params.max_depth) {
-            break;
-        }
-        // Normals on the side the ray arrives from.
-        let ng = select(-s.ng, s.ng, front);
-        let ns = select(-s.ns, s.ns, front);
-        var alive: bool;
-        if (m.kind == MAT_DIELECTRIC) {
-            alive = dielectric_step(&st, s, m, ng, ns, front);
-        } else {
-            alive = diffuse_step(&st, s, m, ng, ns);
-        }
-        if (!alive) {
-            break;
-        }
-        if (segments >= params.rr_depth && !survives_roulette(&st)) {
-            break;
-        }
+// One segment of a path: intersect, add what it hits emits, then (below max depth) the
+// vertex's step and Russian roulette. False when the path ends here.
+fn extend(st: ptr<function, PathState>, segments: u32) -> bool {
+    (*st).rays += 1u;
+    let hit = intersect_scene((*st).o, (*st).d, F32_MAX);
+    if (hit.prim == 0xffffffffu) {
+        return false;
     }
+    let s = surface_at((*st).o, (*st).d, hit);
+    let m = materials[s.material];
+    let front = dot((*st).d, s.ng) < 0.0;
+    add_emission(st, s, m, hit.t, front);
+    if (segments == params.max_depth) {
+        return false;
+    }
+    // Normals on the side the ray arrives from.
+    let ng = select(-s.ng, s.ng, front);
+    let ns = select(-s.ns, s.ns, front);
+    var alive: bool;
+    if (m.kind == MAT_DIELECTRIC) {
+        alive = dielectric_step(st, s, m, ng, ns, front);
+    } else {
+        alive = diffuse_step(st, s, m, ng, ns);
+    }
+    return alive && (segments < params.rr_depth || survives_roulette(st));
+}
+
+// A pixel's path from its camera ray; its random numbers depend on the pixel and frame only.
+fn begin_path(pixel: vec2u) -> PathState {
+    rng_init(pixel.y * params.width + pixel.x, params.frame, params.seed);
+    train_count = 0u;
+    return camera_ray(pixel);
+}
+
+// The path's training samples, then its radiance into the pixel's sums. Returns 1 for a
+// non-finite sample.
+fn finish_path(pixel: vec2u, st: PathState) -> u32 {
     if (LEARN && train_count > 0u) {
         let path = pixel.y * params.width + pixel.x + params.frame;
         splat_training(luminance(st.radiance), path % TRAIN_MOMENT_STRIDE == 0u);
     }
-    return PathResult(st.radiance, st.rays);
+    let index = pixel.y * params.width + pixel.x;
+    let l = st.radiance;
+    accum[2u * index] += vec4f(l, 1.0);
+    accum[2u * index + 1u] += vec4f(l * l, 0.0);
+    return select(0u, 1u, any(l != l) || any(abs(l) > vec3f(F32_MAX)));
 }
 
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) gid: vec3u, @builtin(local_invocation_index) lid: u32) {
-    let pixel = vec2u(params.tile_x, params.tile_y) + gid.xy;
-    let inside = pixel.x < params.width && pixel.y < params.height;
-    if (inside) {
-        let index = pixel.y * params.width + pixel.x;
-        rng_init(index, params.frame, params.seed);
-        let r = trace_path(pixel);
-        let l = r.radiance;
-        atomicAdd(&wg_rays, r.rays);
-        if (any(l != l) || any(abs(l) > vec3f(F32_MAX))) {
-            atomicAdd(&wg_bad, 1u);
+// Pixel j of the dispatch's tile, row-major.
+fn tile_pixel(j: u32) -> vec2u {
+    return vec2u(params.tile_x + j % params.tile_w, params.tile_y + j / params.tile_w);
+}
+
+// Path regeneration: each invocation traces its pixels' paths one after another in one loop of
+// segments, starting the next path in the iteration after one ends. A SIMD group then runs
+// until its lanes' paths *together* are done, not until the longest of one path per lane is:
+// paths end at very different depths under Russian roulette, and one path per lane left most
+// lanes idle. The image is the same bits: a path's random numbers and arithmetic do not depend
+// on which lane traces it.
+@compute @workgroup_size(64, 1, 1)
+fn main(
+    @builtin(global_invocation_id) gid: vec3u,
+    @builtin(num_workgroups) nwg: vec3u,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let lanes = nwg.x * 64u;
+    let tile_pixels = params.tile_w * params.tile_h;
+    var j = gid.x;
+    var rays = 0u;
+    var bad = 0u;
+    if (j < tile_pixels) {
+        var pixel = tile_pixel(j);
+        var st = begin_path(pixel);
+        var segments = 1u;
+        loop {
+            let alive = extend(&st, segments);
+            segments += 1u;
+            if (!alive) {
+                rays += st.rays;
+                bad += finish_path(pixel, st);
+                j += lanes;
+                if (j >= tile_pixels) {
+                    break;
+                }
+                pixel = tile_pixel(j);
+                st = begin_path(pixel);
+                segments = 1u;
+            }
         }
-        accum[2u * index] += vec4f(l, 1.0);
-        accum[2u * index + 1u] += vec4f(l * l, 0.0);
     }
+    atomicAdd(&wg_rays, rays);
+    atomicAdd(&wg_bad, bad);
     workgroupBarrier();
     if (lid == 0u) {
         atomicAdd(&counters[0], atomicLoad(&wg_rays));

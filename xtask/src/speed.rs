@@ -29,6 +29,9 @@ pub struct SpeedArgs {
     /// The modes to time, comma-separated.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "off,vct,learn")]
     pub modes: Vec<GuideMode>,
+    /// Paths each kernel invocation traces one after another; by adapter when not given.
+    #[arg(long)]
+    pub paths_per_lane: Option<u32>,
     /// Also render the scene with Mitsuba 3 (`python3` with the `mitsuba` package, variant
     /// llvm_ad_rgb) at this many samples per pixel, and print our paths/s against its.
     #[arg(long)]
@@ -112,7 +115,10 @@ fn time_mode(
     mode: GuideMode,
 ) -> Result<ModeTime> {
     let t0 = Instant::now();
-    let settings = tracer::RenderSettings::new(args.size, args.size, max_depth);
+    let settings = tracer::RenderSettings {
+        paths_per_lane: args.paths_per_lane,
+        ..tracer::RenderSettings::new(args.size, args.size, max_depth)
+    };
     let mut r = tracer::Renderer::new(ctx, scene, settings)?;
     let opts = crate::guide::GuideOptions {
         mode,
@@ -122,6 +128,9 @@ fn time_mode(
     };
     let attached = crate::guide::attach_with(ctx, builder, scene, &mut r, opts)?;
     let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
+    if mode == GuideMode::Off {
+        eprintln!("paths per lane: {}", r.paths_per_lane());
+    }
     let after = |r: &mut tracer::Renderer| -> Result<(tracer::FrameStats, f64)> {
         let f = r.render_frame()?;
         let learn = match &attached {

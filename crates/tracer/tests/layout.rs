@@ -86,7 +86,11 @@ fn frame_params() {
             grid_inv_size,
             curve,
             grid_dims,
-            pad0
+            pad0,
+            tile_w,
+            tile_h,
+            pad1,
+            pad2
         }
     );
 }

@@ -244,6 +244,25 @@ fn odd_tiles_give_the_same_bits() {
     }
 }
 
+/// Path regeneration changes which invocation traces a path, never the path: one path per
+/// lane, a count that leaves a ragged last pass, and more paths per lane than the tile has
+/// pixels all give the bits of the adapter's default, with tiles on and off.
+#[test]
+fn paths_per_lane_give_the_same_bits() {
+    let s = cornell();
+    let whole = render(&s, settings(44, 36, 8), 2);
+    for (per_lane, tile) in [(1, 1024), (3, 1024), (5000, 1024), (3, 20)] {
+        let mut set = settings(44, 36, 8);
+        set.paths_per_lane = Some(per_lane);
+        set.tile = tile;
+        let t = render(&s, set, 2);
+        assert!(
+            t.sum == whole.sum && t.sum_sq == whole.sum_sq,
+            "{per_lane} paths per lane, tile {tile}: other bits"
+        );
+    }
+}
+
 #[test]
 fn rays_through_edges_and_vertices_find_no_holes() {
     // A grid whose vertices lie exactly on the pixel-centre rays, lit from behind the camera:
