@@ -30,6 +30,8 @@ const LEARN_STATE_STRIDE: u32 = 264u;
 const LEARN_STATE_WEIGHTS: u32 = 128u;
 const LEARN_STATE_COUNT: u32 = 256u;
 const LEARN_STATE_MOMENTS: u32 = 257u;
+// 1 once the pass has written the voxel's record from its state.
+const LEARN_STATE_WRITTEN: u32 = 262u;
 // Exponents are kept where ldexp of any f32 sum stays finite.
 const LEARN_MAX_EXPONENT: i32 = 100;
 
@@ -87,6 +89,14 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
     }
     let tb = v * TRAIN_STRIDE;
     let sb = v * LEARN_STATE_STRIDE;
+    // A voxel that got no sample this frame keeps the record it has: every kept vertex adds to
+    // the count, so all its sums are zero, folding them changes nothing, and the record and
+    // alpha are functions of the state and the prior alone. Exact, and it leaves empty space
+    // and the surfaces no path reached out of the pass.
+    let no_samples = training[tb + TRAIN_COUNT] == 0u && training[tb + TRAIN_COUNT + 1u] == 0u;
+    if (no_samples && state[sb + LEARN_STATE_WRITTEN] != 0.0) {
+        return;
+    }
     let e_bins = bitcast<i32>(training[tb + TRAIN_EXPONENTS]);
     let e_moments = bitcast<i32>(training[tb + TRAIN_EXPONENTS + 1u]);
     let e_weights = bitcast<i32>(training[tb + TRAIN_EXPONENTS + 2u]);
@@ -149,5 +159,6 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
         record_set_level(&rec, b, record_quantize(x[b], max_x, lp.curve));
     }
     records[v] = rec;
+    state[sb + LEARN_STATE_WRITTEN] = 1.0;
     totals[8u * v + 6u] = select(lp.alpha, train_alpha(best), n >= lp.min_alpha_samples);
 }

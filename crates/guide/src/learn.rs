@@ -17,11 +17,15 @@ use crate::schedule::{Pass, Span, Timed};
 pub const SHADER: &str = "learn";
 
 /// f32 per voxel of the learner's running state: the bins' 128 sums of L / p and 128 sums of
-/// 1 / p, the sample count, the candidates' second moments, padding.
+/// 1 / p, the sample count, the candidates' second moments, the written mark, padding.
 pub const STATE_STRIDE: u32 = 264;
 pub const STATE_WEIGHTS: u32 = 128;
 pub const STATE_COUNT: u32 = 256;
 pub const STATE_MOMENTS: u32 = 257;
+/// 1 once the learn pass has written the voxel's record. The pass skips a voxel that has
+/// and got no sample in the frame (its record cannot change); the twin recomputes it, and the
+/// bit-for-bit test shows that gives the same record.
+pub const STATE_WRITTEN: u32 = 262;
 /// The fixed point's exponents stay within +-MAX_EXPONENT, where ldexp of an f32 sum is finite.
 pub const MAX_EXPONENT: i32 = 100;
 
@@ -278,6 +282,7 @@ pub fn learn_cpu(
         rec.set(b as u32, record::quantize::quantize(xb, max_x, curve));
     }
     let alpha = if n >= p.min_alpha_samples { training::alpha(best) } else { p.alpha };
+    s[STATE_WRITTEN as usize] = 1.0;
     LearnedVoxel { record: rec, alpha }
 }
 

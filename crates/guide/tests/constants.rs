@@ -51,6 +51,7 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         ("learn", "LEARN_STATE_WEIGHTS", guide::learn::STATE_WEIGHTS.into()),
         ("learn", "LEARN_STATE_COUNT", guide::learn::STATE_COUNT.into()),
         ("learn", "LEARN_STATE_MOMENTS", guide::learn::STATE_MOMENTS.into()),
+        ("learn", "LEARN_STATE_WRITTEN", guide::learn::STATE_WRITTEN.into()),
         ("learn", "LEARN_MAX_EXPONENT", guide::learn::MAX_EXPONENT.into()),
         // The record: counts, curves and the f32 constants of its geometry.
         ("record", "RECORD_AZIMUTH_BINS", b::AZIMUTH_BINS.into()),
