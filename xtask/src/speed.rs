@@ -54,6 +54,8 @@ struct ModeTime {
     learn_ms: f64,
     wall_ms: f64,
     rays_per_path: f64,
+    /// The learner's passes, mean ms per frame.
+    learn_passes: Vec<(&'static str, f64)>,
 }
 
 pub fn run(args: &SpeedArgs) -> Result<ExitCode> {
@@ -131,13 +133,20 @@ fn time_mode(
     if mode == GuideMode::Off {
         eprintln!("paths per lane: {}", r.paths_per_lane());
     }
-    let after = |r: &mut tracer::Renderer| -> Result<(tracer::FrameStats, f64)> {
+    let mut passes: Vec<(&'static str, f64)> = Vec::new();
+    let mut after = |r: &mut tracer::Renderer| -> Result<(tracer::FrameStats, f64)> {
         let f = r.render_frame()?;
-        let learn = match &attached {
-            Some(a) => a.after_frame(ctx)?,
-            None => 0.0,
+        let Some((a, l)) = attached.as_ref().and_then(|a| a.learner.as_ref().map(|l| (a, l))) else {
+            return Ok((f, 0.0));
         };
-        Ok((f, learn))
+        let t = l.update(ctx, a.built.guide.settings.pass_timing)?;
+        for p in &t.timings {
+            match passes.iter_mut().find(|(n, _)| *n == p.name) {
+                Some((_, ms)) => *ms += p.ms.unwrap_or(0.0),
+                None => passes.push((p.name, p.ms.unwrap_or(0.0))),
+            }
+        }
+        Ok((f, t.total_ms))
     };
     let t_warm = Instant::now();
     after(&mut r)?;
@@ -154,6 +163,8 @@ fn time_mode(
     }
     bar.finish_and_clear();
     let n = args.spp as f64;
+    // The warm-up frame's update is in the sums too.
+    let learn_passes = passes.into_iter().map(|(name, ms)| (name, ms / (n + 1.0))).collect();
     Ok(ModeTime {
         mode,
         frame_ms: gpu_ms / n,
@@ -162,6 +173,7 @@ fn time_mode(
         learn_ms: learn_ms / n,
         wall_ms: t1.elapsed().as_secs_f64() * 1e3,
         rays_per_path: rays as f64 / (n * args.size as f64 * args.size as f64),
+        learn_passes,
     })
 }
 
@@ -194,6 +206,10 @@ fn table(args: &SpeedArgs, max_depth: u32, times: &[ModeTime]) -> String {
             rel(t.guide_ms),
             rel(t.learn_ms),
         );
+    }
+    for t in times.iter().filter(|t| !t.learn_passes.is_empty()) {
+        let passes: Vec<String> = t.learn_passes.iter().map(|(n, ms)| format!("{n} {ms:.2} ms")).collect();
+        let _ = writeln!(s, "{:?}: the learner's passes per frame: {}", t.mode, passes.join(", "));
     }
     s
 }
