@@ -66,7 +66,8 @@ override LEARN: bool = false;
 @group(1) @binding(0) var<uniform> params: FrameParams;
 // Per pixel: [2i] running sum of radiance (w: sample count), [2i + 1] running sum of squares.
 @group(1) @binding(1) var<storage, read_write> accum: array<vec4f>;
-// [0] rays traced (camera, extension and shadow rays), [1] non-finite samples.
+// [0] rays traced (camera, extension and shadow rays), [1] non-finite samples, [2] paths
+// finished (the renderer checks it against the pixels: see main).
 @group(1) @binding(2) var<storage, read_write> counters: array<atomic<u32>>;
 
 // One record per voxel of the guide's grid (x fastest); a single empty record when unguided.
@@ -80,6 +81,7 @@ override LEARN: bool = false;
 
 var<workgroup> wg_rays: atomic<u32>;
 var<workgroup> wg_bad: atomic<u32>;
+var<workgroup> wg_paths: atomic<u32>;
 
 fn power_heuristic(a: f32, b: f32) -> f32 {
     let a2 = a * a;
@@ -483,7 +485,9 @@ fn tile_pixel(j: u32) -> vec2u {
 // until its lanes' paths *together* are done, not until the longest of one path per lane is:
 // paths end at very different depths under Russian roulette, and one path per lane left most
 // lanes idle. The image is the same bits: a path's random numbers and arithmetic do not depend
-// on which lane traces it.
+// on which lane traces it. Lavapipe ends every loop of a SIMD group once the group has run
+// 65,535 iterations of all its loops together, silently: the finished paths are counted
+// (counters[2]) and a frame that finished fewer than its pixels is an error.
 @compute @workgroup_size(64, 1, 1)
 fn main(
     @builtin(global_invocation_id) gid: vec3u,
@@ -495,6 +499,7 @@ fn main(
     var j = gid.x;
     var rays = 0u;
     var bad = 0u;
+    var paths = 0u;
     if (j < tile_pixels) {
         var pixel = tile_pixel(j);
         var st = begin_path(pixel);
@@ -505,6 +510,7 @@ fn main(
             if (!alive) {
                 rays += st.rays;
                 bad += finish_path(pixel, st);
+                paths += 1u;
                 j += lanes;
                 if (j >= tile_pixels) {
                     break;
@@ -517,9 +523,11 @@ fn main(
     }
     atomicAdd(&wg_rays, rays);
     atomicAdd(&wg_bad, bad);
+    atomicAdd(&wg_paths, paths);
     workgroupBarrier();
     if (lid == 0u) {
         atomicAdd(&counters[0], atomicLoad(&wg_rays));
         atomicAdd(&counters[1], atomicLoad(&wg_bad));
+        atomicAdd(&counters[2], atomicLoad(&wg_paths));
     }
 }

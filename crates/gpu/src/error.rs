@@ -43,6 +43,11 @@ pub enum GpuError {
     #[error("GPU internal error: {0}")]
     Internal(String),
 
+    /// A kernel ended before its work was done without an error from the driver (lavapipe
+    /// ends every loop of a SIMD group after 65,535 iterations of all its loops together).
+    #[error("a GPU kernel stopped early: {0}")]
+    StoppedEarly(String),
+
     #[error("waiting for the GPU failed: {0}")]
     Poll(String),
 

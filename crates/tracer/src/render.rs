@@ -417,9 +417,18 @@ impl<'a> Renderer<'a> {
         self.timer.resolve(&mut enc);
         ctx.queue.submit([enc.finish()]);
         let timings = self.timer.read(ctx)?;
-        let counters: Vec<u32> = gpu::read_buffer(ctx, &self.counters, 0..8)?;
+        let counters: Vec<u32> = gpu::read_buffer(ctx, &self.counters, 0..12)?;
         let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
         ctx.check_errors()?;
+        let pixels = self.settings.width as u64 * self.settings.height as u64;
+        if (counters[2] as u64) < pixels {
+            return Err(GpuError::StoppedEarly(format!(
+                "{} of {pixels} paths of frame {} finished, with {} paths per lane; lavapipe ends \
+                 every loop of a SIMD group after 65,535 iterations of all its loops together: \
+                 use fewer paths per lane (RenderSettings::paths_per_lane)",
+                counters[2], self.frame, self.lane_paths
+            )));
+        }
         self.frame += 1;
         self.accumulated += 1;
         let stamps = timings.source == gpu::TimingSource::Timestamps;
@@ -521,11 +530,10 @@ pub fn camera_dir(cam: &Camera, (w, h): (u32, u32), px: f32, py: f32) -> glam::V
 /// The tile side actually dispatched: a multiple of the kernel's 8 x 8 workgroup. The kernel
 /// only checks the image's bounds, so a tile that is not a multiple of 8 would overrun into the
 /// next tile and trace its seam pixels twice, with the same random numbers.
-/// [`RenderSettings::paths_per_lane`], or by adapter: on a CPU adapter (llvmpipe) as many as
-/// leave about 8 workgroups of 64 per core in the largest tile, since there each SIMD group
-/// of 8 lanes runs until its longest path is done and regeneration keeps its lanes busy
-/// (on the 24-triangle box at 256 x 256, 2 cores: 126 ms a frame with 1, 106 ms with 64;
-/// 16 or more all measured alike); on a GPU 1, which needs every lane it can fill.
+/// [`RenderSettings::paths_per_lane`], or by adapter: on a CPU adapter (llvmpipe), where each
+/// SIMD group of 8 lanes runs until its longest path is done, [`CPU_PATHS_PER_LANE`] (fewer
+/// where that would leave under 8 workgroups of 64 per core); on a GPU 1, which needs every
+/// lane it can fill.
 fn paths_per_lane(ctx: &GpuContext, settings: &RenderSettings) -> u32 {
     if let Some(k) = settings.paths_per_lane {
         return k.max(1);
@@ -536,8 +544,15 @@ fn paths_per_lane(ctx: &GpuContext, settings: &RenderSettings) -> u32 {
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get()) as u32;
     let tile = workgroup_tile(settings.tile);
     let pixels = tile.min(settings.width) * tile.min(settings.height);
-    (pixels / (64 * 8 * cores)).max(1)
+    (pixels / (64 * 8 * cores)).clamp(1, CPU_PATHS_PER_LANE)
 }
+
+/// Paths per invocation on a CPU adapter. More help little and risk lavapipe's loop limit
+/// (65,535 iterations of all loops of a SIMD group; a traversal is tens of iterations, a path
+/// hundreds): on the 24-triangle box at 256 x 256, 127 ms a frame with 1, 118 ms with 8; on
+/// cornell-wall at 1024 x 1024, 3.24 s and 3.11 s; 512 paths per lane on door-ajar already hit
+/// the limit (an error since: `GpuError::StoppedEarly`).
+pub const CPU_PATHS_PER_LANE: u32 = 8;
 
 fn workgroup_tile(requested: u32) -> u32 {
     requested.max(1).next_multiple_of(8)

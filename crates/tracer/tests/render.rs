@@ -263,6 +263,27 @@ fn paths_per_lane_give_the_same_bits() {
     }
 }
 
+/// Lavapipe ends every loop of a SIMD group after 65,535 iterations of all its loops, without
+/// an error: 65,536 pixels in one workgroup (1,024 paths per lane, hundreds of iterations
+/// each) must come back as `StoppedEarly` there, not as an image with pixels never traced; on
+/// an adapter without such a limit the frame must trace every path.
+#[test]
+fn a_kernel_that_stops_early_is_an_error() {
+    let s = cornell();
+    let mut set = settings(256, 256, 8);
+    set.paths_per_lane = Some(1 << 16);
+    let _g = lock();
+    let mut r = Renderer::new(ctx(), &s, set).expect("renderer");
+    match r.render_frame() {
+        Err(gpu::GpuError::StoppedEarly(msg)) => {
+            assert!(ctx().info.is_software(), "stopped early on {}: {msg}", ctx().info);
+            assert!(msg.contains("paths per lane"), "{msg}");
+        }
+        Err(e) => panic!("{e}"),
+        Ok(f) => assert!(!ctx().info.is_software(), "lavapipe traced {} rays in one workgroup", f.rays),
+    }
+}
+
 #[test]
 fn rays_through_edges_and_vertices_find_no_holes() {
     // A grid whose vertices lie exactly on the pixel-centre rays, lit from behind the camera:
