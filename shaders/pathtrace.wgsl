@@ -284,18 +284,24 @@ fn diffuse_step(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, ng: ve
         keep_training_vertex(vg, TrainVertex(0u, 0u, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0));
         return false;
     }
-    // The estimator divides by the exact mixture density; unguided, f cos / pdf is the albedo.
-    let pdf = mixture_pdf(vg, wo, cos_o * INV_PI);
+    // The estimator divides by the exact mixture density (mixture_pdf's, with the direction's
+    // bin found once for it and for the training sample); unguided, f cos / pdf is the albedo.
+    let pdf_bsdf = cos_o * INV_PI;
+    var bin = 0u;
+    var pg = 0.0;
+    if (GUIDED) {
+        bin = record_dir_to_bin(wo);
+        pg = select(0.0, record_bin_pdf(record_bin_weight(vg.rec, vg.g, bin), vg.g.total), vg.g.total > 0.0);
+    }
+    let pdf = select(pdf_bsdf, record_mixture_pdf(vg.a, pg, pdf_bsdf), vg.a > 0.0);
     if (vg.a > 0.0) {
         (*st).throughput *= f * (cos_o / pdf);
     } else {
         (*st).throughput *= m.albedo;
     }
     if (LEARN) {
-        let pg = select(0.0, record_pdf(vg.rec, vg.g, wo), vg.g.total > 0.0);
         let t = TrainVertex(
-            0u, record_dir_to_bin(wo), pdf, pg, cos_o * INV_PI, luminance(f), cos_o,
-            luminance((*st).throughput), luminance((*st).radiance),
+            0u, bin, pdf, pg, pdf_bsdf, luminance(f), cos_o, luminance((*st).throughput), luminance((*st).radiance),
         );
         keep_training_vertex(vg, t);
     }
