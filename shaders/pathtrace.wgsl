@@ -52,7 +52,7 @@ const FLAG_NO_JITTER: u32 = 1u;
 const FLAG_TRAIN_COSINE: u32 = 8u;
 
 // The guide mode is a pipeline constant, not a flag: the renderer builds one pipeline per mode
-// (`tracer::render::Kernels`), so an unguided frame carries none of the guide's code. On
+// (`tracer::kernels::Kernels`), so an unguided frame carries none of the guide's code. On
 // lavapipe a branch runs, masked, whenever its condition is not known at compile time, even if
 // no lane takes it: behind a runtime flag the guide's code cost an unguided frame 30 %.
 //
@@ -74,7 +74,7 @@ override LEARN: bool = false;
 @group(2) @binding(0) var<storage, read> records: array<IrradianceRecord>;
 // Per voxel the records' masked totals for the six axis masks (record_totals.wgsl), 8 apart;
 // slot 6 is the voxel's learned alpha (learn.wgsl) under LEARN. From 8 * voxels, each voxel's
-// 16 group sums of each mask, 96 apart (`group_sums`).
+// 16 group sums of each mask, 96 apart (`pick_guided_bin`).
 @group(2) @binding(1) var<storage, read> record_totals: array<f32>;
 // The frame's training sums (training.wgsl); one unused voxel unless LEARN.
 @group(2) @binding(2) var<storage, read_write> training: array<atomic<u32>>;

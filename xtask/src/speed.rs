@@ -62,6 +62,12 @@ pub fn run(args: &SpeedArgs) -> Result<ExitCode> {
     if args.size == 0 || args.spp == 0 || args.modes.is_empty() {
         return Err(crate::cli::BadArgument("--size, --spp and --modes must not be empty or 0".into()).into());
     }
+    if args.mitsuba.is_some() && !args.modes.contains(&GuideMode::Off) {
+        return Err(crate::cli::BadArgument(
+            "--mitsuba compares the unguided mode: add off to --modes".into(),
+        )
+        .into());
+    }
     let t_process = Instant::now();
     let scene = crate::cli::SceneArgs { scene: args.scene.clone(), camera: None, lenient: false }.load()?;
     let ctx = gpu::GpuContext::new()?;
@@ -78,10 +84,7 @@ pub fn run(args: &SpeedArgs) -> Result<ExitCode> {
     print!("{}", table(args, max_depth, &times));
 
     if let Some(spp) = args.mitsuba {
-        let ours = times
-            .iter()
-            .find(|t| t.mode == GuideMode::Off)
-            .context("--mitsuba compares the unguided mode: add off to --modes")?;
+        let ours = times.iter().find(|t| t.mode == GuideMode::Off).context("the unguided mode's times")?;
         let m = mitsuba(&scene, args, max_depth, spp)?;
         let frame_paths = args.size as f64 * args.size as f64;
         let ours_steady = frame_paths / ours.frame_ms * 1e-3;

@@ -527,24 +527,25 @@ pub fn camera_dir(cam: &Camera, (w, h): (u32, u32), px: f32, py: f32) -> glam::V
     (cam.forward + nx * right + ny * cam.up).normalize()
 }
 
-/// The tile side actually dispatched: a multiple of the kernel's 8 x 8 workgroup. The kernel
-/// only checks the image's bounds, so a tile that is not a multiple of 8 would overrun into the
-/// next tile and trace its seam pixels twice, with the same random numbers.
 /// [`RenderSettings::paths_per_lane`], or by adapter: on a CPU adapter (llvmpipe), where each
 /// SIMD group of 8 lanes runs until its longest path is done, [`CPU_PATHS_PER_LANE`] (fewer
 /// where that would leave under 8 workgroups of 64 per core); on a GPU 1, which needs every
-/// lane it can fill.
+/// lane it can fill; in any case at least as many as fit the tile in one dispatch.
 fn paths_per_lane(ctx: &GpuContext, settings: &RenderSettings) -> u32 {
-    if let Some(k) = settings.paths_per_lane {
-        return k.max(1);
-    }
-    if !ctx.info.is_software() {
-        return 1;
-    }
-    let cores = std::thread::available_parallelism().map_or(2, |n| n.get()) as u32;
     let tile = workgroup_tile(settings.tile);
     let pixels = tile.min(settings.width) * tile.min(settings.height);
-    (pixels / (64 * 8 * cores)).clamp(1, CPU_PATHS_PER_LANE)
+    // A dispatch is one row of workgroups, at most the device's limit of them.
+    let max_groups = ctx.device.limits().max_compute_workgroups_per_dimension.max(1);
+    let fewest = pixels.div_ceil(64 * max_groups).max(1);
+    let k = match settings.paths_per_lane {
+        Some(k) => k,
+        None if !ctx.info.is_software() => 1,
+        None => {
+            let cores = std::thread::available_parallelism().map_or(2, |n| n.get()) as u32;
+            (pixels / (64 * 8 * cores)).clamp(1, CPU_PATHS_PER_LANE)
+        }
+    };
+    k.max(fewest)
 }
 
 /// Paths per invocation on a CPU adapter. More help little and risk lavapipe's loop limit
@@ -554,6 +555,9 @@ fn paths_per_lane(ctx: &GpuContext, settings: &RenderSettings) -> u32 {
 /// the limit (an error since: `GpuError::StoppedEarly`).
 pub const CPU_PATHS_PER_LANE: u32 = 8;
 
+/// The tile side actually dispatched: `tile` rounded up to a multiple of 8. The kernel
+/// enumerates each tile's own pixels (`FrameParams::tile_w`, `tile_h`), so any side would do
+/// now; the rounding keeps `RenderSettings::tile` meaning what it did.
 fn workgroup_tile(requested: u32) -> u32 {
     requested.max(1).next_multiple_of(8)
 }
