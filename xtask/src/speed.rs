@@ -32,6 +32,9 @@ pub struct SpeedArgs {
     /// Paths each kernel invocation traces one after another; by adapter when not given.
     #[arg(long)]
     pub paths_per_lane: Option<u32>,
+    /// Cones traced per record bin by the VCT build (the guide's default when not given).
+    #[arg(long)]
+    pub cones_per_bin: Option<u32>,
     /// Also render the scene with Mitsuba 3 (`python3` with the `mitsuba` package, variant
     /// llvm_ad_rgb) at this many samples per pixel, and print our paths/s against its.
     #[arg(long)]
@@ -56,6 +59,8 @@ struct ModeTime {
     rays_per_path: f64,
     /// The learner's passes, mean ms per frame.
     learn_passes: Vec<(&'static str, f64)>,
+    /// Per-sample variance of the accumulated image (warm-up frame included).
+    variance: f64,
 }
 
 pub fn run(args: &SpeedArgs) -> Result<ExitCode> {
@@ -75,7 +80,10 @@ pub fn run(args: &SpeedArgs) -> Result<ExitCode> {
     eprintln!("adapter: {}", ctx.info);
     let max_depth = args.max_depth.unwrap_or(scene.settings.max_depth);
     let paths = args.size as f64 * args.size as f64 * args.spp as f64;
-    let builder = crate::guide::Builder::new(&ctx, crate::guide::EmitterPolicy::Auto)?;
+    let mut builder = crate::guide::Builder::new(&ctx, crate::guide::EmitterPolicy::Auto)?;
+    if let Some(n) = args.cones_per_bin {
+        builder.cones_per_bin = n;
+    }
     let mut times = Vec::new();
     for &mode in &args.modes {
         times.push(time_mode(&ctx, &builder, &scene, args, max_depth, mode)?);
@@ -166,6 +174,10 @@ fn time_mode(
     }
     bar.finish_and_clear();
     let n = args.spp as f64;
+    // The variance of one sample, mean over pixels and channels (render's figure): with the
+    // frame time, what a mode's efficiency is made of, without a reference.
+    let var = r.accumulation()?.variance();
+    let variance = var.iter().flatten().map(|&v| v as f64).sum::<f64>() / (3 * var.len()).max(1) as f64;
     // The warm-up frame's update is in the sums too.
     let learn_passes = passes.into_iter().map(|(name, ms)| (name, ms / (n + 1.0))).collect();
     Ok(ModeTime {
@@ -177,6 +189,7 @@ fn time_mode(
         wall_ms: t1.elapsed().as_secs_f64() * 1e3,
         rays_per_path: rays as f64 / (n * args.size as f64 * args.size as f64),
         learn_passes,
+        variance,
     })
 }
 
@@ -193,13 +206,13 @@ fn table(args: &SpeedArgs, max_depth: u32, times: &[ModeTime]) -> String {
     );
     let _ = writeln!(
         s,
-        "mode   ms/frame  M paths/s  rays/path  frame/off  guide build (ms, /off frame)  learning/off frame"
+        "mode   ms/frame  M paths/s  rays/path  frame/off  guide build (ms, /off frame)  learning/off frame  variance   1/(var x ms)"
     );
     for t in times {
         let rel = |x: f64| off.map_or("-".to_string(), |o| format!("{:.3}", x / o));
         let _ = writeln!(
             s,
-            "{:<6} {:>8.2}  {:>9.3}  {:>9.2}  {:>9}  {:>10.1} ms {:>8}        {:>8}",
+            "{:<6} {:>8.2}  {:>9.3}  {:>9.2}  {:>9}  {:>10.1} ms {:>8}        {:>8}  {:>9.3e}  {:>9.3e}",
             format!("{:?}", t.mode).to_lowercase(),
             t.frame_ms,
             paths / t.frame_ms * 1e-3,
@@ -208,6 +221,8 @@ fn table(args: &SpeedArgs, max_depth: u32, times: &[ModeTime]) -> String {
             t.guide_ms,
             rel(t.guide_ms),
             rel(t.learn_ms),
+            t.variance,
+            1.0 / (t.variance * (t.frame_ms + t.learn_ms)),
         );
     }
     for t in times.iter().filter(|t| !t.learn_passes.is_empty()) {

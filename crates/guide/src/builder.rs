@@ -73,6 +73,8 @@ pub struct Builder {
     without_emitters: std::cell::OnceCell<GuideBuilder>,
     voxelizer: GpuVoxelizer,
     pub policy: EmitterPolicy,
+    /// Cones traced per record bin (`GuideSettings::cones_per_bin`); set before the first build.
+    pub cones_per_bin: u32,
 }
 
 impl Builder {
@@ -82,6 +84,7 @@ impl Builder {
             without_emitters: Default::default(),
             voxelizer: GpuVoxelizer::new(ctx, VoxelizeSettings::default())?,
             policy,
+            cones_per_bin: GuideSettings::default().cones_per_bin,
         })
     }
 
@@ -100,7 +103,11 @@ impl Builder {
         let emitters = self.policy.resolve(scene);
         let cell = if emitters { &self.with_emitters } else { &self.without_emitters };
         if cell.get().is_none() {
-            let settings = GuideSettings { emitter_radiance: emitters, ..GuideSettings::default() };
+            let settings = GuideSettings {
+                emitter_radiance: emitters,
+                cones_per_bin: self.cones_per_bin,
+                ..GuideSettings::default()
+            };
             let _ = cell.set(GuideBuilder::new(ctx, settings)?);
         }
         let builder = cell.get().expect("just set");

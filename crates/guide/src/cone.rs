@@ -82,7 +82,11 @@ pub const SHADER: &str = "cone";
 pub const TRACE_ENTRY: &str = "cone_trace";
 pub const PACK_ENTRY: &str = "pack_bins";
 
-/// Default cones per bin (`K`).
+/// Default cones per bin (`K`), chosen by measurement (`cargo xtask speed --modes vct
+/// --cones-per-bin K --spp 32`, 256 x 256, lavapipe): the per-sample variance of vct on
+/// underwater is 48.0 / 30.9 / 14.2 / 14.3 with K = 1 / 2 / 4 / 8 (build 0.51 / 0.53 / 0.64 /
+/// 0.98 s), and on cornell-wall 0.0750 / 0.0744 / 0.0743 / 0.0741 (build 0.44 / 0.64 / 1.18 /
+/// 2.00 s): fewer cones cost the caustics through the water more than the build saves.
 pub const DEFAULT_CONES_PER_BIN: u32 = 4;
 /// Largest accepted `K`.
 pub const MAX_CONES_PER_BIN: u32 = 64;
