@@ -237,25 +237,13 @@ fn next_event(
 fn pick_guided_bin(vg: VertexGuide, target_sum: f32) -> u32 {
     let voxels = params.grid_dims.x * params.grid_dims.y * params.grid_dims.z;
     let base = 8u * voxels + 96u * u32(vg.voxel) + 16u * vg.axis;
-    var before = 0.0;
-    var group = RECORD_GROUPS;
-    var last_group = 0u;
+    var scan = RecordGroupScan(0.0, RECORD_GROUPS, 0u);
     for (var w = 0u; w < RECORD_GROUPS; w++) {
-        let s = record_totals[base + w];
-        if (s > 0.0) {
-            last_group = w;
-        }
-        let next = before + s;
-        if (target_sum < next) {
-            group = w;
+        if (record_scan_group(&scan, w, record_totals[base + w], target_sum)) {
             break;
         }
-        before = next;
     }
-    if (group == RECORD_GROUPS) {
-        return record_pick_in_group(vg.rec, vg.g, last_group, F32_MAX);
-    }
-    return record_pick_in_group(vg.rec, vg.g, group, target_sum - before);
+    return record_pick_scanned(vg.rec, vg.g, scan, target_sum);
 }
 
 // Direction sampling: the guide with probability a (the coin is drawn only when a > 0), else

@@ -485,25 +485,43 @@ fn record_pdf(rec: IrradianceRecord, g: RecordGuide, dir: vec3f) -> f32 {
 // sum as it goes; the path tracer reads them from the record-totals pass (its
 // `pick_guided_bin`, the same steps), so that no vertex walks all 128 bins.
 fn record_pick_bin(rec: IrradianceRecord, g: RecordGuide, target_sum: f32) -> u32 {
-    var before = 0.0;
-    var group = RECORD_GROUPS;
-    var last_group = 0u;
+    var scan = RecordGroupScan(0.0, RECORD_GROUPS, 0u);
     for (var w = 0u; w < RECORD_GROUPS; w++) {
-        let s = record_group_sum(rec, g.mask, g.curve, w);
-        if (s > 0.0) {
-            last_group = w;
-        }
-        let next = before + s;
-        if (target_sum < next) {
-            group = w;
+        if (record_scan_group(&scan, w, record_group_sum(rec, g.mask, g.curve, w), target_sum)) {
             break;
         }
-        before = next;
     }
-    if (group == RECORD_GROUPS) {
-        return record_pick_in_group(rec, g, last_group, F32_MAX);
+    return record_pick_scanned(rec, g, scan, target_sum);
+}
+
+// The first level's state: the running sum of the groups before, the group found
+// (RECORD_GROUPS while none), the last group of positive sum.
+struct RecordGroupScan {
+    before: f32,
+    group: u32,
+    last_group: u32,
+}
+
+// One step of the first level over group w of sum s; true when w is the group.
+fn record_scan_group(scan: ptr<function, RecordGroupScan>, w: u32, s: f32, target_sum: f32) -> bool {
+    if (s > 0.0) {
+        (*scan).last_group = w;
     }
-    return record_pick_in_group(rec, g, group, target_sum - before);
+    let next = (*scan).before + s;
+    if (target_sum < next) {
+        (*scan).group = w;
+        return true;
+    }
+    (*scan).before = next;
+    return false;
+}
+
+// The second level after a scan: in the group found, or past the end in the last non-empty one.
+fn record_pick_scanned(rec: IrradianceRecord, g: RecordGuide, scan: RecordGroupScan, target_sum: f32) -> u32 {
+    if (scan.group == RECORD_GROUPS) {
+        return record_pick_in_group(rec, g, scan.last_group, F32_MAX);
+    }
+    return record_pick_in_group(rec, g, scan.group, target_sum - scan.before);
 }
 
 // The second level: the first bin of the group whose running sum exceeds t, or the group's
