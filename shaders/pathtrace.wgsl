@@ -153,9 +153,9 @@ fn add_emission(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, t: f32
 struct VertexGuide {
     // alpha = 0 (pure BSDF sampling) without a record; rec and g are then unused.
     a: f32,
-    rec: IrradianceRecord,
     g: RecordGuide,
-    // The voxel whose record this is, -1 outside the grid or unguided, and the axis of its mask.
+    // The voxel whose record this is, and the axis of its mask; -1 outside the grid, unguided,
+    // or where the record is not needed (alpha 0 and no training).
     voxel: i32,
     axis: u32,
 }
@@ -177,29 +177,35 @@ fn guide_at(p: vec3f, ns: vec3f) -> VertexGuide {
     vg.voxel = -1;
     if (GUIDED) {
         let vi = guide_voxel(p);
-        if (vi >= 0) {
+        var alpha = params.alpha;
+        if (LEARN && vi >= 0) {
+            alpha = record_totals[8u * u32(vi) + 6u];
+        }
+        // A voxel that learned not to guide (alpha 0) needs its record only to train.
+        if (vi >= 0 && (alpha > 0.0 || (LEARN && trains))) {
             // The mask of ns' dominant axis (exact: sampling and pdf share it), whose total
             // was computed once per voxel.
             vg.voxel = vi;
-            vg.rec = records[vi];
             let axis = record_axis_of(ns);
             vg.axis = axis;
             vg.g = RecordGuide(record_axis_mask(axis), record_totals[8u * u32(vi) + axis], params.curve);
-            var alpha = params.alpha;
-            if (LEARN) {
-                alpha = record_totals[8u * u32(vi) + 6u];
-            }
             vg.a = record_effective_alpha(alpha, vg.g);
         }
     }
     return vg;
 }
 
+// The vertex's record, read where it is used: held in VertexGuide it was live across the
+// traversal of the NEE shadow ray, and its 16 words spilled on lavapipe in every frame.
+fn vertex_record(vg: VertexGuide) -> IrradianceRecord {
+    return records[u32(vg.voxel)];
+}
+
 // The density with which a diffuse vertex samples w, given the cosine lobe's pdf_bsdf there:
 // the one-sample mixture where guided, else the lobe alone.
 fn mixture_pdf(vg: VertexGuide, w: vec3f, pdf_bsdf: f32) -> f32 {
     if (vg.a > 0.0) {
-        return record_mixture_pdf(vg.a, record_pdf(vg.rec, vg.g, w), pdf_bsdf);
+        return record_mixture_pdf(vg.a, record_pdf(vertex_record(vg), vg.g, w), pdf_bsdf);
     }
     return pdf_bsdf;
 }
@@ -243,7 +249,7 @@ fn pick_guided_bin(vg: VertexGuide, target_sum: f32) -> u32 {
             break;
         }
     }
-    return record_pick_scanned(vg.rec, vg.g, scan, target_sum);
+    return record_pick_scanned(vertex_record(vg), vg.g, scan, target_sum);
 }
 
 // Direction sampling: the guide with probability a (the coin is drawn only when a > 0), else
@@ -274,12 +280,13 @@ fn diffuse_step(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, ng: ve
     }
     // The estimator divides by the exact mixture density (mixture_pdf's, with the direction's
     // bin found once for it and for the training sample); unguided, f cos / pdf is the albedo.
+    // The guide's density is needed only where it is mixed in or trained on.
     let pdf_bsdf = cos_o * INV_PI;
     var bin = 0u;
     var pg = 0.0;
-    if (GUIDED) {
+    if (GUIDED && vg.voxel >= 0 && (vg.a > 0.0 || (LEARN && trains))) {
         bin = record_dir_to_bin(wo);
-        pg = select(0.0, record_bin_pdf(record_bin_weight(vg.rec, vg.g, bin), vg.g.total), vg.g.total > 0.0);
+        pg = select(0.0, record_bin_pdf(record_bin_weight(vertex_record(vg), vg.g, bin), vg.g.total), vg.g.total > 0.0);
     }
     let pdf = select(pdf_bsdf, record_mixture_pdf(vg.a, pg, pdf_bsdf), vg.a > 0.0);
     if (vg.a > 0.0) {
@@ -341,6 +348,9 @@ struct TrainVertex {
 
 var<private> train: array<TrainVertex, TRAIN_VERTICES>;
 var<private> train_count: u32;
+// Whether this invocation's paths train the guide in this frame (set once in main, under
+// LEARN; uniform over the workgroup).
+var<private> trains: bool;
 
 fn luminance(c: vec3f) -> f32 {
     return dot(c, vec3f(0.2126, 0.7152, 0.0722));
@@ -349,7 +359,7 @@ fn luminance(c: vec3f) -> f32 {
 // Keeps t for the vertex's voxel: under LEARN, inside the grid, for the path's first
 // TRAIN_VERTICES such vertices.
 fn keep_training_vertex(vg: VertexGuide, t: TrainVertex) {
-    if (!LEARN || vg.voxel < 0 || train_count >= TRAIN_VERTICES) {
+    if (!LEARN || !trains || vg.voxel < 0 || train_count >= TRAIN_VERTICES) {
         return;
     }
     train[train_count] = t;
@@ -474,6 +484,13 @@ fn tile_pixel(j: u32) -> vec2u {
     return vec2u(params.tile_x + j % params.tile_w, params.tile_y + j / params.tile_w);
 }
 
+// Whether workgroup w trains in this frame: one in TRAIN_GROUP_STRIDE, each in turn, so every
+// pixel's paths train once in TRAIN_GROUP_STRIDE frames (its workgroup index within a tile
+// does not change between frames).
+fn trains_in_frame(w: u32) -> bool {
+    return (w + params.frame) % TRAIN_GROUP_STRIDE == 0u;
+}
+
 // Path regeneration: each invocation traces its pixels' paths one after another in one loop of
 // segments, starting the next path in the iteration after one ends. A SIMD group then runs
 // until its lanes' paths *together* are done, not until the longest of one path per lane is:
@@ -487,7 +504,9 @@ fn main(
     @builtin(global_invocation_id) gid: vec3u,
     @builtin(num_workgroups) nwg: vec3u,
     @builtin(local_invocation_index) lid: u32,
+    @builtin(workgroup_id) wid: vec3u,
 ) {
+    trains = LEARN && trains_in_frame(wid.x);
     let lanes = nwg.x * 64u;
     let tile_pixels = params.tile_w * params.tile_h;
     var j = gid.x;

@@ -46,6 +46,7 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         ("training", "TRAIN_MAX_ALPHA", tracer::training::MAX_ALPHA.into()),
         ("training", "TRAIN_VERTICES", tracer::training::VERTICES.into()),
         ("training", "TRAIN_MOMENT_STRIDE", tracer::training::MOMENT_STRIDE.into()),
+        ("training", "TRAIN_GROUP_STRIDE", tracer::training::GROUP_STRIDE.into()),
         ("training", "TRAIN_TARGET_BITS", tracer::training::TARGET_BITS.into()),
         ("learn", "LEARN_STATE_STRIDE", guide::learn::STATE_STRIDE.into()),
         ("learn", "LEARN_STATE_WEIGHTS", guide::learn::STATE_WEIGHTS.into()),

@@ -179,10 +179,13 @@ fn pooled_bin_integrals(scene: &Scene, cosine: bool, frames: u32) -> (Vec<f64>, 
 fn training_estimates_each_bins_integral_of_incident_radiance() {
     let _g = lock();
     let scene = emitting_box();
+    // Every pixel trains once in GROUP_STRIDE frames.
     let frames = 4;
+    assert_eq!(frames % training::GROUP_STRIDE, 0);
     for cosine in [false, true] {
         let (per_sample, weights, n) = pooled_bin_integrals(&scene, cosine, frames);
-        assert_eq!(n, (256 * 256 * frames) as f64, "one training vertex per path, on the plate");
+        let paths = 256 * 256 * frames / training::GROUP_STRIDE;
+        assert_eq!(n, paths as f64, "one training vertex per training path, on the plate");
         let sector = std::f64::consts::PI / 8.0;
         for row in 0..8 {
             let (c_lo, c_hi) = (1.0 - (row + 1) as f64 / 4.0, 1.0 - row as f64 / 4.0);
