@@ -5,9 +5,10 @@
 //!
 //! Not plain scalar constants, so checked another way: `TRI_BOX_NORMAL_EPS` (its type is the
 //! `tb_real` alias, swapped between f32 and f64 as a line by `guide::voxelize`, checked by
-//! `f64_variant_differs_in_the_precision_line` in voxelize.rs); the struct layouts (`assert_wgsl_layout!` in
-//! each crate's layout tests). WGSL-only tuning constants without a Rust twin (voxelize.wgsl's
-//! `QUAD_MARGIN`, `FOOT_MARGIN`, `PLANE_KAPPA`, `DEPTH_SLACK*`) are not listed.
+//! `f64_variant_differs_in_the_precision_line` in voxelize_precision.rs); the struct layouts
+//! (`assert_wgsl_layout!` in each crate's layout tests). WGSL-only tuning constants without a
+//! Rust twin (voxelize.wgsl's `QUAD_MARGIN`, `FOOT_MARGIN`, `PLANE_KAPPA`, `DEPTH_SLACK*`) are
+//! not listed.
 
 use gpu::layout::{WgslConst, constant_mismatches};
 use guide::inject::Counter;

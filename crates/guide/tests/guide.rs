@@ -1,11 +1,13 @@
 //! The guide build as a whole (`guide::build`): settings validation, the layouts of the structs
-//! shared with WGSL, and no light leaking through a closed wall.
+//! shared with WGSL (the voxelizer's and its triangle/box test kernel's included), and no light
+//! leaking through a closed wall.
 //!
 //! lavapipe is required: without an adapter every GPU test fails (it does not skip).
 
 mod common;
 
 use common::build::*;
+use common::tri_box::TriBoxCase;
 use common::{cuboid, diffuse, emitter, make_scene, quad};
 use glam::Vec3;
 use gpu::layout::shader_struct_layout;
@@ -14,6 +16,7 @@ use guide::cone::ConeParams;
 use guide::inject::{EmitterTri, InjectParams};
 use guide::rsm::RsmFace;
 use guide::volume::{LevelInfo, VolumeCell, VolumeParams};
+use guide::{VoxTriangle, VoxelizeParams};
 use record::IrradianceRecord;
 use voxel::LIT;
 
@@ -86,6 +89,36 @@ fn guide_structs_match_wgsl() {
         "SceneBuffers::triangle_count divides by the tracer's triangle size"
     );
     gpu::assert_wgsl_layout!(shader_struct_layout("cone", "IrradianceRecord"), IrradianceRecord { words });
+}
+
+/// The voxelizer's structs, and the case of its triangle/box test kernel (tri_box.rs).
+#[test]
+fn shared_struct_layouts_match_wgsl() {
+    gpu::assert_wgsl_layout!(
+        shader_struct_layout("voxelize", "VoxelizeParams"),
+        VoxelizeParams {
+            grid_min,
+            supersample,
+            voxel_size,
+            triangle_count,
+            inv_voxel_size,
+            _pad0,
+            dims,
+            _pad1,
+            plane_base,
+            _pad2,
+            target_size,
+            _pad3
+        }
+    );
+    gpu::assert_wgsl_layout!(
+        shader_struct_layout("voxelize", "VoxTriangle"),
+        VoxTriangle { p0, flags, p1, _pad0, p2, _pad1 }
+    );
+    gpu::assert_wgsl_layout!(
+        shader_struct_layout("test_tri_box", "TriBoxCase"),
+        TriBoxCase { p0, p1, p2, lo, hi }
+    );
 }
 
 #[test]

@@ -1,8 +1,11 @@
 //! Scene fixtures shared by the guide's test files: materials, quads and boxes, a scene from
-//! parts, and the shipped scenes.
+//! parts, and the shipped scenes; the build harness (`build`), the voxelizer's checks against
+//! its oracle (`voxel_oracle`) and the triangle/box test kernel's case (`tri_box`).
 #![allow(dead_code)]
 
 pub mod build;
+pub mod tri_box;
+pub mod voxel_oracle;
 
 use std::path::PathBuf;
 
