@@ -1,6 +1,6 @@
 // Test kernel for tri_box.wgsl: one triangle / box pair per invocation, the
 // verdict compared with `voxel::triangle_box_overlap` in
-// crates/guide/tests/voxelize.rs.
+// crates/guide/tests/tri_box.rs.
 
 #import tri_box
 
