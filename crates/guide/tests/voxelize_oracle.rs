@@ -11,25 +11,17 @@
 
 mod common;
 
-use std::path::PathBuf;
-
+use common::shipped;
 use common::voxel_oracle::*;
 use guide::Precision;
 use guide::voxelize::DEFAULT_SUPERSAMPLE;
 use voxel::{EMITTER, OCCUPIED, VoxelGrid, voxelize};
 
-fn workspace_file(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel)
-}
-
-fn load_scene(file: &str) -> scene::Scene {
-    let path = workspace_file(file);
-    scene::load(&path, &Default::default()).unwrap_or_else(|e| panic!("loading {}: {e}", path.display()))
-}
-
-fn scene_case(file: &str, expect_dims: [u32; 3]) {
-    let scene = load_scene(file);
-    assert_eq!(scene.settings.voxel_dims, expect_dims, "{file}: the scene's voxel dims");
+/// A shipped scene against the oracle at its own dims and at 32^3, in every precision, at the
+/// default supersampling and at 8.
+fn scene_case(name: &str, expect_dims: [u32; 3]) {
+    let scene = shipped(name);
+    assert_eq!(scene.settings.voxel_dims, expect_dims, "{name}: the scene's voxel dims");
     let tris: Vec<Tri> = scene.triangles.iter().map(|t| (t.p, scene.is_emissive(t))).collect();
     let grid = VoxelGrid::for_scene(&scene).unwrap();
     for dims in [expect_dims, [32, 32, 32]] {
@@ -37,9 +29,9 @@ fn scene_case(file: &str, expect_dims: [u32; 3]) {
         let cpu = voxelize(&g, tris.iter().copied());
         for p in precisions() {
             for s in [DEFAULT_SUPERSAMPLE, 8] {
-                let (tags, stats, tolerated) = check_with(file, &g, &tris, &cpu, s, p);
+                let (tags, stats, tolerated) = check_with(name, &g, &tris, &cpu, s, p);
                 eprintln!(
-                    "{file} dims {dims:?} {p:?} supersample {s}: {} triangles, {} occupied, {} \
+                    "{name} dims {dims:?} {p:?} supersample {s}: {} triangles, {} occupied, {} \
                      emitter voxels, {tolerated} tolerated differences; pass {} ({:?}, target {:?})",
                     stats.triangles,
                     tags.count_with(OCCUPIED),
@@ -56,12 +48,12 @@ fn scene_case(file: &str, expect_dims: [u32; 3]) {
 
 #[test]
 fn cornell_wall_matches_the_oracle() {
-    scene_case("scenes/cornell-wall.glb", [13, 18, 13]);
+    scene_case("cornell-wall", [13, 18, 13]);
 }
 
 #[test]
 fn underwater_matches_the_oracle() {
-    scene_case("scenes/underwater.glb", [11, 11, 11]);
+    scene_case("underwater", [11, 11, 11]);
 }
 
 #[test]
