@@ -1,26 +1,23 @@
-//! Running the guide in tests: the voxelizer and builders compiled once per test binary, a
-//! build on a scene's grid, its readback and the checks every record must pass.
+//! Running the guide in tests: the builders compiled once per test binary (the voxelizer, at its
+//! default settings, is `voxel_oracle`'s), a build on a scene's grid, its readback and the
+//! checks every record must pass.
 
 use std::sync::{Arc, Mutex, OnceLock};
 
 use glam::Vec3;
 use gpu::testing::{ctx, lock};
+use guide::Precision;
 use guide::build::{Guide, GuideBuilder, GuideSettings, SceneBuffers};
-use guide::{GpuVoxelizer, VoxelizeSettings};
+use guide::voxelize::DEFAULT_SUPERSAMPLE;
 use record::{Curve, IrradianceRecord, quantize_bins};
 use scene::Scene;
 use tracer::Bvh;
 use tracer::gpu_scene::{GpuScene, SceneData};
 use voxel::{VoxelGrid, VoxelTags};
 
-// ---- running the guide --------------------------------------------------------------------
+use super::voxel_oracle::voxelizer;
 
-pub fn voxelizer() -> &'static GpuVoxelizer {
-    static V: OnceLock<GpuVoxelizer> = OnceLock::new();
-    V.get_or_init(|| {
-        GpuVoxelizer::new(ctx(), VoxelizeSettings::default()).unwrap_or_else(|e| panic!("voxelizer: {e}"))
-    })
-}
+// ---- running the guide --------------------------------------------------------------------
 
 /// One builder per distinct settings, shared by the tests of this binary.
 type BuilderCache = Mutex<Vec<(GuideSettings, Arc<GuideBuilder>)>>;
@@ -47,7 +44,9 @@ pub fn build_on(scene: &Scene, grid: &VoxelGrid, settings: GuideSettings) -> Gui
     let bvh = Bvh::build(&scene.triangles);
     let data = SceneData::new(scene, &bvh);
     let gs = GpuScene::upload(c, &data).unwrap_or_else(|e| panic!("upload: {e}"));
-    let (tags, _) = voxelizer().run_scene(c, grid, scene).unwrap_or_else(|e| panic!("voxelize: {e}"));
+    let (tags, _) = voxelizer(DEFAULT_SUPERSAMPLE, Precision::Auto)
+        .run_scene(c, grid, scene)
+        .unwrap_or_else(|e| panic!("voxelize: {e}"));
     builder(settings)
         .build(c, scene, SceneBuffers::of(&gs), grid, tags)
         .unwrap_or_else(|e| panic!("build_guide: {e}"))
