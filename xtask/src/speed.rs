@@ -43,6 +43,11 @@ pub struct SpeedArgs {
     /// folder, to compare it with ours (`cargo xtask compare`); a temporary folder otherwise.
     #[arg(long)]
     pub mitsuba_dir: Option<PathBuf>,
+    /// Time the modes this many times, interleaved (off, vct, learn, off, vct, ...), and print
+    /// each ratio's median and range over the repeats: on a shared machine one run's ratios
+    /// drift by 10-30 %, and interleaving exposes every mode to the same drift.
+    #[arg(long, default_value_t = 1)]
+    pub repeats: u32,
 }
 
 /// One mode's timings.
@@ -64,8 +69,11 @@ struct ModeTime {
 }
 
 pub fn run(args: &SpeedArgs) -> Result<ExitCode> {
-    if args.size == 0 || args.spp == 0 || args.modes.is_empty() {
-        return Err(crate::cli::BadArgument("--size, --spp and --modes must not be empty or 0".into()).into());
+    if args.size == 0 || args.spp == 0 || args.repeats == 0 || args.modes.is_empty() {
+        return Err(crate::cli::BadArgument(
+            "--size, --spp, --repeats and --modes must not be empty or 0".into(),
+        )
+        .into());
     }
     if args.mitsuba.is_some() && !args.modes.contains(&GuideMode::Off) {
         return Err(crate::cli::BadArgument(
@@ -84,12 +92,25 @@ pub fn run(args: &SpeedArgs) -> Result<ExitCode> {
     if let Some(n) = args.cones_per_bin {
         builder.cones_per_bin = n;
     }
-    let mut times = Vec::new();
-    for &mode in &args.modes {
-        times.push(time_mode(&ctx, &builder, &scene, args, max_depth, mode)?);
-    }
     println!("{}: {} triangles", args.scene.display(), scene.triangles.len());
-    print!("{}", table(args, max_depth, &times));
+    let mut runs = Vec::new();
+    for repeat in 0..args.repeats {
+        let mut times = Vec::new();
+        for &mode in &args.modes {
+            times.push(time_mode(&ctx, &builder, &scene, args, max_depth, mode)?);
+        }
+        if args.repeats > 1 {
+            println!("repeat {} of {}:", repeat + 1, args.repeats);
+        }
+        print!("{}", table(args, max_depth, &times));
+        runs.push(times);
+    }
+    if args.repeats > 1 {
+        print!("{}", spread_table(&runs));
+    }
+    // Mitsuba is compared with the first repeat, whose set-up includes the process's first
+    // pipeline compilations, as Mitsuba's whole-process time includes its JIT.
+    let times = &runs[0];
 
     if let Some(spp) = args.mitsuba {
         let ours = times.iter().find(|t| t.mode == GuideMode::Off).context("the unguided mode's times")?;
@@ -193,6 +214,49 @@ fn time_mode(
     })
 }
 
+/// Median, smallest and largest of `xs` (not empty).
+fn median_range(xs: &[f64]) -> (f64, f64, f64) {
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let median = if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) };
+    (median, v[0], v[n - 1])
+}
+
+/// Per guided mode, the frame time over the unguided frame of the same repeat, and the
+/// efficiency 1/(variance x ms) over unguided's: median and range over the repeats.
+fn spread_table(runs: &[Vec<ModeTime>]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "over {} interleaved repeats, median (min..max):", runs.len());
+    let _ = writeln!(s, "mode   frame/off                  efficiency/off");
+    let modes: Vec<GuideMode> = runs[0].iter().map(|t| t.mode).filter(|&m| m != GuideMode::Off).collect();
+    for mode in modes {
+        let (mut frame, mut efficiency) = (Vec::new(), Vec::new());
+        for times in runs {
+            let (Some(off), Some(t)) =
+                (times.iter().find(|t| t.mode == GuideMode::Off), times.iter().find(|t| t.mode == mode))
+            else {
+                continue;
+            };
+            frame.push(t.frame_ms / off.frame_ms);
+            efficiency.push(
+                (off.variance * (off.frame_ms + off.learn_ms)) / (t.variance * (t.frame_ms + t.learn_ms)),
+            );
+        }
+        if frame.is_empty() {
+            continue;
+        }
+        let (f, f_lo, f_hi) = median_range(&frame);
+        let (e, e_lo, e_hi) = median_range(&efficiency);
+        let _ = writeln!(
+            s,
+            "{:<6} {f:.3} ({f_lo:.3}..{f_hi:.3})      {e:.3} ({e_lo:.3}..{e_hi:.3})",
+            format!("{mode:?}").to_lowercase()
+        );
+    }
+    s
+}
+
 /// The table: per mode the frame time, paths/s and rays/path, then the frame time, the guide
 /// build and the learning each as a fraction of the unguided frame (the three costs).
 fn table(args: &SpeedArgs, max_depth: u32, times: &[ModeTime]) -> String {
@@ -278,4 +342,16 @@ fn mitsuba(scene: &scene::Scene, args: &SpeedArgs, max_depth: u32, spp: u32) -> 
         render_s: num("render_s")?,
         process_s: num("process_s")?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median_range;
+
+    #[test]
+    fn median_and_range_of_odd_and_even_counts() {
+        assert_eq!(median_range(&[3.0, 1.0, 2.0]), (2.0, 1.0, 3.0));
+        assert_eq!(median_range(&[4.0, 1.0, 3.0, 2.0]), (2.5, 1.0, 4.0));
+        assert_eq!(median_range(&[5.0]), (5.0, 5.0, 5.0));
+    }
 }
