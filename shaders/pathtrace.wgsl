@@ -151,7 +151,7 @@ fn add_emission(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, t: f32
 
 // The guide at a diffuse vertex: its record, prepared for the normal, and the mixture weight.
 struct VertexGuide {
-    // alpha = 0 (pure BSDF sampling) without a record; rec and g are then unused.
+    // alpha = 0 (pure BSDF sampling) without a record; g is then unused.
     a: f32,
     g: RecordGuide,
     // The voxel whose record this is, and the axis of its mask; -1 outside the grid, unguided,
@@ -195,8 +195,8 @@ fn guide_at(p: vec3f, ns: vec3f) -> VertexGuide {
     return vg;
 }
 
-// The vertex's record, read where it is used: held in VertexGuide it was live across the
-// traversal of the NEE shadow ray, and its 16 words spilled on lavapipe in every frame.
+// The vertex's record, read where it is used, so that its 16 words are not live across the
+// traversal of the NEE shadow ray.
 fn vertex_record(vg: VertexGuide) -> IrradianceRecord {
     return records[u32(vg.voxel)];
 }

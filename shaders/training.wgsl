@@ -26,7 +26,7 @@ const TRAIN_VERTICES: u32 = 8u;
 // One path in this many adds the candidates' second moments (pathtrace.wgsl, splat_training).
 const TRAIN_MOMENT_STRIDE: u32 = 4u;
 // One workgroup in this many trains in a frame, a different one each frame (pathtrace.wgsl,
-// main): the choice is uniform over a workgroup, so the others skip the training code whole.
+// main): the choice is uniform over a workgroup, so most SIMD groups have no training work.
 const TRAIN_GROUP_STRIDE: u32 = 4u;
 // The fixed point puts a voxel's mean sample at 2^TRAIN_TARGET_BITS, leaving 2^12 of headroom
 // below u32's saturation for outliers.

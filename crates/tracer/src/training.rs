@@ -29,10 +29,10 @@ pub const VERTICES: u32 = 8;
 pub const MOMENT_STRIDE: u32 = 4;
 /// One workgroup in this many (by workgroup index plus frame) trains in a frame, so every
 /// pixel trains once in `GROUP_STRIDE` frames. The choice is uniform over a workgroup (a
-/// multiple of a SIMD group, on lavapipe and on GPUs alike), so the others skip the training
-/// code whole instead of running it masked: training cost a learning frame 13-34 % of an
-/// unguided one when every path trained, and the learner's estimates only need the samples to
-/// accumulate over frames.
+/// whole number of SIMD groups, on lavapipe and on GPUs alike), so most SIMD groups have no
+/// training work at all, where before nearly every group had a lane with some: training cost
+/// a learning frame 3-34 % of an unguided one when every path trained, and the learner's
+/// estimates only need their samples to add up over frames.
 pub const GROUP_STRIDE: u32 = 4;
 /// A voxel's mean training sample sits at 2^TARGET_BITS in fixed point: 2^12 of headroom
 /// below u32's saturation for outliers, and 20 bits of resolution below the mean.
