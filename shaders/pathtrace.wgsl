@@ -280,11 +280,12 @@ fn diffuse_step(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, ng: ve
     }
     // The estimator divides by the exact mixture density (mixture_pdf's, with the direction's
     // bin found once for it and for the training sample); unguided, f cos / pdf is the albedo.
-    // The guide's density is needed only where it is mixed in or trained on.
+    // The guide's density is needed only where it is mixed in or trained on: where guide_at
+    // kept the voxel.
     let pdf_bsdf = cos_o * INV_PI;
     var bin = 0u;
     var pg = 0.0;
-    if (GUIDED && vg.voxel >= 0 && (vg.a > 0.0 || (LEARN && trains))) {
+    if (GUIDED && vg.voxel >= 0) {
         bin = record_dir_to_bin(wo);
         pg = select(0.0, record_bin_pdf(record_bin_weight(vertex_record(vg), vg.g, bin), vg.g.total), vg.g.total > 0.0);
     }
