@@ -202,13 +202,7 @@ fn emitter_sampling_matches_rust_twin() {
                 errors.push(format!("{name} input {i}: {e}"));
             }
         }
-        assert!(
-            errors.is_empty(),
-            "{} of {} samples disagree:\n{}",
-            errors.len(),
-            inputs.len(),
-            errors[..errors.len().min(10)].join("\n")
-        );
+        assert_no_failures(&errors, inputs.len(), "samples disagree");
         eprintln!("{name}: {} emitters, {} samples agree", data.emitters.len(), inputs.len());
     }
 }

@@ -133,11 +133,5 @@ fn the_kernels_pick_from_stored_group_sums_is_the_twins() {
             differ.push(format!("voxel {} axis {} u {:e}: kernel {bin}, twin {want}", q.voxel, q.axis, q.u));
         }
     }
-    assert!(
-        differ.is_empty(),
-        "{} of {} picks differ:\n{}",
-        differ.len(),
-        queries.len(),
-        differ[..differ.len().min(10)].join("\n")
-    );
+    common::assert_no_failures(&differ, queries.len(), "picks differ");
 }

@@ -432,20 +432,14 @@ fn compare_traversal(name: &str, bvh: &Bvh, rays: &[RayIn], gpu: &[HitOut]) -> T
         }
     }
     eprintln!("{name}: {s:?}");
-    assert!(
-        model_failures.is_empty(),
-        "{name}: {} of {} rays differ from the model of the WGSL traversal in the device's \
-         arithmetic ({arith:?}); first:\n{}",
-        model_failures.len(),
-        rays.len(),
-        model_failures[..model_failures.len().min(10)].join("\n")
+    let model_what = format!(
+        "rays of {name} differ from the model of the WGSL traversal in the device's arithmetic ({arith:?})"
     );
-    assert!(
-        failures.is_empty(),
-        "{name}: {} of {} rays disagree with the Rust twin beyond rounding; first:\n{}",
-        failures.len(),
+    assert_no_failures(&model_failures, rays.len(), &model_what);
+    assert_no_failures(
+        &failures,
         rays.len(),
-        failures[..failures.len().min(10)].join("\n")
+        &format!("rays of {name} disagree with the Rust twin beyond rounding"),
     );
     s
 }

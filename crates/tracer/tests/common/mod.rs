@@ -67,6 +67,17 @@ pub fn dispatch(
     gpu::testing::run_kernel(c, &pipeline, entry, &[&g0, &g1], [groups, 1, 1]);
 }
 
+/// Panics unless `failures` is empty, saying how many of `total` checks failed (`what` says
+/// which) and listing the first ten: the end of every element-wise GPU/twin comparison here.
+pub fn assert_no_failures(failures: &[String], total: usize, what: &str) {
+    assert!(
+        failures.is_empty(),
+        "{} of {total} {what}; first:\n{}",
+        failures.len(),
+        failures[..failures.len().min(10)].join("\n")
+    );
+}
+
 /// Difference of two f32 in units in the last place (0 for equal bits, also for +0 / -0;
 /// `u32::MAX` when either is NaN or their signs differ away from zero).
 pub fn ulps(a: f32, b: f32) -> u32 {
