@@ -43,7 +43,8 @@ struct FrameParams {
     // order, one after another (see main).
     tile_w: u32,
     tile_h: u32,
-    pad1: u32,
+    // This dispatch's first element of `frame_variance`: one per workgroup, tile after tile.
+    variance_base: u32,
     pad2: u32,
 }
 
@@ -69,6 +70,13 @@ override LEARN: bool = false;
 // [0] rays traced (camera, extension and shadow rays), [1] non-finite samples, [2] paths
 // finished (the renderer checks it against the pixels: see main).
 @group(1) @binding(2) var<storage, read_write> counters: array<atomic<u32>>;
+// Per workgroup of the frame: x = the sum over its pixels of |l|^2 - l . m, where l is the
+// frame's sample and m the pixel's mean over the earlier frames of the accumulation; y = how
+// many of its pixels had earlier frames. m is independent of l and has l's expectation (each
+// frame is unbiased given the frames before it), so E[l . m] = |mu|^2 and x / (3 y) estimates
+// the frame's per-sample variance (over pixels and channels) without bias: what the renderer
+// needs to tell which kernel pays (`tracer::FrameStats::variance`).
+@group(1) @binding(3) var<storage, read_write> frame_variance: array<vec2f>;
 
 // One record per voxel of the guide's grid (x fastest); a single empty record when unguided.
 @group(2) @binding(0) var<storage, read> records: array<IrradianceRecord>;
@@ -82,6 +90,7 @@ override LEARN: bool = false;
 var<workgroup> wg_rays: atomic<u32>;
 var<workgroup> wg_bad: atomic<u32>;
 var<workgroup> wg_paths: atomic<u32>;
+var<workgroup> wg_variance: array<vec2f, 64>;
 
 fn power_heuristic(a: f32, b: f32) -> f32 {
     let a2 = a * a;
@@ -475,10 +484,18 @@ fn finish_path(pixel: vec2u, st: PathState) -> u32 {
     }
     let index = pixel.y * params.width + pixel.x;
     let l = st.radiance;
-    accum[2u * index] += vec4f(l, 1.0);
+    let earlier = accum[2u * index];
+    accum[2u * index] = earlier + vec4f(l, 1.0);
     accum[2u * index + 1u] += vec4f(l * l, 0.0);
-    return select(0u, 1u, any(l != l) || any(abs(l) > vec3f(F32_MAX)));
+    let bad = any(l != l) || any(abs(l) > vec3f(F32_MAX));
+    if (earlier.w > 0.0 && !bad) {
+        variance_sum += vec2f(dot(l, l) - dot(l, earlier.xyz / earlier.w), 1.0);
+    }
+    return select(0u, 1u, bad);
 }
+
+// This invocation's share of its workgroup's `frame_variance` (finish_path adds to it).
+var<private> variance_sum: vec2f;
 
 // Pixel j of the dispatch's tile, row-major.
 fn tile_pixel(j: u32) -> vec2u {
@@ -538,8 +555,14 @@ fn main(
     atomicAdd(&wg_rays, rays);
     atomicAdd(&wg_bad, bad);
     atomicAdd(&wg_paths, paths);
+    wg_variance[lid] = variance_sum;
     workgroupBarrier();
     if (lid == 0u) {
+        var v = vec2f(0.0);
+        for (var i = 0u; i < 64u; i++) {
+            v += wg_variance[i];
+        }
+        frame_variance[params.variance_base + wid.x] = v;
         atomicAdd(&counters[0], atomicLoad(&wg_rays));
         atomicAdd(&counters[1], atomicLoad(&wg_bad));
         atomicAdd(&counters[2], atomicLoad(&wg_paths));

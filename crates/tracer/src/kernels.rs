@@ -84,7 +84,7 @@ impl Kernels {
 }
 
 /// `pathtrace.wgsl`'s three groups: the scene (bvh.wgsl, scene.wgsl: five read-only buffers),
-/// the frame (parameters, accumulation, counters) and the guide (records, totals, training
+/// the frame (parameters, accumulation, counters, per-workgroup variance sums) and the guide (records, totals, training
 /// sums). Pipeline creation checks them against the shader's bindings.
 fn bind_group_layouts(ctx: &GpuContext) -> [wgpu::BindGroupLayout; 3] {
     use wgpu::BufferBindingType::{Storage, Uniform};
@@ -103,7 +103,7 @@ fn bind_group_layouts(ctx: &GpuContext) -> [wgpu::BindGroupLayout; 3] {
             "pathtrace scene",
             &[entry(0, read), entry(1, read), entry(2, read), entry(3, read), entry(4, read)],
         ),
-        make("pathtrace frame", &[entry(0, Uniform), entry(1, write), entry(2, write)]),
+        make("pathtrace frame", &[entry(0, Uniform), entry(1, write), entry(2, write), entry(3, write)]),
         make("pathtrace guide", &[entry(0, read), entry(1, read), entry(2, write)]),
     ]
 }

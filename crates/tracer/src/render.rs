@@ -38,7 +38,8 @@ pub struct FrameParams {
     pub pad0: u32,
     pub tile_w: u32,
     pub tile_h: u32,
-    pub pad1: u32,
+    /// The dispatch's first element of the per-workgroup variance sums (tile after tile).
+    pub variance_base: u32,
     pub pad2: u32,
 }
 
@@ -225,6 +226,14 @@ pub struct FrameStats {
     pub rays: u64,
     /// Samples that came out NaN or infinite (0 in a correct renderer).
     pub nonfinite: u32,
+    /// An unbiased estimate of this frame's per-sample variance, the mean over pixels and
+    /// channels: the linear MSE a one-sample image of this frame's estimator would have.
+    /// `pathtrace.wgsl` sums `|l|^2 - l . m` over the pixels (`m` the pixel's mean over the
+    /// accumulation's earlier frames, independent of `l` and with its expectation), so it
+    /// needs no reference and no second image; `None` in the accumulation's first frame.
+    pub variance: Option<f64>,
+    /// Whether the frame sampled the guide (see [`Renderer::set_frame_guided`]).
+    pub guided: bool,
 }
 
 /// The accumulated image: per pixel sums of radiance and of its squares, over `frames` frames.
@@ -274,10 +283,15 @@ pub struct Renderer<'a> {
     kernels: Kernels,
     scene_bg: wgpu::BindGroup,
     guide_bg: wgpu::BindGroup,
-    tiles: Vec<(wgpu::Buffer, wgpu::BindGroup, [u32; 2])>,
+    /// Per tile: its frame parameters, its frame bind group, and its corner and first variance slot.
+    tiles: Vec<(wgpu::Buffer, wgpu::BindGroup, [u32; 3])>,
     accum: wgpu::Buffer,
     counters: wgpu::Buffer,
+    /// Per workgroup of a frame, over all tiles: `frame_variance` of pathtrace.wgsl.
+    variance: wgpu::Buffer,
     timer: GpuTimer,
+    /// Off: the frames run the unguided kernel though a guide is bound.
+    frame_guided: bool,
     base: FrameParams,
     /// Index of the next frame (seeds its random numbers).
     frame: u32,
@@ -344,21 +358,35 @@ impl<'a> Renderer<'a> {
         let (guide_bg, base) = guide_binding(ctx, &kernels, base, guiding)?;
         kernels.get(ctx, KernelMode::of_flags(base.flags))?;
         let tile = workgroup_tile(settings.tile);
-        let mut tiles = Vec::new();
+        let lane_paths = paths_per_lane(ctx, &settings);
+        let mut corners = Vec::new();
         for ty in (0..settings.height).step_by(tile as usize) {
             for tx in (0..settings.width).step_by(tile as usize) {
-                let buf = gpu::uniform_buffer(ctx, "frame params", &base);
-                let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("frame"),
-                    layout: kernels.bind_group_layout(1),
-                    entries: &[
-                        wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 1, resource: accum.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 2, resource: counters.as_entire_binding() },
-                    ],
-                });
-                tiles.push((buf, bg, [tx, ty]));
+                corners.push([tx, ty]);
             }
+        }
+        let groups = |[tx, ty]: [u32; 2]| {
+            tile_workgroups(tile.min(settings.width - tx), tile.min(settings.height - ty), lane_paths)
+        };
+        let variance_slots: u32 = corners.iter().map(|&c| groups(c)).sum();
+        let variance = gpu::storage_buffer_zeroed(ctx, "frame variance", variance_slots as u64 * 8)?;
+        let mut tiles = Vec::new();
+        let mut first_slot = 0;
+        for corner in corners {
+            let base = FrameParams { variance_base: first_slot, ..base };
+            first_slot += groups(corner);
+            let buf = gpu::uniform_buffer(ctx, "frame params", &base);
+            let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("frame"),
+                layout: kernels.bind_group_layout(1),
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: accum.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 2, resource: counters.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 3, resource: variance.as_entire_binding() },
+                ],
+            });
+            tiles.push((buf, bg, [corner[0], corner[1], first_slot - groups(corner)]));
         }
         let timer = GpuTimer::new(ctx, tiles.len() as u32);
         ctx.check_errors()?;
@@ -372,11 +400,13 @@ impl<'a> Renderer<'a> {
             tiles,
             accum,
             counters,
+            variance,
             timer,
+            frame_guided: true,
             base,
             frame: 0,
             accumulated: 0,
-            lane_paths: paths_per_lane(ctx, &settings),
+            lane_paths,
             scene: gscene,
         })
     }
@@ -393,15 +423,24 @@ impl<'a> Renderer<'a> {
         let ctx = self.ctx;
         let t0 = Instant::now();
         let tile = workgroup_tile(self.settings.tile);
-        for (buf, _, [tx, ty]) in &self.tiles {
+        for (buf, _, [tx, ty, slot]) in &self.tiles {
             let (tile_w, tile_h) = (tile.min(self.settings.width - tx), tile.min(self.settings.height - ty));
-            let p = FrameParams { frame: self.frame, tile_x: *tx, tile_y: *ty, tile_w, tile_h, ..self.base };
+            let p = FrameParams {
+                frame: self.frame,
+                tile_x: *tx,
+                tile_y: *ty,
+                tile_w,
+                tile_h,
+                variance_base: *slot,
+                ..self.base
+            };
             ctx.queue.write_buffer(buf, 0, bytemuck::bytes_of(&p));
         }
         ctx.queue.write_buffer(&self.counters, 0, &[0u8; 16]);
-        let pipeline = self.kernels.get(ctx, KernelMode::of_flags(self.base.flags))?;
+        let mode = self.frame_mode();
+        let pipeline = self.kernels.get(ctx, mode)?;
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        for (i, (_, bg, [tx, ty])) in self.tiles.iter().enumerate() {
+        for (i, (_, bg, [tx, ty, _])) in self.tiles.iter().enumerate() {
             let w = tile.min(self.settings.width - tx);
             let h = tile.min(self.settings.height - ty);
             // `GpuTimer::compute_pass`, not the bare timestamp writes: on lavapipe those read
@@ -411,13 +450,14 @@ impl<'a> Renderer<'a> {
                 pass.set_bind_group(0, &self.scene_bg, &[]);
                 pass.set_bind_group(1, bg, &[]);
                 pass.set_bind_group(2, &self.guide_bg, &[]);
-                pass.dispatch_workgroups((w * h).div_ceil(self.lane_paths).div_ceil(64), 1, 1);
+                pass.dispatch_workgroups(tile_workgroups(w, h, self.lane_paths), 1, 1);
             });
         }
         self.timer.resolve(&mut enc);
         ctx.queue.submit([enc.finish()]);
         let timings = self.timer.read(ctx)?;
         let counters: Vec<u32> = gpu::read_buffer(ctx, &self.counters, 0..12)?;
+        let sums: Vec<[f32; 2]> = gpu::read_buffer(ctx, &self.variance, ..)?;
         let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
         ctx.check_errors()?;
         let pixels = self.settings.width as u64 * self.settings.height as u64;
@@ -439,7 +479,24 @@ impl<'a> Renderer<'a> {
             wall_ms,
             rays: counters[0] as u64,
             nonfinite: counters[1],
+            variance: frame_variance(&sums),
+            guided: mode != KernelMode::Unguided,
         })
+    }
+
+    /// The kernel the next frame runs: the bound guide's, unless [`Renderer::set_frame_guided`]
+    /// turned guiding off for the coming frames.
+    fn frame_mode(&self) -> KernelMode {
+        if self.frame_guided { KernelMode::of_flags(self.base.flags) } else { KernelMode::Unguided }
+    }
+
+    /// Whether the coming frames sample the bound guide. Off, they run the unguided kernel on
+    /// the same accumulation, a frame-level choice between two unbiased estimators of the
+    /// same image: the mean stays unbiased whenever the choice for a frame depends only on
+    /// frames before it (`guide::KernelChoice` makes it from their measured variance and time).
+    /// A renderer without a guide ignores it.
+    pub fn set_frame_guided(&mut self, guided: bool) {
+        self.frame_guided = guided;
     }
 
     /// Reads the accumulation back.
@@ -558,6 +615,18 @@ pub const CPU_PATHS_PER_LANE: u32 = 8;
 /// The tile side actually dispatched: `tile` rounded up to a multiple of 8. The kernel
 /// enumerates each tile's own pixels (`FrameParams::tile_w`, `tile_h`), so any side would do
 /// now; the rounding keeps `RenderSettings::tile` meaning what it did.
+/// The workgroups of a `w x h` tile's dispatch (64 invocations, `lane_paths` paths each).
+fn tile_workgroups(w: u32, h: u32, lane_paths: u32) -> u32 {
+    (w * h).div_ceil(lane_paths).div_ceil(64)
+}
+
+/// The frame's variance estimate from the per-workgroup sums of `frame_variance`: their total
+/// over three channels times the pixels that had earlier frames.
+fn frame_variance(sums: &[[f32; 2]]) -> Option<f64> {
+    let (v, n) = sums.iter().fold((0.0f64, 0.0f64), |(v, n), s| (v + s[0] as f64, n + s[1] as f64));
+    (n > 0.0).then(|| v / (3.0 * n))
+}
+
 fn workgroup_tile(requested: u32) -> u32 {
     requested.max(1).next_multiple_of(8)
 }

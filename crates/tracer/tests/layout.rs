@@ -89,7 +89,7 @@ fn frame_params() {
             pad0,
             tile_w,
             tile_h,
-            pad1,
+            variance_base,
             pad2
         }
     );

@@ -1,0 +1,73 @@
+//! The kernel's per-frame variance estimate (`FrameStats::variance`) against its twin: the same
+//! sum computed on the CPU from the accumulation read back before and after each frame, over
+//! several tiles (each writes its own slots), one path per lane and the default, and a frame
+//! that runs the unguided kernel under a bound guide.
+
+use gpu::testing::{ctx, lock};
+use tracer::{Accumulation, RenderSettings, Renderer};
+
+mod common;
+
+/// `sum |x|^2 - x . m / (3 n)` over the pixels, `x` the frame's sample (the difference of the
+/// accumulated sums) and `m` the mean of the earlier frames, in f64.
+fn variance_twin(before: &Accumulation, after: &Accumulation) -> f64 {
+    let n = before.frames as f64;
+    let mut sum = 0.0;
+    for (b, a) in before.sum.iter().zip(&after.sum) {
+        let x: [f64; 3] = std::array::from_fn(|c| a[c] as f64 - b[c] as f64);
+        let m: [f64; 3] = std::array::from_fn(|c| b[c] as f64 / n);
+        sum += (0..3).map(|c| x[c] * x[c] - x[c] * m[c]).sum::<f64>();
+    }
+    sum / (3.0 * before.sum.len() as f64)
+}
+
+fn check(renderer: &mut Renderer, frames: u32, what: &str) {
+    let first = renderer.render_frame().expect("frame");
+    assert_eq!(first.variance, None, "{what}: the first frame has no earlier mean");
+    for k in 1..frames {
+        let before = renderer.accumulation().expect("readback");
+        let f = renderer.render_frame().expect("frame");
+        let after = renderer.accumulation().expect("readback");
+        let twin = variance_twin(&before, &after);
+        let got = f.variance.expect("a frame after the first has an estimate");
+        assert!(twin > 0.0, "{what}: a noisy image has a positive variance");
+        let rel = (got - twin).abs() / twin;
+        assert!(rel < 1e-3, "{what}, frame {k}: kernel {got}, twin {twin} (relative {rel:.2e})");
+    }
+}
+
+#[test]
+fn frame_variance_matches_its_twin_over_tiles() {
+    let scene = common::shipped("cornell-wall");
+    for (tile, lane_paths) in [(1024, None), (16, Some(1)), (24, None)] {
+        let _g = lock();
+        let mut s = RenderSettings::new(40, 28, 16);
+        s.tile = tile;
+        s.paths_per_lane = lane_paths;
+        let mut r = Renderer::new(ctx(), &scene, s).expect("renderer");
+        check(&mut r, 4, &format!("tile {tile}, paths per lane {lane_paths:?}"));
+    }
+}
+
+/// A renderer with a guide that runs some frames unguided reports which kernel ran, and the
+/// estimate holds for both kinds of frame.
+#[test]
+fn frames_without_the_guide_are_unguided_and_estimated() {
+    let scene = common::shipped("cornell-wall");
+    let grid = voxel::VoxelGrid::padded(scene.bounds, [4, 4, 4]).unwrap();
+    let records = vec![record::IrradianceRecord::from_levels(&[8; record::BIN_COUNT as usize]); grid.count()];
+    let _g = lock();
+    let uploaded = tracer::Guiding::upload(ctx(), &grid, &records, record::Curve::DEFAULT).expect("upload");
+    let mut r = Renderer::guided(ctx(), &scene, RenderSettings::new(32, 24, 16), &uploaded.guiding(0.5))
+        .expect("renderer");
+    check(&mut r, 2, "guided");
+    r.set_frame_guided(false);
+    let before = r.accumulation().expect("readback");
+    let f = r.render_frame().expect("frame");
+    assert!(!f.guided, "set_frame_guided(false) ran the guided kernel");
+    let twin = variance_twin(&before, &r.accumulation().expect("readback"));
+    let rel = (f.variance.unwrap() - twin).abs() / twin;
+    assert!(rel < 1e-3, "unguided frame: kernel {:?}, twin {twin}", f.variance);
+    r.set_frame_guided(true);
+    assert!(r.render_frame().expect("frame").guided, "set_frame_guided(true) ran the unguided kernel");
+}
