@@ -106,6 +106,10 @@ pub struct RenderArgs {
     /// With --guide learn: learn incident radiance times cosine instead of radiance alone.
     #[arg(long)]
     pub train_cosine: bool,
+    /// With --guide learn: sample the guide in every frame (by default a frame runs the
+    /// unguided kernel when the guide's measured variance x time is the worse).
+    #[arg(long)]
+    pub always_guide: bool,
 }
 
 /// The estimator's direction sampling: BSDF only, the poster's VCT records (built once), or
@@ -125,6 +129,7 @@ impl RenderArgs {
             alpha: self.alpha,
             emitters: self.guide_emitters,
             cosine: self.train_cosine,
+            always_guide: self.always_guide,
         }
     }
 }
@@ -136,6 +141,7 @@ impl ReferenceArgs {
             alpha: self.alpha,
             emitters: self.guide_emitters,
             cosine: self.train_cosine,
+            always_guide: self.always_guide,
         }
     }
 }
@@ -148,6 +154,7 @@ impl ReproduceArgs {
             alpha: self.alpha,
             emitters: self.guide_emitters,
             cosine: self.train_cosine,
+            always_guide: self.always_guide,
         }
     }
 }
@@ -183,6 +190,9 @@ pub struct ReferenceArgs {
     /// With --guide learn: learn incident radiance times cosine.
     #[arg(long)]
     pub train_cosine: bool,
+    /// With --guide learn: sample the guide in every frame.
+    #[arg(long)]
+    pub always_guide: bool,
     /// Resume a checkpoint that another renderer revision started; the reference then lists
     /// every revision whose samples it holds.
     #[arg(long)]
@@ -220,6 +230,10 @@ pub struct ReproduceArgs {
     /// The learn mode learns incident radiance times cosine.
     #[arg(long)]
     pub train_cosine: bool,
+    /// The learn mode samples the guide in every frame (by default a frame runs the unguided
+    /// kernel when the guide's measured variance x time is the worse).
+    #[arg(long)]
+    pub always_guide: bool,
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
     /// A first look in about 2 minutes on lavapipe: 256 x 256, 8 frames, 1 seed, 128-spp

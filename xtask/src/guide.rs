@@ -6,33 +6,48 @@ use anyhow::Result;
 use gpu::GpuContext;
 
 // The guide crate's path from a scene to a guided renderer, under the names the commands use.
-pub use ::guide::{Builder, Built, EmitterPolicy, LearnSettings, Learner, guiding};
+pub use ::guide::{Builder, Built, EmitterPolicy, KernelChoice, LearnSettings, Learner, guiding};
 
 /// How a command guides its renderer: `--guide`, `--alpha`, `--guide-emitters` and
-/// `--train-cosine` together.
+/// `--train-cosine` and `--always-guide` together.
 #[derive(Clone, Copy, Debug)]
 pub struct GuideOptions {
     pub mode: crate::cli::GuideMode,
     pub alpha: f32,
     pub emitters: EmitterPolicy,
     pub cosine: bool,
+    /// With `learn`: sample the guide in every frame, instead of letting [`KernelChoice`]
+    /// run the unguided kernel in frames where the guide does not pay.
+    pub always_guide: bool,
 }
 
 /// A renderer's guide: the built records, and for `--guide learn` the learner that refines
-/// them after every frame.
+/// them after every guided frame and the frame-level choice of kernel.
 pub struct Attached {
     pub built: Built,
     pub learner: Option<Learner>,
+    /// With `learn` (unless `--always-guide`): which kernel each frame runs.
+    pub choice: Option<KernelChoice>,
 }
 
 impl Attached {
+    /// Call before every frame: sets the kernel the renderer's next frame runs.
+    pub fn before_frame(&self, renderer: &mut tracer::Renderer) {
+        renderer.set_frame_guided(self.choice.as_ref().is_none_or(KernelChoice::guide_next));
+    }
+
     /// What a frame costs the guide after the path tracer is done: the learner's update (learn
-    /// and totals passes), 0 without a learner. Call it after every frame.
-    pub fn after_frame(&self, ctx: &GpuContext) -> Result<f64> {
-        match &self.learner {
-            Some(l) => Ok(l.update(ctx, self.built.guide.settings.pass_timing)?.total_ms),
-            None => Ok(0.0),
+    /// and totals passes) after a guided frame, else 0. Call it after every frame with the
+    /// frame's stats; the kernel choice learns from them.
+    pub fn after_frame(&mut self, ctx: &GpuContext, frame: &tracer::FrameStats) -> Result<f64> {
+        let ms = match &self.learner {
+            Some(l) if frame.guided => l.update(ctx, self.built.guide.settings.pass_timing)?.total_ms,
+            _ => 0.0,
+        };
+        if let Some(c) = &mut self.choice {
+            c.record(frame.guided, frame.variance, frame.gpu_ms + ms);
         }
+        Ok(ms)
     }
 }
 
@@ -60,13 +75,14 @@ pub fn attach_with(
     let attached = match opts.mode {
         GuideMode::Off => return Ok(None),
         GuideMode::Vct => {
-            Attached { built: builder.attach(ctx, scene, renderer, opts.alpha)?, learner: None }
+            Attached { built: builder.attach(ctx, scene, renderer, opts.alpha)?, learner: None, choice: None }
         }
         GuideMode::Learn => {
             let settings = LearnSettings { alpha: opts.alpha, cosine: opts.cosine, ..Default::default() };
             let (built, learner) = builder.attach_learning(ctx, scene, renderer, settings)?;
             eprintln!("learner: {:.1} KiB beside the records", learner.bytes() as f64 / 1024.0);
-            Attached { built, learner: Some(learner) }
+            let choice = (!opts.always_guide).then(KernelChoice::new);
+            Attached { built, learner: Some(learner), choice }
         }
     };
     eprintln!("guide: {:.1} ms ({})", attached.built.ms, attached.built.passes());

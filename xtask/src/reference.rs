@@ -60,7 +60,7 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
     let mut settings = tracer::RenderSettings::new(w, h, scene.settings.max_depth);
     settings.seed = args.seed;
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
-    let attached = crate::guide::attach(&ctx, &scene, &mut r, args.guide_options())?;
+    let mut attached = crate::guide::attach(&ctx, &scene, &mut r, args.guide_options())?;
     if attached.as_ref().is_some_and(|a| a.learner.is_some()) && meta.spp_done > 0 {
         eprintln!("resuming a learn reference: the guide learns again from its prior (unbiased, other bits)");
     }
@@ -72,9 +72,12 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
         let n = (args.chunk as u64).min(spp - meta.spp_done) as u32;
         r.restart_at(meta.spp_done as u32);
         for _ in 0..n {
-            r.render_frame()?;
             if let Some(a) = &attached {
-                a.after_frame(&ctx)?;
+                a.before_frame(&mut r);
+            }
+            let f = r.render_frame()?;
+            if let Some(a) = &mut attached {
+                a.after_frame(&ctx, &f)?;
             }
             bar.inc(1);
         }

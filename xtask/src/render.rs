@@ -14,16 +14,19 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     let mut settings = tracer::RenderSettings::new(w, h, args.max_depth.unwrap_or(scene.settings.max_depth));
     settings.seed = args.seed;
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
-    let attached = crate::guide::attach(&ctx, &scene, &mut r, args.guide_options())?;
+    let mut attached = crate::guide::attach(&ctx, &scene, &mut r, args.guide_options())?;
 
     let label = format!("render {} guide {:?} seed {}", args.scene.scene.display(), args.guide, args.seed);
     let bar = crate::progress(args.spp as u64, "spp").with_label(label.to_lowercase());
     let t0 = Instant::now();
     let (mut gpu_ms, mut rays, mut bad, mut learn_ms) = (0.0, 0u64, 0u64, 0.0);
     for _ in 0..args.spp {
-        let f = r.render_frame()?;
         if let Some(a) = &attached {
-            learn_ms += a.after_frame(&ctx)?;
+            a.before_frame(&mut r);
+        }
+        let f = r.render_frame()?;
+        if let Some(a) = &mut attached {
+            learn_ms += a.after_frame(&ctx, &f)?;
         }
         gpu_ms += f.gpu_ms;
         rays += f.rays;
@@ -60,6 +63,10 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
             learn_ms / args.spp.max(1) as f64,
             100.0 * learn_ms / gpu_ms
         );
+    }
+    if let Some(c) = attached.as_ref().and_then(|a| a.choice.as_ref()) {
+        let (guided, unguided) = c.counts();
+        println!("kernel choice: {guided} frames sampled the guide, {unguided} ran unguided");
     }
     if bad > 0 {
         eprintln!("warning: {bad} samples were NaN or infinite");

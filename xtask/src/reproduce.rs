@@ -82,6 +82,7 @@ fn reference_for(args: &ReproduceArgs, path: &Path) -> Result<(RgbImage, eval::R
             alpha: args.alpha,
             guide_emitters: args.guide_emitters,
             train_cosine: false,
+            always_guide: false,
             force_resume: false,
         };
         crate::reference::run(&r)?;
@@ -134,6 +135,12 @@ fn run_scene(
                 }
             }
         }
+        for state in &modes {
+            if let Some(c) = state.guide.as_ref().and_then(|a| a.choice.as_ref()) {
+                let key = format!("guided_frames.{name}.{}", state.mode);
+                clocks.guided_frames.entry(key).or_default().push(c.counts().0);
+            }
+        }
     }
     for (mode, rows) in Mode::ALL.into_iter().zip(&rows) {
         eval::csv::write_rows(&dir.join(format!("{mode}.csv")), rows)?;
@@ -171,6 +178,10 @@ fn run_meta(
     extra.insert("guide_emitters".into(), format!("{:?}", args.guide_emitters).to_lowercase());
     extra.insert("train_cosine".into(), args.train_cosine.to_string());
     extra.extend(clocks.blocks.clone());
+    for (key, per_seed) in &clocks.guided_frames {
+        let list: Vec<String> = per_seed.iter().map(|n| n.to_string()).collect();
+        extra.insert(key.clone(), format!("{} of {} frames per seed", list.join(", "), args.frames));
+    }
     eval::RunMeta {
         adapter: ctx.info.to_string(),
         date: eval::summary::utc_date(std::time::SystemTime::now()),
@@ -216,6 +227,9 @@ struct Clocks {
     guide: String,
     /// `blocks.<scene>.<mode>`: the final images' block contrast ([`crate::blocks`]).
     blocks: std::collections::BTreeMap<String, String>,
+    /// `guided_frames.<scene>.learn`: per seed, how many of its frames sampled the guide
+    /// (the rest ran the unguided kernel, `guide::KernelChoice`).
+    guided_frames: std::collections::BTreeMap<String, Vec<usize>>,
 }
 
 impl Clocks {
@@ -256,12 +270,15 @@ impl<'a> SeedRun<'a> {
 
     /// Renders frame `frame` (1-based) of one mode and measures its running mean.
     fn frame(&self, s: &mut ModeState, frame: u32, clocks: &mut Clocks) -> Result<FrameRow> {
+        if let Some(a) = &s.guide {
+            a.before_frame(&mut s.renderer);
+        }
         let f = s.renderer.render_frame()?;
         *(if f.gpu_timestamps { &mut clocks.frames_timestamps } else { &mut clocks.frames_wall }) += 1;
         // The guide's cost in this frame: its build in frame 1, the learner's update in every
         // frame (it readies the next frame's records, so it is paid for before that frame).
-        let learn_ms = match &s.guide {
-            Some(a) => a.after_frame(self.ctx)?,
+        let learn_ms = match &mut s.guide {
+            Some(a) => a.after_frame(self.ctx, &f)?,
             None => 0.0,
         };
         let g = if frame == 1 { s.guide_ms } else { 0.0 } + learn_ms;

@@ -159,6 +159,8 @@ fn time_mode(
         alpha: 0.5,
         emitters: crate::guide::EmitterPolicy::Auto,
         cosine: false,
+        // This times each kernel: the learn mode's frames all run the learning kernel.
+        always_guide: true,
     };
     let attached = crate::guide::attach_with(ctx, builder, scene, &mut r, opts)?;
     let setup_ms = t0.elapsed().as_secs_f64() * 1e3;

@@ -188,9 +188,12 @@ impl<'a> Side<'a> {
 
     /// One frame, and the learner's update after it.
     fn frame(&mut self) -> Result<tracer::FrameStats> {
-        let f = self.r.render_frame()?;
         if let Some(g) = &self.guide {
-            g.after_frame(self.r.context())?;
+            g.before_frame(&mut self.r);
+        }
+        let f = self.r.render_frame()?;
+        if let Some(g) = &mut self.guide {
+            g.after_frame(self.r.context(), &f)?;
         }
         Ok(f)
     }
@@ -245,8 +248,14 @@ fn validate_scene(
     let regions = regions(n, n);
     let mut u = Side::new(tracer::Renderer::new(ctx, &scene, settings(args.seed))?, regions.len());
     let mut g = Side::new(tracer::Renderer::new(ctx, &scene, settings(args.seed + 1))?, regions.len());
-    let opts =
-        GuideOptions { mode: args.guide, alpha: args.alpha, emitters: args.guide_emitters, cosine: false };
+    let opts = GuideOptions {
+        mode: args.guide,
+        alpha: args.alpha,
+        emitters: args.guide_emitters,
+        cosine: false,
+        // The guided kernel is what this validates, in every frame.
+        always_guide: true,
+    };
     g.guide = crate::guide::attach_with(ctx, builder, &scene, &mut g.r, opts)?;
     let guide_ms = g.guide.as_ref().map_or(0.0, |a| a.built.ms);
     if args.guide == GuideMode::Learn {

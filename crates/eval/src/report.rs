@@ -267,6 +267,21 @@ fn run_header(out: &mut String, summary: &Summary) {
             blocks.join("; ")
         );
     }
+    let guided: Vec<String> = summary
+        .scenes
+        .iter()
+        .filter_map(|s| {
+            Some(format!("{} {}", s.scene, meta.extra.get(&format!("guided_frames.{}.learn", s.scene))?))
+        })
+        .collect();
+    if !guided.is_empty() {
+        let _ = writeln!(
+            out,
+            "Frames in which learn sampled its guide (the others ran the unguided kernel, chosen per frame by \
+             measured variance x time; ARCHITECTURE.md § 3.11): {}.\n",
+            guided.join("; ")
+        );
+    }
     if meta.extra.get("preset").is_some_and(|p| p == "quick") {
         let _ = writeln!(
             out,

@@ -5,7 +5,8 @@
 //! the CPU emitter grouping), [`inject`] (flux injection), [`caustics`], [`volume`] (the
 //! radiance volume and its mips), [`cone`] (cone tracing into the packed 4-bit records) and
 //! [`record_totals`] (the records' axis-masked totals the tracer binds); [`learn`] is the
-//! learning guide, which keeps refining the records from the path tracer's own samples. Each pass of a build
+//! learning guide, which keeps refining the records from the path tracer's own samples, and
+//! [`kernel_choice`] decides frame by frame whether its renderer samples it. Each pass of a build
 //! is a unit that owns its pipeline, bind group and `encode` ([`schedule::Pass`]);
 //! [`build::GuideBuilder::build`] lists them in order and [`schedule::run`] times each in its
 //! named span. [`builder`] is the one path from a scene to a guided renderer.
@@ -24,6 +25,7 @@ pub mod builder;
 pub mod caustics;
 pub mod cone;
 pub mod inject;
+pub mod kernel_choice;
 pub mod learn;
 pub mod opacity;
 pub mod record_totals;
@@ -33,6 +35,7 @@ pub mod volume;
 
 pub use build::{Guide, GuideBuilder, GuideSettings, PassTiming, SceneBuffers};
 pub use builder::{Builder, Built, EmitterPolicy, GuideError, guiding};
+pub use kernel_choice::KernelChoice;
 pub use learn::{LearnSettings, Learner};
 
 /// A compute-stage buffer binding of the guide passes' explicit bind group layouts.
