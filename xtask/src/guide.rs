@@ -31,9 +31,12 @@ pub struct Attached {
 }
 
 impl Attached {
-    /// Call before every frame: sets the kernel the renderer's next frame runs.
+    /// Call before every frame: sets the kernel each tile of the renderer's next frame runs.
     pub fn before_frame(&self, renderer: &mut tracer::Renderer) {
-        renderer.set_frame_guided(self.choice.as_ref().is_none_or(KernelChoice::guide_next));
+        match &self.choice {
+            Some(c) => renderer.set_tiles_guided(&c.next(renderer.tile_pixels().len())),
+            None => renderer.set_frame_guided(true),
+        }
     }
 
     /// What a frame costs the guide after the path tracer is done: the learner's update (learn
@@ -45,7 +48,7 @@ impl Attached {
             _ => 0.0,
         };
         if let Some(c) = &mut self.choice {
-            c.record(frame.guided, frame.variance, frame.gpu_ms + ms);
+            c.record(frame, ms);
         }
         Ok(ms)
     }

@@ -66,7 +66,9 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     }
     if let Some(c) = attached.as_ref().and_then(|a| a.choice.as_ref()) {
         let (guided, unguided) = c.counts();
-        println!("kernel choice: {guided} frames sampled the guide, {unguided} ran unguided");
+        println!(
+            "kernel choice: {guided} frames sampled the guide in every tile, {unguided} ran the unguided kernel in some tiles or all"
+        );
     }
     if bad > 0 {
         eprintln!("warning: {bad} samples were NaN or infinite");

@@ -277,8 +277,8 @@ fn run_header(out: &mut String, summary: &Summary) {
     if !guided.is_empty() {
         let _ = writeln!(
             out,
-            "Frames in which learn sampled its guide (the others ran the unguided kernel, chosen per frame by \
-             measured variance x time; ARCHITECTURE.md § 3.11): {}.\n",
+            "Frames in which learn sampled its guide in every tile (the others ran the unguided kernel in a \
+             few probe tiles or in all, chosen per frame by measured variance x time; ARCHITECTURE.md § 3.11): {}.\n",
             guided.join("; ")
         );
     }

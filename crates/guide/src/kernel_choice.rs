@@ -17,131 +17,255 @@
 //!
 //! # The rule
 //!
-//! - The first frame samples the guide (its prior starts learning at once), the next frame
-//!   that can be measured runs unguided, then the guide again: both kernels get an estimate.
-//!   (The accumulation's first frame has no estimate: no earlier mean.)
-//! - The guided kernel runs in at least `ceil(sqrt(k))` of the first `k` frames. It is the
-//!   only one that learns, so its estimate goes stale and it needs samples to improve; the
-//!   share `sqrt(k) / k` goes to 0, so in a long render a guide that does not pay costs
-//!   nothing in the limit. The unguided kernel does not change, and is run again only when
-//!   it wins: more exploration of it would cost a scene where guiding pays (one unguided
-//!   frame among 30 under water costs about 7 % of variance).
-//! - Otherwise the kernel with the lower `variance x time` runs: the guided one's from the
-//!   latest half of its frames (it improves as it learns), the unguided one's from all.
+//! Both kernels are compared on the same tiles of the image (the renderer's dispatches,
+//! [`tracer::Renderer::set_tiles_guided`]), by per-tile variance sums and per-tile times:
+//!
+//! - The first frame samples the guide everywhere (its prior starts learning at once).
+//! - **Probes.** The unguided kernel is measured on about one tile in seven
+//!   (`PROBE_STRIDE`), not on a whole frame: where the guide pays, an unguided frame is
+//!   expensive (one of 30 under water adds about 10 % to the image's variance, from
+//!   per-sample variances of 52 unguided against 12 guided at 384²), a probe a seventh of that. There are two probes, on neighbouring tile sets, so that neither one
+//!   frame's outliers nor one part of the image decides, and each waits until its tiles have
+//!   a guided estimate. Without per-tile times (no timestamps) or with one tile, a probe is a
+//!   whole frame. (The accumulation's first frame has no estimate: no earlier mean.)
+//! - The kernel with the lower `variance x time` over the tiles that have both estimates then
+//!   runs the whole frame: the guided one's from the latest half of each tile's guided
+//!   frames (it improves as it learns), the unguided one's from all of its own, since it does
+//!   not change. The learner's update counts in the guided frames' time, shared by pixels.
+//! - The guided kernel runs the whole of at least `ceil(sqrt(k))` of the first `k` frames.
+//!   It is the only one that learns, so its estimate goes stale and it needs samples to
+//!   improve; the share `sqrt(k) / k` goes to 0, so in a long render a guide that does not
+//!   pay costs nothing in the limit.
 //!
 //! No constant of the rule is a scene's: it compares what the two kernels measure.
 
-/// One frame as the choice saw it.
+/// One tile of one frame as the choice saw it.
 #[derive(Clone, Copy, Debug)]
-struct Frame {
+struct Sample {
     guided: bool,
-    variance: Option<f64>,
+    /// The tile's variance sum and its pixels with an earlier mean (0 in the first frame).
+    variance_sum: f64,
+    pixels: f64,
     ms: f64,
 }
 
-/// The record of frames so far, and the choice for the next one.
+/// The record of frames so far, per tile, and the choice for the next frame.
 #[derive(Clone, Debug, Default)]
 pub struct KernelChoice {
-    frames: Vec<Frame>,
+    /// `tiles[t]`: tile `t`'s samples, one per frame.
+    tiles: Vec<Vec<Sample>>,
+    frames: usize,
+    guided_frames: usize,
+    probes: usize,
+    /// Whether a tile's time is its own (timestamps); else the probe is a whole frame.
+    tile_times: bool,
 }
+
+/// Frames that run the unguided kernel on the probe tiles while the guide is winning: two, on
+/// different tiles, so that neither one frame's outliers nor one part of the image decide.
+const PROBES: usize = 2;
+/// One tile in this many is a probe tile (one in as many as there are, with fewer tiles).
+const PROBE_STRIDE: usize = 7;
 
 impl KernelChoice {
     pub fn new() -> Self {
         Self::default()
     }
 
-    /// Adds the frame just rendered: which kernel ran, its variance estimate and its cost
-    /// (the frame and, after a guided one, the learner's update; not the guide's build).
-    pub fn record(&mut self, guided: bool, variance: Option<f64>, ms: f64) {
-        self.frames.push(Frame { guided, variance, ms });
+    /// Adds the frame just rendered: its tiles' kernels, variance sums and times, and the
+    /// learner's update after it (shared among the guided tiles by pixels).
+    pub fn record(&mut self, frame: &tracer::FrameStats, learn_ms: f64) {
+        if self.tiles.len() != frame.tiles.len() {
+            self.tiles = vec![Vec::new(); frame.tiles.len()];
+        }
+        self.tile_times = frame.tiles.iter().all(|t| t.ms.is_some());
+        let guided_pixels: f64 =
+            frame.tiles.iter().filter(|t| t.guided).map(|t| t.variance_pixels.max(1.0)).sum();
+        let share = frame.tiles.len() as f64;
+        for (samples, t) in self.tiles.iter_mut().zip(&frame.tiles) {
+            let ms = t.ms.unwrap_or(frame.gpu_ms / share)
+                + if t.guided { learn_ms * t.variance_pixels.max(1.0) / guided_pixels.max(1.0) } else { 0.0 };
+            samples.push(Sample {
+                guided: t.guided,
+                variance_sum: t.variance_sum,
+                pixels: t.variance_pixels,
+                ms,
+            });
+        }
+        self.frames += 1;
+        self.guided_frames += frame.tiles.iter().all(|t| t.guided) as usize;
+        self.probes += (frame.tiles.iter().any(|t| !t.guided) && frame.guided) as usize;
     }
 
-    /// Whether the next frame samples the guide.
-    pub fn guide_next(&self) -> bool {
-        let k = self.frames.len() + 1;
-        let (guided, unguided) = (self.of(true), self.of(false));
-        let measured = |f: &[Frame]| f.iter().filter(|f| f.variance.is_some()).count();
-        if guided.is_empty() {
-            return true;
+    /// Per tile, whether it samples the guide in the next frame of a renderer with `tiles`
+    /// tiles.
+    pub fn next(&self, tiles: usize) -> Vec<bool> {
+        let all = |g: bool| vec![g; tiles];
+        let k = self.frames + 1;
+        if self.frames == 0 || self.tiles.len() != tiles {
+            return all(true);
         }
-        if measured(&unguided) == 0 {
-            return false;
+        let probe = |j: usize| -> Vec<bool> {
+            if !self.tile_times || tiles == 1 {
+                return all(false);
+            }
+            let stride = PROBE_STRIDE.min(tiles);
+            (0..tiles).map(|t| t % stride != (tiles / 2 + j) % stride).collect()
+        };
+        let compared = self.compared_tiles();
+        if compared.is_empty() {
+            // No tile has an estimate of both kernels yet: probe, or measure the guide.
+            return if self.unguided_estimates() == 0 { probe(self.probes) } else { all(true) };
         }
-        if measured(&guided) == 0 || guided.len() < (k as f64).sqrt().ceil() as usize {
-            return true;
+        if self.guided_frames < (k as f64).sqrt().ceil() as usize {
+            return all(true);
         }
-        let newest = &guided[guided.len() / 2..];
-        match (cost(newest), cost(&unguided)) {
-            (Some(g), Some(u)) => g <= u,
-            _ => true,
+        let (g, u) = (self.cost(&compared, true), self.cost(&compared, false));
+        if g <= u {
+            let probes_due = self.probes < PROBES && self.unguided_whole_frames() == 0;
+            if probes_due && self.probes_measured() { probe(self.probes) } else { all(true) }
+        } else {
+            all(false)
         }
     }
 
-    /// How many frames each kernel ran: (guided, unguided).
+    /// How many frames sampled the guide in every tile, and how many ran unguided in some.
     pub fn counts(&self) -> (usize, usize) {
-        (self.of(true).len(), self.of(false).len())
+        (self.guided_frames, self.frames - self.guided_frames)
     }
 
-    fn of(&self, guided: bool) -> Vec<Frame> {
-        self.frames.iter().copied().filter(|f| f.guided == guided).collect()
+    /// Tiles with a variance estimate of both kernels.
+    fn compared_tiles(&self) -> Vec<usize> {
+        let has = |s: &[Sample], g: bool| s.iter().any(|x| x.guided == g && x.pixels > 0.0);
+        (0..self.tiles.len()).filter(|&t| has(&self.tiles[t], true) && has(&self.tiles[t], false)).collect()
     }
-}
 
-/// Mean variance times mean time over the frames that carry an estimate; `None` if none does.
-fn cost(frames: &[Frame]) -> Option<f64> {
-    let measured: Vec<&Frame> = frames.iter().filter(|f| f.variance.is_some()).collect();
-    if measured.is_empty() {
-        return None;
+    fn unguided_estimates(&self) -> usize {
+        self.tiles.iter().flatten().filter(|s| !s.guided && s.pixels > 0.0).count()
     }
-    let n = measured.len() as f64;
-    let variance = measured.iter().map(|f| f.variance.unwrap_or(0.0)).sum::<f64>() / n;
-    let ms = measured.iter().map(|f| f.ms).sum::<f64>() / n;
-    Some(variance * ms)
+
+    fn unguided_whole_frames(&self) -> usize {
+        self.frames - self.guided_frames - self.probes
+    }
+
+    /// The last probe's tiles have a guided estimate after it: the next probe may go.
+    fn probes_measured(&self) -> bool {
+        self.tiles.iter().all(|s| match s.iter().rposition(|x| !x.guided) {
+            Some(i) => s[i + 1..].iter().any(|x| x.guided && x.pixels > 0.0),
+            None => true,
+        })
+    }
+
+    /// Variance x time of one kernel over `tiles`: per tile the mean over its estimates (the
+    /// guided kernel's latest half, as it learns), pooled by pixels, times the tiles' summed
+    /// mean times.
+    fn cost(&self, tiles: &[usize], guided: bool) -> f64 {
+        let (mut v, mut pixels, mut ms) = (0.0, 0.0, 0.0);
+        for &t in tiles {
+            let mine: Vec<&Sample> =
+                self.tiles[t].iter().filter(|s| s.guided == guided && s.pixels > 0.0).collect();
+            let used = if guided { &mine[mine.len() / 2..] } else { &mine[..] };
+            let n = used.len() as f64;
+            v += used.iter().map(|s| s.variance_sum).sum::<f64>() / n;
+            pixels += used.iter().map(|s| s.pixels).sum::<f64>() / n;
+            ms += used.iter().map(|s| s.ms).sum::<f64>() / n;
+        }
+        v / (3.0 * pixels) * ms
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tracer::{FrameStats, TileStats};
 
-    /// Runs `frames` frames where the guided kernel has `variance` and `ms` and the unguided
-    /// one 1 and 1 (the accumulation's first frame unestimated): the kernel of each frame.
-    fn run(frames: usize, guided: (f64, f64)) -> Vec<bool> {
+    /// A frame whose guided tiles have per-sample variance `v` and time `ms` per tile, the
+    /// unguided ones 1 and 1; 1000 pixels a tile, none measured in the first frame.
+    fn frame(kernels: &[bool], first: bool, (v, ms): (f64, f64), stamps: bool) -> FrameStats {
+        let tiles: Vec<TileStats> = kernels
+            .iter()
+            .map(|&g| {
+                let (tv, tms) = if g { (v, ms) } else { (1.0, 1.0) };
+                let pixels = if first { 0.0 } else { 1000.0 };
+                TileStats {
+                    guided: g,
+                    variance_sum: 3.0 * pixels * tv,
+                    variance_pixels: pixels,
+                    ms: stamps.then_some(tms),
+                }
+            })
+            .collect();
+        let gpu_ms = kernels.iter().map(|&g| if g { ms } else { 1.0 }).sum();
+        FrameStats {
+            gpu_ms,
+            gpu_timestamps: stamps,
+            wall_ms: gpu_ms,
+            rays: 0,
+            nonfinite: 0,
+            variance: None,
+            guided: kernels.iter().any(|&g| g),
+            tiles,
+        }
+    }
+
+    /// Each frame's kernels over `frames` frames of `tiles` tiles, the guided kernel at
+    /// `guided(frames it has sampled in)`.
+    fn run(
+        frames: usize,
+        tiles: usize,
+        stamps: bool,
+        guided: impl Fn(usize) -> (f64, f64),
+    ) -> Vec<Vec<bool>> {
         let mut c = KernelChoice::new();
+        let mut trained = 0;
         (0..frames)
             .map(|i| {
-                let g = c.guide_next();
-                let (v, ms) = if g { guided } else { (1.0, 1.0) };
-                c.record(g, (i > 0).then_some(v), ms);
-                g
+                let kernels = c.next(tiles);
+                let f = frame(&kernels, i == 0, guided(trained), stamps);
+                trained += f.guided as usize;
+                c.record(&f, 0.0);
+                kernels
             })
             .collect()
     }
 
-    #[test]
-    fn a_guide_that_pays_runs_every_frame_but_one() {
-        let kernels = run(30, (0.3, 1.25));
-        assert_eq!(&kernels[..3], &[true, false, true]);
-        assert!(kernels[3..].iter().all(|&g| g), "{kernels:?}");
+    fn whole_guided(kernels: &[Vec<bool>]) -> usize {
+        kernels.iter().filter(|k| k.iter().all(|&g| g)).count()
     }
 
-    /// Guided: variance 1, 1.27 times the time (cornell-wall on lavapipe): it runs in
-    /// ceil(sqrt(k)) of k frames, no more.
+    /// Under water the guide wins: all frames but two probes sample it, and the probes run
+    /// the unguided kernel on about one tile in seven, on different tiles.
+    #[test]
+    fn a_guide_that_pays_runs_everywhere_but_two_probes() {
+        let kernels = run(30, 16, true, |_| (0.3, 1.25));
+        assert_eq!(whole_guided(&kernels), 28, "{kernels:?}");
+        let probes: Vec<&Vec<bool>> = kernels.iter().filter(|k| k.iter().any(|&g| !g)).collect();
+        assert_eq!(probes.len(), 2);
+        for p in &probes {
+            let off = p.iter().filter(|&&g| !g).count();
+            assert!((2..=3).contains(&off), "{off} of 16 tiles probed");
+        }
+        assert_ne!(probes[0], probes[1], "both probes on the same tiles");
+    }
+
+    /// Variance 1 at 1.27 times the time (cornell-wall on lavapipe): the guide keeps
+    /// ceil(sqrt(k)) of k frames, the rest run unguided.
     #[test]
     fn a_guide_that_does_not_pay_fades_to_sqrt_k_frames() {
         for frames in [30, 100, 1000] {
-            let kernels = run(frames, (1.0, 1.27));
-            let guided = kernels.iter().filter(|&&g| g).count();
+            let kernels = run(frames, 16, true, |_| (1.0, 1.27));
+            let guided = whole_guided(&kernels);
             let bound = (frames as f64).sqrt().ceil() as usize;
-            assert!(guided <= bound + 1 && guided >= bound - 1, "{frames} frames: {guided} guided");
-            assert!(!kernels[1], "the second frame measures the unguided kernel");
+            assert!(guided.abs_diff(bound) <= 1, "{frames} frames: {guided} guided, bound {bound}");
+            let unguided = kernels.iter().filter(|k| k.iter().all(|&g| !g)).count();
+            assert!(unguided + guided + 1 >= frames, "{frames} frames: {unguided} unguided");
         }
     }
 
-    /// The comparison is variance times time: lower variance that costs more time than it
-    /// saves loses, and a slower kernel that saves more variance than it costs wins.
+    /// The comparison is variance times time.
     #[test]
     fn the_choice_weighs_variance_by_time() {
-        let guided = |v: f64, ms: f64| run(40, (v, ms)).iter().filter(|&&g| g).count();
+        let guided = |v: f64, ms: f64| whole_guided(&run(40, 16, true, |_| (v, ms)));
         assert!(guided(0.8, 1.3) < 10, "0.8 x 1.3 = 1.04 > 1 should lose");
         assert!(guided(0.7, 1.3) > 35, "0.7 x 1.3 = 0.91 < 1 should win");
     }
@@ -149,18 +273,34 @@ mod tests {
     /// A guide that learns to pay takes over: its estimate comes from its latest frames.
     #[test]
     fn a_guide_that_learns_takes_over() {
-        let mut c = KernelChoice::new();
-        let mut kernels = Vec::new();
-        let mut guided_frames = 0;
-        for i in 0..60 {
-            let g = c.guide_next();
-            // The guide's variance falls with its training frames: 2.0, 1.0, 0.67, 0.5, ...
-            let (v, ms) = if g { (2.0 / (1.0 + guided_frames as f64), 1.2) } else { (1.0, 1.0) };
-            guided_frames += g as usize;
-            c.record(g, (i > 0).then_some(v), ms);
-            kernels.push(g);
+        let kernels = run(60, 16, true, |n| (2.0 / (1.0 + n as f64), 1.2));
+        assert!(kernels[45..].iter().all(|k| k.iter().all(|&g| g)), "{kernels:?}");
+    }
+
+    /// With fewer tiles than the stride, each probe still runs the unguided kernel somewhere,
+    /// on other tiles each time.
+    #[test]
+    fn few_tiles_still_probe_twice() {
+        for tiles in [2, 3, 4, 9] {
+            let kernels = run(30, tiles, true, |_| (0.3, 1.25));
+            let probes: Vec<&Vec<bool>> = kernels.iter().filter(|k| k.iter().any(|&g| !g)).collect();
+            assert_eq!(probes.len(), 2, "{tiles} tiles: {kernels:?}");
+            assert!(
+                probes.iter().all(|p| p.iter().any(|&g| g)),
+                "{tiles} tiles: a probe took the whole frame"
+            );
+            assert_ne!(probes[0], probes[1], "{tiles} tiles");
         }
-        assert!(kernels[45..].iter().all(|&g| g), "{kernels:?}");
-        assert!(c.counts().1 >= 1);
+    }
+
+    /// Without a time per tile, or with one tile, a probe is a whole unguided frame, and a
+    /// guide that pays still runs in every other frame.
+    #[test]
+    fn without_tile_times_the_probe_is_a_whole_frame() {
+        for (tiles, stamps) in [(16, false), (1, true)] {
+            let kernels = run(30, tiles, stamps, |_| (0.3, 1.25));
+            assert_eq!(kernels[1], vec![false; tiles], "{tiles} tiles, stamps {stamps}");
+            assert_eq!(whole_guided(&kernels), 29, "{tiles} tiles, stamps {stamps}: {kernels:?}");
+        }
     }
 }

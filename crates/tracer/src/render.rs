@@ -53,7 +53,12 @@ pub struct RenderSettings {
     /// Russian roulette starts after this many segments.
     pub rr_depth: u32,
     /// Largest tile side per dispatch: big images go in several dispatches so that no single
-    /// one runs long enough to trip a driver watchdog. Rounded up to the workgroup's 8.
+    /// one runs long enough to trip a driver watchdog, and each tile can run its own kernel
+    /// ([`Renderer::set_tiles_guided`]; the kernel choice probes the unguided kernel on a few
+    /// tiles). Rounded up to the workgroup's 8. Default 256: 16 tiles at 1024 x 1024, whose
+    /// frame took 2 % longer than one tile's on lavapipe (median of 3 interleaved runs of 4
+    /// frames of cornell-wall, within the machine's noise). The tiling does not change the
+    /// image's bits.
     pub tile: u32,
     /// Replaces the scene's camera.
     pub camera: Option<Camera>,
@@ -205,7 +210,7 @@ impl RenderSettings {
             seed: 0,
             max_depth,
             rr_depth: 3,
-            tile: 1024,
+            tile: 256,
             camera: None,
             jitter: true,
             next_event: true,
@@ -215,7 +220,7 @@ impl RenderSettings {
 }
 
 /// One frame's cost.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FrameStats {
     /// GPU time (timestamp queries), or wall time where the adapter has none.
     pub gpu_ms: f64,
@@ -232,8 +237,32 @@ pub struct FrameStats {
     /// accumulation's earlier frames, independent of `l` and with its expectation), so it
     /// needs no reference and no second image; `None` in the accumulation's first frame.
     pub variance: Option<f64>,
-    /// Whether the frame sampled the guide (see [`Renderer::set_frame_guided`]).
+    /// Whether any tile of the frame sampled the guide (see [`Renderer::set_frame_guided`]).
     pub guided: bool,
+    /// Per tile of the frame (in [`Renderer::tile_pixels`] order): which kernel it ran, its
+    /// share of the variance sums and its time.
+    pub tiles: Vec<TileStats>,
+}
+
+/// One tile's part of a frame: a kernel choice that compares kernels on part of the image
+/// needs them per tile.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TileStats {
+    pub guided: bool,
+    /// The tile's sum of `|l|^2 - l . m` over its pixels' channels, and how many pixels had
+    /// earlier frames: [`FrameStats::variance`] is the frame's total of one over three times
+    /// the total of the other.
+    pub variance_sum: f64,
+    pub variance_pixels: f64,
+    /// The tile's dispatch time by timestamps, where the adapter has them.
+    pub ms: Option<f64>,
+}
+
+impl TileStats {
+    /// The tile's per-sample variance estimate (mean over pixels and channels).
+    pub fn variance(&self) -> Option<f64> {
+        (self.variance_pixels > 0.0).then(|| self.variance_sum / (3.0 * self.variance_pixels))
+    }
 }
 
 /// The accumulated image: per pixel sums of radiance and of its squares, over `frames` frames.
@@ -290,8 +319,8 @@ pub struct Renderer<'a> {
     /// Per workgroup of a frame, over all tiles: `frame_variance` of pathtrace.wgsl.
     variance: wgpu::Buffer,
     timer: GpuTimer,
-    /// Off: the frames run the unguided kernel though a guide is bound.
-    frame_guided: bool,
+    /// Per tile, whether it samples the bound guide; off, it runs the unguided kernel.
+    tile_guided: Vec<bool>,
     base: FrameParams,
     /// Index of the next frame (seeds its random numbers).
     frame: u32,
@@ -397,12 +426,12 @@ impl<'a> Renderer<'a> {
             kernels,
             scene_bg,
             guide_bg,
+            tile_guided: vec![true; tiles.len()],
             tiles,
             accum,
             counters,
             variance,
             timer,
-            frame_guided: true,
             base,
             frame: 0,
             accumulated: 0,
@@ -437,12 +466,15 @@ impl<'a> Renderer<'a> {
             ctx.queue.write_buffer(buf, 0, bytemuck::bytes_of(&p));
         }
         ctx.queue.write_buffer(&self.counters, 0, &[0u8; 16]);
-        let mode = self.frame_mode();
-        let pipeline = self.kernels.get(ctx, mode)?;
+        let modes: Vec<KernelMode> = (0..self.tiles.len()).map(|i| self.tile_mode(i)).collect();
+        for &mode in &modes {
+            self.kernels.get(ctx, mode)?;
+        }
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         for (i, (_, bg, [tx, ty, _])) in self.tiles.iter().enumerate() {
             let w = tile.min(self.settings.width - tx);
             let h = tile.min(self.settings.height - ty);
+            let pipeline = self.kernels.get(ctx, modes[i])?;
             // `GpuTimer::compute_pass`, not the bare timestamp writes: on lavapipe those read
             // ~0.1 ms once any render pass (the guide's) has run on the device.
             self.timer.compute_pass(&mut enc, Some("path trace"), i as u32, |pass| {
@@ -473,21 +505,63 @@ impl<'a> Renderer<'a> {
         self.accumulated += 1;
         let stamps = timings.source == gpu::TimingSource::Timestamps;
         let gpu_ms = if stamps { timings.passes.iter().flatten().sum() } else { timings.total_ms };
+        let tiles: Vec<TileStats> = self
+            .tiles
+            .iter()
+            .enumerate()
+            .map(|(i, (_, _, [_, _, first]))| {
+                let (v, n) = sum_variance(&sums[*first as usize..(*first + self.tile_groups(i)) as usize]);
+                TileStats {
+                    guided: modes[i] != KernelMode::Unguided,
+                    variance_sum: v,
+                    variance_pixels: n,
+                    ms: if stamps { timings.passes.get(i).copied().flatten() } else { None },
+                }
+            })
+            .collect();
+        let (v, n) = sum_variance(&sums);
         Ok(FrameStats {
             gpu_ms,
             gpu_timestamps: stamps,
             wall_ms,
             rays: counters[0] as u64,
             nonfinite: counters[1],
-            variance: frame_variance(&sums),
-            guided: mode != KernelMode::Unguided,
+            variance: (n > 0.0).then(|| v / (3.0 * n)),
+            guided: tiles.iter().any(|t| t.guided),
+            tiles,
         })
     }
 
-    /// The kernel the next frame runs: the bound guide's, unless [`Renderer::set_frame_guided`]
-    /// turned guiding off for the coming frames.
-    fn frame_mode(&self) -> KernelMode {
-        if self.frame_guided { KernelMode::of_flags(self.base.flags) } else { KernelMode::Unguided }
+    /// The kernel tile `i` runs in the next frame: the bound guide's, unless
+    /// [`Renderer::set_frame_guided`] or [`Renderer::set_tiles_guided`] turned it off.
+    fn tile_mode(&self, i: usize) -> KernelMode {
+        if self.tile_guided[i] { KernelMode::of_flags(self.base.flags) } else { KernelMode::Unguided }
+    }
+
+    /// The workgroups of tile `i`'s dispatch.
+    fn tile_groups(&self, i: usize) -> u32 {
+        let tile = workgroup_tile(self.settings.tile);
+        let [tx, ty, _] = self.tiles[i].2;
+        tile_workgroups(
+            tile.min(self.settings.width - tx),
+            tile.min(self.settings.height - ty),
+            self.lane_paths,
+        )
+    }
+
+    /// The pixels of each tile, in dispatch order (the order of [`FrameStats::tiles`]).
+    pub fn tile_pixels(&self) -> Vec<u32> {
+        let tile = workgroup_tile(self.settings.tile);
+        let size =
+            |[tx, ty, _]: [u32; 3]| tile.min(self.settings.width - tx) * tile.min(self.settings.height - ty);
+        self.tiles.iter().map(|t| size(t.2)).collect()
+    }
+
+    /// Per tile (in [`Renderer::tile_pixels`] order), whether it samples the bound guide in the
+    /// coming frames; a choice per tile is as unbiased as one per frame (below).
+    pub fn set_tiles_guided(&mut self, guided: &[bool]) {
+        assert_eq!(guided.len(), self.tiles.len(), "one flag per tile");
+        self.tile_guided.copy_from_slice(guided);
     }
 
     /// Whether the coming frames sample the bound guide. Off, they run the unguided kernel on
@@ -496,7 +570,7 @@ impl<'a> Renderer<'a> {
     /// frames before it (`guide::KernelChoice` makes it from their measured variance and time).
     /// A renderer without a guide ignores it.
     pub fn set_frame_guided(&mut self, guided: bool) {
-        self.frame_guided = guided;
+        self.tile_guided.fill(guided);
     }
 
     /// Reads the accumulation back.
@@ -620,11 +694,10 @@ fn tile_workgroups(w: u32, h: u32, lane_paths: u32) -> u32 {
     (w * h).div_ceil(lane_paths).div_ceil(64)
 }
 
-/// The frame's variance estimate from the per-workgroup sums of `frame_variance`: their total
-/// over three channels times the pixels that had earlier frames.
-fn frame_variance(sums: &[[f32; 2]]) -> Option<f64> {
-    let (v, n) = sums.iter().fold((0.0f64, 0.0f64), |(v, n), s| (v + s[0] as f64, n + s[1] as f64));
-    (n > 0.0).then(|| v / (3.0 * n))
+/// The per-workgroup sums of `frame_variance` added up in f64: (sum of `|l|^2 - l . m`,
+/// pixels with earlier frames).
+fn sum_variance(sums: &[[f32; 2]]) -> (f64, f64) {
+    sums.iter().fold((0.0, 0.0), |(v, n), s| (v + s[0] as f64, n + s[1] as f64))
 }
 
 fn workgroup_tile(requested: u32) -> u32 {

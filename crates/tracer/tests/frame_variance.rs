@@ -11,14 +11,28 @@ mod common;
 /// `sum |x|^2 - x . m / (3 n)` over the pixels, `x` the frame's sample (the difference of the
 /// accumulated sums) and `m` the mean of the earlier frames, in f64.
 fn variance_twin(before: &Accumulation, after: &Accumulation) -> f64 {
+    region_twin(before, after, |_| true)
+}
+
+/// [`variance_twin`] over the pixels (x, y) that `inside` keeps.
+fn region_twin(before: &Accumulation, after: &Accumulation, inside: impl Fn((u32, u32)) -> bool) -> f64 {
     let n = before.frames as f64;
-    let mut sum = 0.0;
-    for (b, a) in before.sum.iter().zip(&after.sum) {
+    let (mut sum, mut pixels) = (0.0, 0.0);
+    for (i, (b, a)) in before.sum.iter().zip(&after.sum).enumerate() {
+        if !inside((i as u32 % before.width, i as u32 / before.width)) {
+            continue;
+        }
         let x: [f64; 3] = std::array::from_fn(|c| a[c] as f64 - b[c] as f64);
         let m: [f64; 3] = std::array::from_fn(|c| b[c] as f64 / n);
         sum += (0..3).map(|c| x[c] * x[c] - x[c] * m[c]).sum::<f64>();
+        pixels += 1.0;
     }
-    sum / (3.0 * before.sum.len() as f64)
+    sum / (3.0 * pixels)
+}
+
+fn assert_close(got: f64, twin: f64, what: &str) {
+    let rel = (got - twin).abs() / twin;
+    assert!(rel < 1e-3, "{what}: kernel {got}, twin {twin} (relative {rel:.2e})");
 }
 
 fn check(renderer: &mut Renderer, frames: u32, what: &str) {
@@ -31,8 +45,10 @@ fn check(renderer: &mut Renderer, frames: u32, what: &str) {
         let twin = variance_twin(&before, &after);
         let got = f.variance.expect("a frame after the first has an estimate");
         assert!(twin > 0.0, "{what}: a noisy image has a positive variance");
-        let rel = (got - twin).abs() / twin;
-        assert!(rel < 1e-3, "{what}, frame {k}: kernel {got}, twin {twin} (relative {rel:.2e})");
+        assert_close(got, twin, &format!("{what}, frame {k}"));
+        let pixels: Vec<f64> = f.tiles.iter().map(|t| t.variance_pixels).collect();
+        let expected: Vec<f64> = renderer.tile_pixels().iter().map(|&p| p as f64).collect();
+        assert_eq!(pixels, expected, "{what}: each tile sums its own pixels");
     }
 }
 
@@ -66,8 +82,45 @@ fn frames_without_the_guide_are_unguided_and_estimated() {
     let f = r.render_frame().expect("frame");
     assert!(!f.guided, "set_frame_guided(false) ran the guided kernel");
     let twin = variance_twin(&before, &r.accumulation().expect("readback"));
-    let rel = (f.variance.unwrap() - twin).abs() / twin;
-    assert!(rel < 1e-3, "unguided frame: kernel {:?}, twin {twin}", f.variance);
+    assert_close(f.variance.unwrap(), twin, "unguided frame");
     r.set_frame_guided(true);
     assert!(r.render_frame().expect("frame").guided, "set_frame_guided(true) ran the unguided kernel");
+}
+
+/// Tiles that run different kernels in one frame: each runs its kernel (an unguided tile has
+/// the unguided renderer's bits, since the random numbers are keyed by pixel and frame; a guided
+/// one other bits), reports it, and reports its own variance, the twin's over its pixels.
+#[test]
+fn tiles_run_their_own_kernels() {
+    let scene = common::shipped("cornell-wall");
+    let grid = voxel::VoxelGrid::padded(scene.bounds, [4, 4, 4]).unwrap();
+    let records = vec![record::IrradianceRecord::from_levels(&[8; record::BIN_COUNT as usize]); grid.count()];
+    let _g = lock();
+    let uploaded = tracer::Guiding::upload(ctx(), &grid, &records, record::Curve::DEFAULT).expect("upload");
+    let mut s = RenderSettings::new(32, 24, 16);
+    s.tile = 16;
+    // Tiles in row-major order of their corners, 16 pixels a side (the last row 8 high).
+    let tile_of = |(x, y): (u32, u32)| (x / 16 + 2 * (y / 16)) as usize;
+    let kernels = [true, false, false, true];
+    let mut r = Renderer::guided(ctx(), &scene, s, &uploaded.guiding(0.5)).expect("renderer");
+    r.set_tiles_guided(&kernels);
+    let first = r.render_frame().expect("frame");
+    assert_eq!(first.tiles.iter().map(|t| t.guided).collect::<Vec<_>>(), kernels);
+    let mut u = Renderer::new(ctx(), &scene, s).expect("renderer");
+    u.render_frame().expect("frame");
+    let (a, b) = (r.accumulation().expect("readback"), u.accumulation().expect("readback"));
+    for (t, &g) in kernels.iter().enumerate() {
+        let same = (0..a.sum.len())
+            .filter(|&p| tile_of((p as u32 % 32, p as u32 / 32)) == t)
+            .all(|p| a.sum[p] == b.sum[p]);
+        assert_eq!(same, !g, "tile {t} (guided {g}): the unguided kernel's bits: {same}");
+    }
+    let before = a;
+    let f = r.render_frame().expect("frame");
+    let after = r.accumulation().expect("readback");
+    for (t, stats) in f.tiles.iter().enumerate() {
+        assert_eq!(stats.guided, kernels[t]);
+        let twin = region_twin(&before, &after, |p| tile_of(p) == t);
+        assert_close(stats.variance().unwrap(), twin, &format!("tile {t}"));
+    }
 }
