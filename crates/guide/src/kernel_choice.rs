@@ -24,10 +24,14 @@
 //! - **Probes.** The unguided kernel is measured on about one tile in seven
 //!   (`PROBE_STRIDE`), not on a whole frame: where the guide pays, an unguided frame is
 //!   expensive (one of 30 under water adds about 10 % to the image's variance, from
-//!   per-sample variances of 52 unguided against 12 guided at 384²), a probe a seventh of that. There are two probes, on neighbouring tile sets, so that neither one
-//!   frame's outliers nor one part of the image decides, and each waits until its tiles have
-//!   a guided estimate. Without per-tile times (no timestamps) or with one tile, a probe is a
-//!   whole frame. (The accumulation's first frame has no estimate: no earlier mean.)
+//!   per-sample variances of 52 unguided against 12 guided at 384²), a probe a seventh of
+//!   that. There are two probes, on neighbouring tile sets, so that neither one frame's
+//!   outliers nor one part of the image decides, and each waits until its tiles have a
+//!   guided estimate. A kernel's first frame gives its variance but not its time, since the
+//!   driver may compile the pipeline in its first dispatch (lavapipe does), so the second
+//!   probe gives the unguided time. Without per-tile times (no timestamps) or with one tile,
+//!   a probe is a whole frame. (The accumulation's first frame has no estimate: no earlier
+//!   mean.)
 //! - The kernel with the lower `variance x time` over the tiles that have both estimates then
 //!   runs the whole frame: the guided one's from the latest half of each tile's guided
 //!   frames (it improves as it learns), the unguided one's from all of its own, since it does
@@ -46,7 +50,9 @@ struct Sample {
     /// The tile's variance sum and its pixels with an earlier mean (0 in the first frame).
     variance_sum: f64,
     pixels: f64,
-    ms: f64,
+    /// The tile's time; `None` in the first frame that ran this kernel, whose first dispatch
+    /// can include the driver's compilation of the pipeline (lavapipe compiles on first use).
+    ms: Option<f64>,
 }
 
 /// The record of frames so far, per tile, and the choice for the next frame.
@@ -56,7 +62,6 @@ pub struct KernelChoice {
     tiles: Vec<Vec<Sample>>,
     frames: usize,
     guided_frames: usize,
-    probes: usize,
     /// Whether a tile's time is its own (timestamps); else the probe is a whole frame.
     tile_times: bool,
 }
@@ -82,9 +87,12 @@ impl KernelChoice {
         let guided_pixels: f64 =
             frame.tiles.iter().filter(|t| t.guided).map(|t| t.variance_pixels.max(1.0)).sum();
         let share = frame.tiles.len() as f64;
+        let ran_before = |g: bool| self.tiles.iter().flatten().any(|s| s.guided == g);
+        let timed = [ran_before(false), ran_before(true)];
         for (samples, t) in self.tiles.iter_mut().zip(&frame.tiles) {
-            let ms = t.ms.unwrap_or(frame.gpu_ms / share)
-                + if t.guided { learn_ms * t.variance_pixels.max(1.0) / guided_pixels.max(1.0) } else { 0.0 };
+            let learn =
+                if t.guided { learn_ms * t.variance_pixels.max(1.0) / guided_pixels.max(1.0) } else { 0.0 };
+            let ms = timed[t.guided as usize].then(|| t.ms.unwrap_or(frame.gpu_ms / share) + learn);
             samples.push(Sample {
                 guided: t.guided,
                 variance_sum: t.variance_sum,
@@ -94,7 +102,6 @@ impl KernelChoice {
         }
         self.frames += 1;
         self.guided_frames += frame.tiles.iter().all(|t| t.guided) as usize;
-        self.probes += (frame.tiles.iter().any(|t| !t.guided) && frame.guided) as usize;
     }
 
     /// Per tile, whether it samples the guide in the next frame of a renderer with `tiles`
@@ -112,18 +119,27 @@ impl KernelChoice {
             let stride = PROBE_STRIDE.min(tiles);
             (0..tiles).map(|t| t % stride != (tiles / 2 + j) % stride).collect()
         };
-        let compared = self.compared_tiles();
-        if compared.is_empty() {
+        let (by_variance, by_time) = (self.compared(|s| s.pixels > 0.0), self.compared(|s| s.ms.is_some()));
+        if by_variance.is_empty() {
             // No tile has an estimate of both kernels yet: probe, or measure the guide.
-            return if self.unguided_estimates() == 0 { probe(self.probes) } else { all(true) };
+            return if self.unguided_estimates() == 0 { probe(0) } else { all(true) };
         }
         if self.guided_frames < (k as f64).sqrt().ceil() as usize {
             return all(true);
         }
-        let (g, u) = (self.cost(&compared, true), self.cost(&compared, false));
-        if g <= u {
-            let probes_due = self.probes < PROBES && self.unguided_whole_frames() == 0;
-            if probes_due && self.probes_measured() { probe(self.probes) } else { all(true) }
+        // Frames in which some tile ran unguided: the probes, or frames the unguided kernel won
+        // (after which it needs no probe).
+        let unguided_frames = self.frames - self.guided_frames;
+        let probes_due = unguided_frames < PROBES;
+        let next_probe = || if self.probes_measured() { probe(unguided_frames) } else { all(true) };
+        if by_time.is_empty() {
+            // The unguided kernel's first frame is not timed: probe again before comparing.
+            return if probes_due { next_probe() } else { all(true) };
+        }
+        let variance = |g| self.variance(&by_variance, g);
+        let time = |g| self.time(&by_time, g);
+        if variance(true) * time(true) <= variance(false) * time(false) {
+            if probes_due { next_probe() } else { all(true) }
         } else {
             all(false)
         }
@@ -134,18 +150,14 @@ impl KernelChoice {
         (self.guided_frames, self.frames - self.guided_frames)
     }
 
-    /// Tiles with a variance estimate of both kernels.
-    fn compared_tiles(&self) -> Vec<usize> {
-        let has = |s: &[Sample], g: bool| s.iter().any(|x| x.guided == g && x.pixels > 0.0);
-        (0..self.tiles.len()).filter(|&t| has(&self.tiles[t], true) && has(&self.tiles[t], false)).collect()
+    /// Tiles where both kernels have a sample that `has` accepts.
+    fn compared(&self, has: impl Fn(&Sample) -> bool) -> Vec<usize> {
+        let both = |s: &[Sample]| [true, false].iter().all(|&g| s.iter().any(|x| x.guided == g && has(x)));
+        (0..self.tiles.len()).filter(|&t| both(&self.tiles[t])).collect()
     }
 
     fn unguided_estimates(&self) -> usize {
         self.tiles.iter().flatten().filter(|s| !s.guided && s.pixels > 0.0).count()
-    }
-
-    fn unguided_whole_frames(&self) -> usize {
-        self.frames - self.guided_frames - self.probes
     }
 
     /// The last probe's tiles have a guided estimate after it: the next probe may go.
@@ -156,22 +168,43 @@ impl KernelChoice {
         })
     }
 
-    /// Variance x time of one kernel over `tiles`: per tile the mean over its estimates (the
-    /// guided kernel's latest half, as it learns), pooled by pixels, times the tiles' summed
-    /// mean times.
-    fn cost(&self, tiles: &[usize], guided: bool) -> f64 {
-        let (mut v, mut pixels, mut ms) = (0.0, 0.0, 0.0);
-        for &t in tiles {
-            let mine: Vec<&Sample> =
-                self.tiles[t].iter().filter(|s| s.guided == guided && s.pixels > 0.0).collect();
-            let used = if guided { &mine[mine.len() / 2..] } else { &mine[..] };
-            let n = used.len() as f64;
-            v += used.iter().map(|s| s.variance_sum).sum::<f64>() / n;
-            pixels += used.iter().map(|s| s.pixels).sum::<f64>() / n;
-            ms += used.iter().map(|s| s.ms).sum::<f64>() / n;
-        }
-        v / (3.0 * pixels) * ms
+    /// One kernel's samples of tile `t` that `has` accepts: the guided kernel's latest half
+    /// (it improves as it learns), all of the unguided one's.
+    fn samples(&self, t: usize, guided: bool, has: impl Fn(&Sample) -> bool) -> Vec<Sample> {
+        let mine: Vec<Sample> =
+            self.tiles[t].iter().copied().filter(|s| s.guided == guided && has(s)).collect();
+        if guided { mine[mine.len() / 2..].to_vec() } else { mine }
     }
+
+    /// A kernel's per-sample variance over `tiles`: per tile the median over its frames'
+    /// estimates, pooled by pixels. The median, not the mean: one frame's estimate is a sum
+    /// over the tile's pixels, and a single pixel's rare firefly can raise it tenfold (under
+    /// water a guided frame read 625 among frames of 15, and the mean handed the image to the
+    /// unguided kernel, with four times the variance, for the rest of the render).
+    fn variance(&self, tiles: &[usize], guided: bool) -> f64 {
+        let (mut v, mut pixels) = (0.0, 0.0);
+        for &t in tiles {
+            let used = self.samples(t, guided, |s| s.pixels > 0.0);
+            let mut per_frame: Vec<f64> = used.iter().map(|s| s.variance_sum / (3.0 * s.pixels)).collect();
+            let tile_pixels = used.iter().map(|s| s.pixels).sum::<f64>() / used.len() as f64;
+            v += median(&mut per_frame) * tile_pixels;
+            pixels += tile_pixels;
+        }
+        v / pixels
+    }
+
+    /// A kernel's time over `tiles`: the sum of the tiles' mean times.
+    fn time(&self, tiles: &[usize], guided: bool) -> f64 {
+        let mean = |u: Vec<Sample>| u.iter().filter_map(|s| s.ms).sum::<f64>() / u.len() as f64;
+        tiles.iter().map(|&t| mean(self.samples(t, guided, |s| s.ms.is_some()))).sum()
+    }
+}
+
+/// The median (the mean of the middle two for an even count) of a non-empty list.
+fn median(x: &mut [f64]) -> f64 {
+    x.sort_by(f64::total_cmp);
+    let n = x.len();
+    if n % 2 == 1 { x[n / 2] } else { 0.5 * (x[n / 2 - 1] + x[n / 2]) }
 }
 
 #[cfg(test)]
@@ -258,8 +291,46 @@ mod tests {
             let bound = (frames as f64).sqrt().ceil() as usize;
             assert!(guided.abs_diff(bound) <= 1, "{frames} frames: {guided} guided, bound {bound}");
             let unguided = kernels.iter().filter(|k| k.iter().all(|&g| !g)).count();
-            assert!(unguided + guided + 1 >= frames, "{frames} frames: {unguided} unguided");
+            // The rest: the two probes.
+            assert_eq!(unguided + guided + 2, frames, "{frames} frames: {unguided} unguided");
         }
+    }
+
+    /// The first frame of the unguided kernel takes 50 times as long (the driver compiling
+    /// its pipeline): its time is left out, so a guide that does not pay still loses.
+    #[test]
+    fn a_kernels_first_frame_is_not_timed() {
+        let mut c = KernelChoice::new();
+        let mut unguided_seen = false;
+        let mut kernels = Vec::new();
+        for i in 0..30 {
+            let k = c.next(16);
+            let mut f = frame(&k, i == 0, (1.0, 1.27), true);
+            if !unguided_seen && k.iter().any(|&g| !g) {
+                for t in f.tiles.iter_mut().filter(|t| !t.guided) {
+                    t.ms = Some(50.0);
+                }
+                unguided_seen = true;
+            }
+            c.record(&f, 0.0);
+            kernels.push(k);
+        }
+        assert!(whole_guided(&kernels) <= 7, "{kernels:?}");
+    }
+
+    /// One guided frame with a firefly (its estimate 40 times the others') does not hand the
+    /// render to the unguided kernel.
+    #[test]
+    fn one_firefly_frame_does_not_decide() {
+        let mut c = KernelChoice::new();
+        let mut kernels = Vec::new();
+        for i in 0..30 {
+            let k = c.next(16);
+            let v = if i == 12 { 12.0 } else { 0.3 };
+            c.record(&frame(&k, i == 0, (v, 1.25), true), 0.0);
+            kernels.push(k);
+        }
+        assert_eq!(whole_guided(&kernels), 28, "{kernels:?}");
     }
 
     /// The comparison is variance times time.
@@ -293,14 +364,18 @@ mod tests {
         }
     }
 
-    /// Without a time per tile, or with one tile, a probe is a whole unguided frame, and a
-    /// guide that pays still runs in every other frame.
+    /// Without a time per tile, or with one tile, a probe is a whole unguided frame: a guide
+    /// that pays runs in every frame but the two probes (the second one timed), and one that
+    /// does not pay still loses.
     #[test]
     fn without_tile_times_the_probe_is_a_whole_frame() {
         for (tiles, stamps) in [(16, false), (1, true)] {
             let kernels = run(30, tiles, stamps, |_| (0.3, 1.25));
             assert_eq!(kernels[1], vec![false; tiles], "{tiles} tiles, stamps {stamps}");
-            assert_eq!(whole_guided(&kernels), 29, "{tiles} tiles, stamps {stamps}: {kernels:?}");
+            assert_eq!(kernels[3], vec![false; tiles], "{tiles} tiles, stamps {stamps}");
+            assert_eq!(whole_guided(&kernels), 28, "{tiles} tiles, stamps {stamps}: {kernels:?}");
+            let losing = run(30, tiles, stamps, |_| (1.0, 1.27));
+            assert!(whole_guided(&losing) <= 7, "{tiles} tiles, stamps {stamps}: {losing:?}");
         }
     }
 }
