@@ -227,8 +227,8 @@ struct Clocks {
     guide: String,
     /// `blocks.<scene>.<mode>`: the final images' block contrast ([`crate::blocks`]).
     blocks: std::collections::BTreeMap<String, String>,
-    /// `guided_frames.<scene>.learn`: per seed, how many of its frames sampled the guide
-    /// (the rest ran the unguided kernel, `guide::KernelChoice`).
+    /// `guided_frames.<scene>.learn`: per seed, how many of its frames sampled the guide in
+    /// every tile (the rest ran the unguided kernel in probe tiles or in all, `guide::KernelChoice`).
     guided_frames: std::collections::BTreeMap<String, Vec<usize>>,
 }
 
@@ -275,8 +275,8 @@ impl<'a> SeedRun<'a> {
         }
         let f = s.renderer.render_frame()?;
         *(if f.gpu_timestamps { &mut clocks.frames_timestamps } else { &mut clocks.frames_wall }) += 1;
-        // The guide's cost in this frame: its build in frame 1, the learner's update in every
-        // frame (it readies the next frame's records, so it is paid for before that frame).
+        // The guide's cost in this frame: its build in frame 1, the learner's update after every
+        // guided frame (it readies the next frame's records, so it is paid for before that frame).
         let learn_ms = match &mut s.guide {
             Some(a) => a.after_frame(self.ctx, &f)?,
             None => 0.0,
