@@ -304,6 +304,18 @@ impl Accumulation {
     }
 }
 
+/// One dispatch of a frame: its parameters and frame bind group, where it sits in the image,
+/// and its slots of the per-workgroup variance sums.
+struct Tile {
+    params: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    corner: [u32; 2],
+    size: [u32; 2],
+    first_slot: u32,
+    /// Workgroups of its dispatch, one variance slot each.
+    groups: u32,
+}
+
 /// The path tracer on one scene: BVH, uploaded buffers, pipelines and accumulation.
 pub struct Renderer<'a> {
     ctx: &'a GpuContext,
@@ -312,8 +324,7 @@ pub struct Renderer<'a> {
     kernels: Kernels,
     scene_bg: wgpu::BindGroup,
     guide_bg: wgpu::BindGroup,
-    /// Per tile: its frame parameters, its frame bind group, and its corner and first variance slot.
-    tiles: Vec<(wgpu::Buffer, wgpu::BindGroup, [u32; 3])>,
+    tiles: Vec<Tile>,
     accum: wgpu::Buffer,
     counters: wgpu::Buffer,
     /// Per workgroup of a frame, over all tiles: `frame_variance` of pathtrace.wgsl.
@@ -388,34 +399,31 @@ impl<'a> Renderer<'a> {
         kernels.get(ctx, KernelMode::of_flags(base.flags))?;
         let tile = workgroup_tile(settings.tile);
         let lane_paths = paths_per_lane(ctx, &settings);
-        let mut corners = Vec::new();
+        let mut layout = Vec::new();
+        let mut first_slot = 0;
         for ty in (0..settings.height).step_by(tile as usize) {
             for tx in (0..settings.width).step_by(tile as usize) {
-                corners.push([tx, ty]);
+                let size = [tile.min(settings.width - tx), tile.min(settings.height - ty)];
+                let groups = tile_workgroups(size[0], size[1], lane_paths);
+                layout.push(([tx, ty], size, first_slot, groups));
+                first_slot += groups;
             }
         }
-        let groups = |[tx, ty]: [u32; 2]| {
-            tile_workgroups(tile.min(settings.width - tx), tile.min(settings.height - ty), lane_paths)
-        };
-        let variance_slots: u32 = corners.iter().map(|&c| groups(c)).sum();
-        let variance = gpu::storage_buffer_zeroed(ctx, "frame variance", variance_slots as u64 * 8)?;
+        let variance = gpu::storage_buffer_zeroed(ctx, "frame variance", first_slot as u64 * 8)?;
         let mut tiles = Vec::new();
-        let mut first_slot = 0;
-        for corner in corners {
-            let base = FrameParams { variance_base: first_slot, ..base };
-            first_slot += groups(corner);
-            let buf = gpu::uniform_buffer(ctx, "frame params", &base);
-            let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        for (corner, size, first_slot, groups) in layout {
+            let params = gpu::uniform_buffer(ctx, "frame params", &base);
+            let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("frame"),
                 layout: kernels.bind_group_layout(1),
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: buf.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 1, resource: accum.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 2, resource: counters.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 3, resource: variance.as_entire_binding() },
                 ],
             });
-            tiles.push((buf, bg, [corner[0], corner[1], first_slot - groups(corner)]));
+            tiles.push(Tile { params, bind_group, corner, size, first_slot, groups });
         }
         let timer = GpuTimer::new(ctx, tiles.len() as u32);
         ctx.check_errors()?;
@@ -451,19 +459,17 @@ impl<'a> Renderer<'a> {
     pub fn render_frame(&mut self) -> Result<FrameStats, GpuError> {
         let ctx = self.ctx;
         let t0 = Instant::now();
-        let tile = workgroup_tile(self.settings.tile);
-        for (buf, _, [tx, ty, slot]) in &self.tiles {
-            let (tile_w, tile_h) = (tile.min(self.settings.width - tx), tile.min(self.settings.height - ty));
+        for t in &self.tiles {
             let p = FrameParams {
                 frame: self.frame,
-                tile_x: *tx,
-                tile_y: *ty,
-                tile_w,
-                tile_h,
-                variance_base: *slot,
+                tile_x: t.corner[0],
+                tile_y: t.corner[1],
+                tile_w: t.size[0],
+                tile_h: t.size[1],
+                variance_base: t.first_slot,
                 ..self.base
             };
-            ctx.queue.write_buffer(buf, 0, bytemuck::bytes_of(&p));
+            ctx.queue.write_buffer(&t.params, 0, bytemuck::bytes_of(&p));
         }
         ctx.queue.write_buffer(&self.counters, 0, &[0u8; 16]);
         let modes: Vec<KernelMode> = (0..self.tiles.len()).map(|i| self.tile_mode(i)).collect();
@@ -471,18 +477,16 @@ impl<'a> Renderer<'a> {
             self.kernels.get(ctx, mode)?;
         }
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        for (i, (_, bg, [tx, ty, _])) in self.tiles.iter().enumerate() {
-            let w = tile.min(self.settings.width - tx);
-            let h = tile.min(self.settings.height - ty);
+        for (i, t) in self.tiles.iter().enumerate() {
             let pipeline = self.kernels.get(ctx, modes[i])?;
             // `GpuTimer::compute_pass`, not the bare timestamp writes: on lavapipe those read
             // ~0.1 ms once any render pass (the guide's) has run on the device.
             self.timer.compute_pass(&mut enc, Some("path trace"), i as u32, |pass| {
                 pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &self.scene_bg, &[]);
-                pass.set_bind_group(1, bg, &[]);
+                pass.set_bind_group(1, &t.bind_group, &[]);
                 pass.set_bind_group(2, &self.guide_bg, &[]);
-                pass.dispatch_workgroups(tile_workgroups(w, h, self.lane_paths), 1, 1);
+                pass.dispatch_workgroups(t.groups, 1, 1);
             });
         }
         self.timer.resolve(&mut enc);
@@ -509,8 +513,8 @@ impl<'a> Renderer<'a> {
             .tiles
             .iter()
             .enumerate()
-            .map(|(i, (_, _, [_, _, first]))| {
-                let (v, n) = sum_variance(&sums[*first as usize..(*first + self.tile_groups(i)) as usize]);
+            .map(|(i, t)| {
+                let (v, n) = sum_variance(&sums[t.first_slot as usize..(t.first_slot + t.groups) as usize]);
                 TileStats {
                     guided: modes[i] != KernelMode::Unguided,
                     variance_sum: v,
@@ -538,23 +542,9 @@ impl<'a> Renderer<'a> {
         if self.tile_guided[i] { KernelMode::of_flags(self.base.flags) } else { KernelMode::Unguided }
     }
 
-    /// The workgroups of tile `i`'s dispatch.
-    fn tile_groups(&self, i: usize) -> u32 {
-        let tile = workgroup_tile(self.settings.tile);
-        let [tx, ty, _] = self.tiles[i].2;
-        tile_workgroups(
-            tile.min(self.settings.width - tx),
-            tile.min(self.settings.height - ty),
-            self.lane_paths,
-        )
-    }
-
     /// The pixels of each tile, in dispatch order (the order of [`FrameStats::tiles`]).
     pub fn tile_pixels(&self) -> Vec<u32> {
-        let tile = workgroup_tile(self.settings.tile);
-        let size =
-            |[tx, ty, _]: [u32; 3]| tile.min(self.settings.width - tx) * tile.min(self.settings.height - ty);
-        self.tiles.iter().map(|t| size(t.2)).collect()
+        self.tiles.iter().map(|t| t.size[0] * t.size[1]).collect()
     }
 
     /// Per tile (in [`Renderer::tile_pixels`] order), whether it samples the bound guide in the

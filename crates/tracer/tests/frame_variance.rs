@@ -35,6 +35,13 @@ fn assert_close(got: f64, twin: f64, what: &str) {
     assert!(rel < 1e-3, "{what}: kernel {got}, twin {twin} (relative {rel:.2e})");
 }
 
+/// A guide of 4 x 4 x 4 voxels whose records are all one level: something to sample.
+fn flat_guide(scene: &scene::Scene) -> tracer::UploadedGuide {
+    let grid = voxel::VoxelGrid::padded(scene.bounds, [4, 4, 4]).unwrap();
+    let records = vec![record::IrradianceRecord::from_levels(&[8; record::BIN_COUNT as usize]); grid.count()];
+    tracer::Guiding::upload(ctx(), &grid, &records, record::Curve::DEFAULT).expect("upload")
+}
+
 fn check(renderer: &mut Renderer, frames: u32, what: &str) {
     let first = renderer.render_frame().expect("frame");
     assert_eq!(first.variance, None, "{what}: the first frame has no earlier mean");
@@ -70,10 +77,8 @@ fn frame_variance_matches_its_twin_over_tiles() {
 #[test]
 fn frames_without_the_guide_are_unguided_and_estimated() {
     let scene = common::shipped("cornell-wall");
-    let grid = voxel::VoxelGrid::padded(scene.bounds, [4, 4, 4]).unwrap();
-    let records = vec![record::IrradianceRecord::from_levels(&[8; record::BIN_COUNT as usize]); grid.count()];
     let _g = lock();
-    let uploaded = tracer::Guiding::upload(ctx(), &grid, &records, record::Curve::DEFAULT).expect("upload");
+    let uploaded = flat_guide(&scene);
     let mut r = Renderer::guided(ctx(), &scene, RenderSettings::new(32, 24, 16), &uploaded.guiding(0.5))
         .expect("renderer");
     check(&mut r, 2, "guided");
@@ -93,10 +98,8 @@ fn frames_without_the_guide_are_unguided_and_estimated() {
 #[test]
 fn tiles_run_their_own_kernels() {
     let scene = common::shipped("cornell-wall");
-    let grid = voxel::VoxelGrid::padded(scene.bounds, [4, 4, 4]).unwrap();
-    let records = vec![record::IrradianceRecord::from_levels(&[8; record::BIN_COUNT as usize]); grid.count()];
     let _g = lock();
-    let uploaded = tracer::Guiding::upload(ctx(), &grid, &records, record::Curve::DEFAULT).expect("upload");
+    let uploaded = flat_guide(&scene);
     let mut s = RenderSettings::new(32, 24, 16);
     s.tile = 16;
     // Tiles in row-major order of their corners, 16 pixels a side (the last row 8 high).
