@@ -60,8 +60,6 @@ struct Sample {
 pub struct KernelChoice {
     /// `tiles[t]`: tile `t`'s samples, one per frame.
     tiles: Vec<Vec<Sample>>,
-    frames: usize,
-    guided_frames: usize,
     /// Whether a tile's time is its own (timestamps); else the probe is a whole frame.
     tile_times: bool,
 }
@@ -100,16 +98,15 @@ impl KernelChoice {
                 ms,
             });
         }
-        self.frames += 1;
-        self.guided_frames += frame.tiles.iter().all(|t| t.guided) as usize;
     }
 
     /// Per tile, whether it samples the guide in the next frame of a renderer with `tiles`
     /// tiles.
     pub fn next(&self, tiles: usize) -> Vec<bool> {
         let all = |g: bool| vec![g; tiles];
-        let k = self.frames + 1;
-        if self.frames == 0 || self.tiles.len() != tiles {
+        let (frames, guided_frames) = (self.frames(), self.guided_frames());
+        let k = frames + 1;
+        if frames == 0 || self.tiles.len() != tiles {
             return all(true);
         }
         let probe = |j: usize| -> Vec<bool> {
@@ -124,12 +121,12 @@ impl KernelChoice {
             // No tile has an estimate of both kernels yet: probe, or measure the guide.
             return if self.unguided_estimates() == 0 { probe(0) } else { all(true) };
         }
-        if self.guided_frames < (k as f64).sqrt().ceil() as usize {
+        if guided_frames < (k as f64).sqrt().ceil() as usize {
             return all(true);
         }
         // Frames in which some tile ran unguided: the probes, or frames the unguided kernel won
         // (after which it needs no probe).
-        let unguided_frames = self.frames - self.guided_frames;
+        let unguided_frames = frames - guided_frames;
         let probes_due = unguided_frames < PROBES;
         let next_probe = || if self.probes_measured() { probe(unguided_frames) } else { all(true) };
         if by_time.is_empty() {
@@ -147,7 +144,16 @@ impl KernelChoice {
 
     /// How many frames sampled the guide in every tile, and how many ran unguided in some.
     pub fn counts(&self) -> (usize, usize) {
-        (self.guided_frames, self.frames - self.guided_frames)
+        (self.guided_frames(), self.frames() - self.guided_frames())
+    }
+
+    fn frames(&self) -> usize {
+        self.tiles.first().map_or(0, Vec::len)
+    }
+
+    /// Frames in which every tile sampled the guide.
+    fn guided_frames(&self) -> usize {
+        (0..self.frames()).filter(|&f| self.tiles.iter().all(|s| s[f].guided)).count()
     }
 
     /// Tiles where both kernels have a sample that `has` accepts.
