@@ -45,7 +45,10 @@ struct LevelInfo {
 
 @group(0) @binding(0) var<uniform> cp: ConeParams;
 @group(0) @binding(1) var<uniform> levels: array<LevelInfo, VOLUME_MAX_LEVELS>;
-@group(0) @binding(2) var<storage, read> cells: array<Cell>;
+// The volume's `Cell`s as vec4s (CELL_VEC4S per cell), so a fetch loads the six components a
+// cone's direction picks, not all sixteen: on llvmpipe every component of a gathered vec4 is
+// its own per-lane load.
+@group(0) @binding(2) var<storage, read> cells: array<vec4f>;
 @group(0) @binding(3) var<storage, read> tags_in: array<u32>;
 // xyz: unit cone direction, w: tan of its half-angle; sorted by bin.
 @group(0) @binding(4) var<storage, read> cone_dirs: array<vec4f>;
@@ -60,67 +63,82 @@ var<workgroup> wg_bins: array<f32, RECORD_BIN_COUNT>;
 var<workgroup> wg_max: array<f32, RECORD_BIN_COUNT>;
 var<workgroup> wg_levels: array<u32, RECORD_BIN_COUNT>;
 
-// (radiance, opacity) of a cell for a viewer looking along d.
-fn cone_view(c: Cell, d: vec3f) -> vec2f {
-    let w = d * d;
-    let towards_minus = d > vec3f(0.0);
-    let l = select(c.lp.xyz, c.ln.xyz, towards_minus);
-    let a = select(c.ap.xyz, c.an.xyz, towards_minus);
-    return vec2f(dot(w, l), dot(w, a));
-}
-
+// (radiance, opacity) of level `level`'s cell c for a viewer looking along d (outside the
+// level: nothing): per axis, the radiance leaving towards -d and the opacity from the side d
+// comes from, weighted d_axis^2.
 fn cone_fetch(level: u32, c: vec3i, d: vec3f) -> vec2f {
     let info = levels[level];
     if (any(c < vec3i(0)) || any(vec3u(c) >= info.dims)) {
         return vec2f(0.0);
     }
     let u = vec3u(c);
-    return cone_view(cells[info.offset + u.x + info.dims.x * (u.y + info.dims.y * u.z)], d);
+    let i = CELL_VEC4S * (info.offset + u.x + info.dims.x * (u.y + info.dims.y * u.z));
+    let minus = vec3u(d > vec3f(0.0));
+    let l = vec3f(
+        cells[i + CELL_LP + minus.x * (CELL_LN - CELL_LP)].x,
+        cells[i + CELL_LP + minus.y * (CELL_LN - CELL_LP)].y,
+        cells[i + CELL_LP + minus.z * (CELL_LN - CELL_LP)].z,
+    );
+    let a = vec3f(
+        cells[i + CELL_AP + minus.x * (CELL_AN - CELL_AP)].x,
+        cells[i + CELL_AP + minus.y * (CELL_AN - CELL_AP)].y,
+        cells[i + CELL_AP + minus.z * (CELL_AN - CELL_AP)].z,
+    );
+    let w = d * d;
+    return vec2f(dot(w, l), dot(w, a));
 }
 
-fn cone_trilinear(level: u32, g: vec3f, d: vec3f) -> vec2f {
-    let gl = g / f32(1u << level) - vec3f(0.5);
-    let base = floor(gl);
-    let f = gl - base;
+// Level `level` at g: trilinear radiance, and the larger of the trilinear opacity and the
+// opacity of the cell holding g, so a cone whose axis crosses a cell that a wall makes opaque
+// is stopped there (trilinear filtering alone lets a third to a half of the light through a
+// one-voxel wall at level 1). The cell holding g is always one of the 8 taps (floor(x - 0.5)
+// and floor(x) differ by at most 1, and its weight is at least 1/8), so its opacity is read
+// from the taps instead of a ninth fetch.
+//
+// `taps`: 8 for that sample; 1 for the nearest cell alone, with weight 1 (the level-0 sample
+// below lod 1); 0 for nothing. On llvmpipe both sides of an `if` run masked, whatever the
+// lanes decide, but a loop ends when no lane is left in it: so a sample that is not needed
+// costs nothing only as a loop of no taps, and cone_sample asks for its samples this way.
+fn cone_level(level: u32, g: vec3f, d: vec3f, taps: u32) -> vec2f {
+    let gs = g / f32(1u << level);
+    let cell = vec3i(floor(gs));
+    let gl = gs - vec3f(0.5);
+    var base = floor(gl);
+    var f = gl - base;
+    if (taps == 1u) {
+        base = vec3f(cell);
+        f = vec3f(0.0);
+    }
     let b = vec3i(base);
+    let own = cell - b;
     var acc = vec2f(0.0);
-    for (var k = 0u; k < 8u; k++) {
+    var held = 0.0;
+    for (var k = 0u; k < taps; k++) {
         let o = vec3u(k & 1u, (k >> 1u) & 1u, (k >> 2u) & 1u);
         let wv = select(vec3f(1.0) - f, f, o == vec3u(1u));
         let w = wv.x * wv.y * wv.z;
         if (w > 0.0) {
-            acc += w * cone_fetch(level, b + vec3i(o), d);
+            let s = cone_fetch(level, b + vec3i(o), d);
+            acc += w * s;
+            if (all(vec3i(o) == own)) {
+                held = s.y;
+            }
         }
     }
-    return acc;
+    return vec2f(acc.x, max(acc.y, held));
 }
 
-// Level l >= 1 at g: trilinear radiance, and the larger of the trilinear opacity and the
-// opacity of the cell holding g, so a cone whose axis crosses a cell that a wall makes opaque
-// is stopped there (trilinear filtering alone lets a third to a half of the light through a
-// one-voxel wall at level 1).
-fn cone_level(level: u32, g: vec3f, d: vec3f) -> vec2f {
-    let s = cone_trilinear(level, g, d);
-    let cell = vec3i(floor(g / f32(1u << level)));
-    return vec2f(s.x, max(s.y, cone_fetch(level, cell, d).y));
-}
-
-// g: position in level-0 voxel units (voxel c spans [c, c + 1)).
+// g: position in level-0 voxel units (voxel c spans [c, c + 1)). Level l = floor(lod) blended
+// towards l + 1 by the fraction; level 0 is the nearest voxel (crisp occlusion by single
+// voxels), every level >= 1 trilinear. One code path for every lod, at most 16 fetches a step
+// and 1 where lod is 0 (the whole march through a small grid).
 fn cone_sample(g: vec3f, lod: f32, d: vec3f) -> vec2f {
-    if (lod < 1.0) {
-        let a = cone_fetch(0u, vec3i(floor(g)), d);
-        if (lod <= 0.0 || cp.level_count < 2u) {
-            return a;
-        }
-        return mix(a, cone_level(1u, g, d), lod);
-    }
     let l = min(u32(lod), cp.level_count - 1u);
     let f = lod - f32(l);
-    let a = cone_level(l, g, d);
-    if (f <= 0.0 || l + 1u >= cp.level_count) {
-        return a;
-    }
-    return mix(a, cone_level(l + 1u, g, d), f);
+    let a = cone_level(l, g, d, select(8u, 1u, l == 0u));
+    let blend = f > 0.0 && l + 1u < cp.level_count;
+    let b = cone_level(min(l + 1u, cp.level_count - 1u), g, d, select(0u, 8u, blend));
+    return select(a, mix(a, b, f), blend);
 }
 
 // Whether level-0 voxel c holds geometry (outside the grid: no).
@@ -167,21 +185,23 @@ fn trace_cone(origin: vec3f, d: vec3f, tan_half: f32) -> f32 {
     var alpha = 0.0;
     // The cone starts inside the surface its voxel holds (see cone_own_surface): until it
     // first reaches an empty voxel or another surface, the voxels of its own surface are
-    // skipped.
+    // skipped. A loop of its own, so the march below does not pay for these fetches: lanes
+    // leave a loop once they are done with it, but a branch inside a loop runs masked.
     let origin_voxel = vec3i(floor(g0));
-    var escaped = false;
-    for (var i = 0u; i < cp.max_steps; i++) {
+    var i = 0u;
+    for (; i < cp.max_steps; i++) {
+        let g = g0 + t * dg;
+        let v = vec3i(floor(g));
+        if (any(g < vec3f(0.0)) || any(g >= dims) || !cone_occupied(v)
+            || !cone_own_surface(v, origin_voxel, d)) {
+            break;
+        }
+        t += min_step;
+    }
+    for (; i < cp.max_steps; i++) {
         let g = g0 + t * dg;
         if (any(g < vec3f(0.0)) || any(g >= dims)) {
             break;
-        }
-        if (!escaped) {
-            let v = vec3i(floor(g));
-            if (cone_occupied(v) && cone_own_surface(v, origin_voxel, d)) {
-                t += min_step;
-                continue;
-            }
-            escaped = true;
         }
         let diam = 2.0 * t * tan_half;
         let lod = clamp(log2(diam / cp.s_ref) - 1.0, 0.0, cp.max_lod);

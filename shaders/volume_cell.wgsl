@@ -7,6 +7,14 @@
 // Most mip levels of the volume (the length of cone.wgsl's level table).
 const VOLUME_MAX_LEVELS: u32 = 16u;
 
+// The cell's fields as vec4 indices, for readers that bind the volume as array<vec4f> to load
+// single components (cone.wgsl); Rust twins `guide::volume::CELL_*`, checked in constants.rs.
+const CELL_VEC4S: u32 = 4u;
+const CELL_LP: u32 = 0u;
+const CELL_LN: u32 = 1u;
+const CELL_AP: u32 = 2u;
+const CELL_AN: u32 = 3u;
+
 struct Cell {
     lp: vec4f,
     ln: vec4f,

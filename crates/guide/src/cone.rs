@@ -86,7 +86,8 @@ pub const PACK_ENTRY: &str = "pack_bins";
 /// --cones-per-bin K --spp 32`, 256 x 256, lavapipe): the per-sample variance of vct on
 /// underwater is 48.0 / 30.9 / 14.2 / 14.3 with K = 1 / 2 / 4 / 8 (build 0.51 / 0.53 / 0.64 /
 /// 0.98 s), and on cornell-wall 0.0750 / 0.0744 / 0.0743 / 0.0741 (build 0.44 / 0.64 / 1.18 /
-/// 2.00 s): fewer cones cost the caustics through the water more than the build saves.
+/// 2.00 s; build times from before the pass's restructuring for llvmpipe, ARCHITECTURE.md
+/// § 3.8): fewer cones cost the caustics through the water more than the build saves.
 pub const DEFAULT_CONES_PER_BIN: u32 = 4;
 /// Largest accepted `K`.
 pub const MAX_CONES_PER_BIN: u32 = 64;

@@ -38,8 +38,16 @@ pub const MIP_ENTRY: &str = "mip_down";
 /// `VOLUME_MAX_LEVELS` in `volume_cell.wgsl`.
 pub const MAX_LEVELS: usize = 16;
 
-/// One cell of the radiance volume; WGSL `Cell` (in `volume_cell.wgsl`, imported by
-/// `volume.wgsl` and `cone.wgsl`).
+/// A [`VolumeCell`]'s size and its fields' offsets in vec4s: `volume_cell.wgsl`'s `CELL_*`,
+/// through which `cone.wgsl` reads the volume as `array<vec4f>` (one component at a time).
+pub const CELL_VEC4S: u32 = (std::mem::size_of::<VolumeCell>() / 16) as u32;
+pub const CELL_LP: u32 = (std::mem::offset_of!(VolumeCell, lp) / 16) as u32;
+pub const CELL_LN: u32 = (std::mem::offset_of!(VolumeCell, ln) / 16) as u32;
+pub const CELL_AP: u32 = (std::mem::offset_of!(VolumeCell, ap) / 16) as u32;
+pub const CELL_AN: u32 = (std::mem::offset_of!(VolumeCell, an) / 16) as u32;
+
+/// One cell of the radiance volume; WGSL `Cell` (in `volume_cell.wgsl`, written by
+/// `volume.wgsl`; `cone.wgsl` reads it through the `CELL_*` offsets).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct VolumeCell {

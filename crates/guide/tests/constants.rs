@@ -90,6 +90,11 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         ("record", "RECORD_INV_30", record::quantize::INV_30.into()),
         // The radiance volume's mip chain and the cone pass's level table.
         ("volume_cell", "VOLUME_MAX_LEVELS", (guide::volume::MAX_LEVELS as u32).into()),
+        ("volume_cell", "CELL_VEC4S", guide::volume::CELL_VEC4S.into()),
+        ("volume_cell", "CELL_LP", guide::volume::CELL_LP.into()),
+        ("volume_cell", "CELL_LN", guide::volume::CELL_LN.into()),
+        ("volume_cell", "CELL_AP", guide::volume::CELL_AP.into()),
+        ("volume_cell", "CELL_AN", guide::volume::CELL_AN.into()),
         // The BVH and the scene (also in tracer/tests/layout.rs, which cannot see the guide).
         ("bvh", "BVH_STACK_SIZE", (tracer::bvh::STACK_SIZE as u32).into()),
         ("bvh", "DIR_EPS", tracer::bvh::DIR_EPS.into()),

@@ -64,7 +64,6 @@ fn guide_structs_match_wgsl() {
         VolumeParams { src_dims, src_offset, dst_dims, dst_offset, face_area, inv_flux_scale }
     );
     gpu::assert_wgsl_layout!(shader_struct_layout("volume", "Cell"), VolumeCell { lp, ln, ap, an });
-    gpu::assert_wgsl_layout!(shader_struct_layout("cone", "Cell"), VolumeCell { lp, ln, ap, an });
     gpu::assert_wgsl_layout!(shader_struct_layout("cone", "LevelInfo"), LevelInfo { dims, offset });
     gpu::assert_wgsl_layout!(
         shader_struct_layout("cone", "ConeParams"),
