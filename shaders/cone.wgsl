@@ -46,8 +46,7 @@ struct LevelInfo {
 @group(0) @binding(0) var<uniform> cp: ConeParams;
 @group(0) @binding(1) var<uniform> levels: array<LevelInfo, VOLUME_MAX_LEVELS>;
 // The volume's `Cell`s as vec4s (CELL_VEC4S per cell), so a fetch loads the six components a
-// cone's direction picks, not all sixteen: on llvmpipe every component of a gathered vec4 is
-// its own per-lane load.
+// cone's direction picks, not all sixteen.
 @group(0) @binding(2) var<storage, read> cells: array<vec4f>;
 @group(0) @binding(3) var<storage, read> tags_in: array<u32>;
 // xyz: unit cone direction, w: tan of its half-angle; sorted by bin.
@@ -96,9 +95,10 @@ fn cone_fetch(level: u32, c: vec3i, d: vec3f) -> vec2f {
 // from the taps instead of a ninth fetch.
 //
 // `taps`: 8 for that sample; 1 for the nearest cell alone, with weight 1 (the level-0 sample
-// below lod 1); 0 for nothing. On llvmpipe both sides of an `if` run masked, whatever the
-// lanes decide, but a loop ends when no lane is left in it: so a sample that is not needed
-// costs nothing only as a loop of no taps, and cone_sample asks for its samples this way.
+// below lod 1); 0 for nothing. cone_sample asks for a sample it does not need as a loop of no
+// taps, not as a branch around the 8-tap loop: measured on lavapipe (`cargo bench -p guide
+// --bench guide`), the branch made the whole pass twice as slow (cornell-wall 366-379 ms
+// against 186-191 ms), although a branch that no lane takes costs nothing there.
 fn cone_level(level: u32, g: vec3f, d: vec3f, taps: u32) -> vec2f {
     let gs = g / f32(1u << level);
     let cell = vec3i(floor(gs));
@@ -141,9 +141,16 @@ fn cone_sample(g: vec3f, lod: f32, d: vec3f) -> vec2f {
     return select(a, mix(a, b, f), blend);
 }
 
-// Whether level-0 voxel c holds geometry (outside the grid: no).
+// Whether level-0 voxel c holds geometry (outside the grid: no): its opacity seen from -x
+// (volume_init makes a level-0 cell opaque from every side or from none), one load instead of
+// cone_fetch's six: the own-surface skip asks it up to four times a step.
 fn cone_occupied(c: vec3i) -> bool {
-    return cone_fetch(0u, c, vec3f(1.0, 0.0, 0.0)).y > 0.0;
+    let dims = levels[0].dims;
+    if (any(c < vec3i(0)) || any(vec3u(c) >= dims)) {
+        return false;
+    }
+    let u = vec3u(c);
+    return cells[CELL_VEC4S * (u.x + dims.x * (u.y + dims.y * u.z)) + CELL_AN].x > 0.0;
 }
 
 // Whether the occupied voxel v, met by a cone from voxel `origin` going along d before it has
@@ -185,8 +192,8 @@ fn trace_cone(origin: vec3f, d: vec3f, tan_half: f32) -> f32 {
     var alpha = 0.0;
     // The cone starts inside the surface its voxel holds (see cone_own_surface): until it
     // first reaches an empty voxel or another surface, the voxels of its own surface are
-    // skipped. A loop of its own, so the march below does not pay for these fetches: lanes
-    // leave a loop once they are done with it, but a branch inside a loop runs masked.
+    // skipped. A loop of its own before the march: as a branch inside the march, every step of
+    // a SIMD group paid for it while any one of its lanes was still on its own surface.
     let origin_voxel = vec3i(floor(g0));
     var i = 0u;
     for (; i < cp.max_steps; i++) {

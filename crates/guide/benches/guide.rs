@@ -27,7 +27,7 @@ fn main() {
     println!("adapter: {}", ctx.info);
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let voxelizer = GpuVoxelizer::new(&ctx, VoxelizeSettings::default()).expect("voxelizer");
-    for file in ["scenes/cornell-wall.glb", "scenes/underwater.glb"] {
+    for file in ["scenes/cornell-wall.glb", "scenes/underwater.glb", "scenes/door-ajar.glb"] {
         let scene = scene::load(&root.join(file), &Default::default()).expect("scene");
         let grid = VoxelGrid::for_scene(&scene).expect("grid");
         let data = SceneData::new(&scene, &Bvh::build(&scene.triangles));

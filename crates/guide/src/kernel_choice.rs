@@ -3,8 +3,8 @@
 //! # Why
 //!
 //! The guide costs time in every frame it is used, even where it removes no variance: on
-//! lavapipe a divergent branch runs masked whatever its lanes decide, so the learning kernel
-//! with alpha 0 in every voxel still took 1.16-1.19 unguided frames (cornell-wall, 1024²).
+//! lavapipe the learning kernel with alpha 0 in every voxel still took 1.16-1.19 unguided
+//! frames (cornell-wall, 1024²), a cost of the kernel itself, not of its untaken branches.
 //! A per-voxel alpha cannot remove that cost; only another kernel can. So the choice is also
 //! made per frame, between the two kernels, by what each measurably delivers: the frame's
 //! variance ([`tracer::FrameStats::variance`], estimated without a reference) times its cost.

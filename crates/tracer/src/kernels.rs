@@ -1,11 +1,12 @@
 //! The path tracer's pipelines, one per guide mode, each specialized by the pipeline constants
 //! `GUIDED` and `LEARN` of `pathtrace.wgsl`.
 //!
-//! Why not one pipeline and a flag: lavapipe runs a branch masked whenever its condition is not
-//! a compile-time constant, even when no lane takes it, so the guide's code behind a runtime
+//! Why not one pipeline and a flag: measured on lavapipe, the guide's code behind a runtime
 //! flag cost an unguided frame 30 % on the 24-triangle box (157 ms against 120 ms at 256 x 256,
-//! depth 66) and the learning code cost a VCT frame 5 %. A constant lets the driver drop the
-//! code. GPUs skip such branches, but the constant costs them nothing either.
+//! depth 66) and the learning code cost a VCT frame 5 %. Not because the untaken branches run (a
+//! branch no lane takes costs nothing there: ARCHITECTURE.md § 3.8) but because the kernel that
+//! holds them costs more (code size, live state). A constant lets the driver drop the code,
+//! and costs GPUs nothing either.
 
 use gpu::{GpuContext, GpuError};
 use std::sync::OnceLock;
