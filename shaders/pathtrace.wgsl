@@ -204,17 +204,28 @@ fn guide_at(p: vec3f, ns: vec3f) -> VertexGuide {
     return vg;
 }
 
-// The vertex's record, read where it is used, so that its 16 words are not live across the
-// traversal of the NEE shadow ray.
-fn vertex_record(vg: VertexGuide) -> IrradianceRecord {
-    return records[u32(vg.voxel)];
+// Word w of the vertex's record, loaded alone where it is used: each use needs one bin or one
+// group of 8, and the whole record is 16 loads (and, indexed by a lane's bin, a copy).
+fn vertex_word(vg: VertexGuide, w: u32) -> u32 {
+    return records[u32(vg.voxel)].words[(w >> 2u) & 3u][w & 3u];
+}
+
+// The masked weight of one bin of the vertex's record.
+fn vertex_bin_weight(vg: VertexGuide, bin: u32) -> f32 {
+    return record_bin_weight_in_word(vertex_word(vg, record_word_index(bin)), vg.g, bin);
+}
+
+// The guide's density in bin `bin` (record_pdf's, for a bin already found; 0 for an empty
+// guide).
+fn vertex_bin_pdf(vg: VertexGuide, bin: u32) -> f32 {
+    return select(0.0, record_bin_pdf(vertex_bin_weight(vg, bin), vg.g.total), vg.g.total > 0.0);
 }
 
 // The density with which a diffuse vertex samples w, given the cosine lobe's pdf_bsdf there:
 // the one-sample mixture where guided, else the lobe alone.
 fn mixture_pdf(vg: VertexGuide, w: vec3f, pdf_bsdf: f32) -> f32 {
     if (vg.a > 0.0) {
-        return record_mixture_pdf(vg.a, record_pdf(vertex_record(vg), vg.g, w), pdf_bsdf);
+        return record_mixture_pdf(vg.a, vertex_bin_pdf(vg, record_dir_to_bin(w)), pdf_bsdf);
     }
     return pdf_bsdf;
 }
@@ -258,7 +269,8 @@ fn pick_guided_bin(vg: VertexGuide, target_sum: f32) -> u32 {
             break;
         }
     }
-    return record_pick_scanned(vertex_record(vg), vg.g, scan, target_sum);
+    let group = record_scanned_group(scan);
+    return record_pick_in_word(vertex_word(vg, group), vg.g, group, record_scanned_target(scan, target_sum));
 }
 
 // Direction sampling: the guide with probability a (the coin is drawn only when a > 0), else
@@ -296,7 +308,7 @@ fn diffuse_step(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, ng: ve
     var pg = 0.0;
     if (GUIDED && vg.voxel >= 0) {
         bin = record_dir_to_bin(wo);
-        pg = select(0.0, record_bin_pdf(record_bin_weight(vertex_record(vg), vg.g, bin), vg.g.total), vg.g.total > 0.0);
+        pg = vertex_bin_pdf(vg, bin);
     }
     let pdf = select(pdf_bsdf, record_mixture_pdf(vg.a, pg, pdf_bsdf), vg.a > 0.0);
     if (vg.a > 0.0) {

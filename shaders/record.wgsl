@@ -308,7 +308,13 @@ fn record_word(rec: IrradianceRecord, w: u32) -> u32 {
 
 // Level (0..=15) of bin b (b wraps modulo 128).
 fn record_level(rec: IrradianceRecord, bin: u32) -> u32 {
-    return (record_word(rec, record_word_index(bin)) >> record_nibble_shift(bin)) & 15u;
+    return record_level_in_word(record_word(rec, record_word_index(bin)), bin);
+}
+
+// Level of bin b from its word (record_word_index(b)) alone: for readers that load one word
+// of a record in storage instead of all sixteen (the path tracer).
+fn record_level_in_word(word: u32, bin: u32) -> u32 {
+    return (word >> record_nibble_shift(bin)) & 15u;
 }
 
 // Sets bin b's level (saturated to 15).
@@ -461,7 +467,12 @@ fn record_masked_total(rec: IrradianceRecord, mask: vec4u, curve: u32) -> f32 {
 
 // Masked weight of one bin.
 fn record_bin_weight(rec: IrradianceRecord, g: RecordGuide, bin: u32) -> f32 {
-    return select(0.0, record_weight(record_level(rec, bin), g.curve), record_mask_has(g.mask, bin));
+    return record_bin_weight_in_word(record_word(rec, record_word_index(bin)), g, bin);
+}
+
+// Masked weight of bin b from its word alone (see record_level_in_word).
+fn record_bin_weight_in_word(word: u32, g: RecordGuide, bin: u32) -> f32 {
+    return select(0.0, record_weight(record_level_in_word(word, bin), g.curve), record_mask_has(g.mask, bin));
 }
 
 // The density of a direction in a bin of weight w (shared by sample and pdf).
@@ -518,16 +529,27 @@ fn record_scan_group(scan: ptr<function, RecordGroupScan>, w: u32, s: f32, targe
 
 // The second level after a scan: in the group found, or past the end in the last non-empty one.
 fn record_pick_scanned(rec: IrradianceRecord, g: RecordGuide, scan: RecordGroupScan, target_sum: f32) -> u32 {
-    if (scan.group == RECORD_GROUPS) {
-        return record_pick_in_group(rec, g, scan.last_group, F32_MAX);
-    }
-    return record_pick_in_group(rec, g, scan.group, target_sum - scan.before);
+    let group = record_scanned_group(scan);
+    return record_pick_in_word(record_word(rec, group), g, group, record_scanned_target(scan, target_sum));
+}
+
+// The group the second level picks in after a scan, and what is left of the target there.
+fn record_scanned_group(scan: RecordGroupScan) -> u32 {
+    return select(scan.group, scan.last_group, scan.group == RECORD_GROUPS);
+}
+
+fn record_scanned_target(scan: RecordGroupScan, target_sum: f32) -> f32 {
+    return select(target_sum - scan.before, F32_MAX, scan.group == RECORD_GROUPS);
 }
 
 // The second level: the first bin of the group whose running sum exceeds t, or the group's
 // last bin of positive weight.
 fn record_pick_in_group(rec: IrradianceRecord, g: RecordGuide, group: u32, t: f32) -> u32 {
-    let word = record_word(rec, group);
+    return record_pick_in_word(record_word(rec, group), g, group, t);
+}
+
+// record_pick_in_group from the group's word alone (see record_level_in_word).
+fn record_pick_in_word(word: u32, g: RecordGuide, group: u32, t: f32) -> u32 {
     var run = 0.0;
     var last = group * RECORD_GROUP_BINS;
     for (var j = 0u; j < RECORD_GROUP_BINS; j++) {
