@@ -542,13 +542,8 @@ fn record_scanned_target(scan: RecordGroupScan, target_sum: f32) -> f32 {
     return select(target_sum - scan.before, F32_MAX, scan.group == RECORD_GROUPS);
 }
 
-// The second level: the first bin of the group whose running sum exceeds t, or the group's
-// last bin of positive weight.
-fn record_pick_in_group(rec: IrradianceRecord, g: RecordGuide, group: u32, t: f32) -> u32 {
-    return record_pick_in_word(record_word(rec, group), g, group, t);
-}
-
-// record_pick_in_group from the group's word alone (see record_level_in_word).
+// The second level, from the group's word alone (see record_level_in_word): the first bin of
+// the group whose running sum exceeds t, or the group's last bin of positive weight.
 fn record_pick_in_word(word: u32, g: RecordGuide, group: u32, t: f32) -> u32 {
     var run = 0.0;
     var last = group * RECORD_GROUP_BINS;
