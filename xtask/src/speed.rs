@@ -112,6 +112,7 @@ pub fn run(args: &SpeedArgs) -> Result<ExitCode> {
     // pipeline compilations, as Mitsuba's whole-process time includes its JIT.
     let times = &runs[0];
 
+    let mut mitsuba_ratio = None;
     if let Some(spp) = args.mitsuba {
         let ours = times.iter().find(|t| t.mode == GuideMode::Off).context("the unguided mode's times")?;
         let m = mitsuba(&scene, args, max_depth, spp)?;
@@ -135,7 +136,9 @@ pub fn run(args: &SpeedArgs) -> Result<ExitCode> {
             ours_process,
             (ctx_ms + ours.setup_ms + ours.wall_ms) * 1e-3
         );
+        mitsuba_ratio = Some(ours_steady / (m.paths / m.render_s * 1e-6));
     }
+    print!("{}", goals(times, mitsuba_ratio));
     println!("revision {}", crate::revision());
     Ok(ExitCode::SUCCESS)
 }
@@ -298,6 +301,42 @@ fn table(args: &SpeedArgs, max_depth: u32, times: &[ModeTime]) -> String {
     s
 }
 
+/// Issue 13's goals for the three costs (guided frame and guide build as fractions of an
+/// unguided frame; our paths/s over Mitsuba 3's, rendering).
+const GOAL_GUIDED_FRAME: f64 = 1.05;
+const GOAL_GUIDE_BUILD: f64 = 0.02;
+const GOAL_MITSUBA: f64 = 0.5;
+
+/// The three costs of the first repeat against their goals, one line each (a figure this run
+/// did not measure is left out).
+fn goals(times: &[ModeTime], mitsuba_ratio: Option<f64>) -> String {
+    let mut s = String::new();
+    let Some(off) = times.iter().find(|t| t.mode == GuideMode::Off) else {
+        return s;
+    };
+    let verdict = |met: bool| if met { "met" } else { "not met" };
+    let _ = writeln!(s, "goals (issue 13), against this run's unguided frame of {:.2} ms:", off.frame_ms);
+    for t in times.iter().filter(|t| t.mode != GuideMode::Off) {
+        let mode = format!("{:?}", t.mode).to_lowercase();
+        let frame = (t.frame_ms + t.learn_ms) / off.frame_ms;
+        let build = t.guide_ms / off.frame_ms;
+        let _ = writeln!(
+            s,
+            "  {mode:<5} frame (with learning) / unguided frame {frame:.3}, goal <= {GOAL_GUIDED_FRAME}: {}",
+            verdict(frame <= GOAL_GUIDED_FRAME)
+        );
+        let _ = writeln!(
+            s,
+            "  {mode:<5} guide build / unguided frame {build:.3}, goal <= {GOAL_GUIDE_BUILD}: {}",
+            verdict(build <= GOAL_GUIDE_BUILD)
+        );
+    }
+    if let Some(r) = mitsuba_ratio {
+        let _ = writeln!(s, "  paths/s / Mitsuba 3's {r:.3}, goal >= {GOAL_MITSUBA}: {}", verdict(r >= GOAL_MITSUBA));
+    }
+    s
+}
+
 struct MitsubaRun {
     version: String,
     variant: String,
@@ -348,7 +387,40 @@ fn mitsuba(scene: &scene::Scene, args: &SpeedArgs, max_depth: u32, spp: u32) -> 
 
 #[cfg(test)]
 mod tests {
-    use super::median_range;
+    use super::{GuideMode, ModeTime, goals, median_range};
+
+    fn mode_time(mode: GuideMode, frame_ms: f64, guide_ms: f64, learn_ms: f64) -> ModeTime {
+        ModeTime {
+            mode,
+            frame_ms,
+            setup_ms: 0.0,
+            guide_ms,
+            learn_ms,
+            wall_ms: 0.0,
+            rays_per_path: 0.0,
+            learn_passes: Vec::new(),
+            variance: 1.0,
+        }
+    }
+
+    #[test]
+    fn goals_compare_each_cost_with_the_unguided_frame() {
+        let times = [
+            mode_time(GuideMode::Off, 100.0, 0.0, 0.0),
+            mode_time(GuideMode::Vct, 104.0, 2.0, 0.0),
+            mode_time(GuideMode::Learn, 104.0, 3.0, 2.0),
+        ];
+        let s = goals(&times, Some(0.4));
+        let lines: Vec<&str> = s.lines().collect();
+        assert_eq!(lines.len(), 6, "{s}");
+        assert!(lines[1].contains("vct") && lines[1].contains("1.040") && lines[1].ends_with(": met"), "{s}");
+        assert!(lines[2].contains("0.020") && lines[2].ends_with(": met"), "{s}");
+        // The learner's update counts in learn's frame: 1.06 misses the goal.
+        assert!(lines[3].contains("learn") && lines[3].contains("1.060") && lines[3].ends_with("not met"), "{s}");
+        assert!(lines[4].contains("0.030") && lines[4].ends_with("not met"), "{s}");
+        assert!(lines[5].contains("0.400") && lines[5].ends_with("not met"), "{s}");
+        assert!(goals(&times[1..], None).is_empty(), "no unguided frame, no goals");
+    }
 
     #[test]
     fn median_and_range_of_odd_and_even_counts() {
