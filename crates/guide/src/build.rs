@@ -588,6 +588,11 @@ pub fn build_guide_voxelized(
     buffers: SceneBuffers<'_>,
     grid: &VoxelGrid,
 ) -> Result<Guide, GpuError> {
+    // The build's clocks start on an idle queue. Work still pending from before would otherwise
+    // be charged to the first pass, the voxelizer's: measured in `reproduce`, this flush took
+    // 331 ms after a 30-frame seed (door-ajar, 1024²), and 0.4-1 ms elsewhere.
+    ctx.queue.submit([]);
+    ctx.wait()?;
     let t = std::time::Instant::now();
     let (tags, stats) = voxelizer.run_scene(ctx, grid, scene)?;
     let wall = t.elapsed().as_secs_f64() * 1e3;
