@@ -332,7 +332,11 @@ fn goals(times: &[ModeTime], mitsuba_ratio: Option<f64>) -> String {
         );
     }
     if let Some(r) = mitsuba_ratio {
-        let _ = writeln!(s, "  paths/s / Mitsuba 3's {r:.3}, goal >= {GOAL_MITSUBA}: {}", verdict(r >= GOAL_MITSUBA));
+        let _ = writeln!(
+            s,
+            "  paths/s / Mitsuba 3's {r:.3}, goal >= {GOAL_MITSUBA}: {}",
+            verdict(r >= GOAL_MITSUBA)
+        );
     }
     s
 }
@@ -416,7 +420,10 @@ mod tests {
         assert!(lines[1].contains("vct") && lines[1].contains("1.040") && lines[1].ends_with(": met"), "{s}");
         assert!(lines[2].contains("0.020") && lines[2].ends_with(": met"), "{s}");
         // The learner's update counts in learn's frame: 1.06 misses the goal.
-        assert!(lines[3].contains("learn") && lines[3].contains("1.060") && lines[3].ends_with("not met"), "{s}");
+        assert!(
+            lines[3].contains("learn") && lines[3].contains("1.060") && lines[3].ends_with("not met"),
+            "{s}"
+        );
         assert!(lines[4].contains("0.030") && lines[4].ends_with("not met"), "{s}");
         assert!(lines[5].contains("0.400") && lines[5].ends_with("not met"), "{s}");
         assert!(goals(&times[1..], None).is_empty(), "no unguided frame, no goals");
