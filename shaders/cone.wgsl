@@ -62,16 +62,25 @@ var<workgroup> wg_bins: array<f32, RECORD_BIN_COUNT>;
 var<workgroup> wg_max: array<f32, RECORD_BIN_COUNT>;
 var<workgroup> wg_levels: array<u32, RECORD_BIN_COUNT>;
 
+// The first vec4 of level `level`'s cell c in `cells`, or -1 outside the level.
+fn cone_cell(level: u32, c: vec3i) -> i32 {
+    let info = levels[level];
+    if (any(c < vec3i(0)) || any(vec3u(c) >= info.dims)) {
+        return -1;
+    }
+    let u = vec3u(c);
+    return i32(CELL_VEC4S * (info.offset + u.x + info.dims.x * (u.y + info.dims.y * u.z)));
+}
+
 // (radiance, opacity) of level `level`'s cell c for a viewer looking along d (outside the
 // level: nothing): per axis, the radiance leaving towards -d and the opacity from the side d
 // comes from, weighted d_axis^2.
 fn cone_fetch(level: u32, c: vec3i, d: vec3f) -> vec2f {
-    let info = levels[level];
-    if (any(c < vec3i(0)) || any(vec3u(c) >= info.dims)) {
+    let cell = cone_cell(level, c);
+    if (cell < 0) {
         return vec2f(0.0);
     }
-    let u = vec3u(c);
-    let i = CELL_VEC4S * (info.offset + u.x + info.dims.x * (u.y + info.dims.y * u.z));
+    let i = u32(cell);
     let minus = vec3u(d > vec3f(0.0));
     let l = vec3f(
         cells[i + CELL_LP + minus.x * (CELL_LN - CELL_LP)].x,
@@ -145,12 +154,8 @@ fn cone_sample(g: vec3f, lod: f32, d: vec3f) -> vec2f {
 // (volume_init makes a level-0 cell opaque from every side or from none), one load instead of
 // cone_fetch's six: the own-surface skip asks it up to four times a step.
 fn cone_occupied(c: vec3i) -> bool {
-    let dims = levels[0].dims;
-    if (any(c < vec3i(0)) || any(vec3u(c) >= dims)) {
-        return false;
-    }
-    let u = vec3u(c);
-    return cells[CELL_VEC4S * (u.x + dims.x * (u.y + dims.y * u.z)) + CELL_AN].x > 0.0;
+    let cell = cone_cell(0u, c);
+    return cell >= 0 && cells[u32(cell) + CELL_AN].x > 0.0;
 }
 
 // Whether the occupied voxel v, met by a cone from voxel `origin` going along d before it has

@@ -218,7 +218,7 @@ fn vertex_bin_weight(vg: VertexGuide, bin: u32) -> f32 {
 // The guide's density in bin `bin` (record_pdf's, for a bin already found; 0 for an empty
 // guide).
 fn vertex_bin_pdf(vg: VertexGuide, bin: u32) -> f32 {
-    return select(0.0, record_bin_pdf(vertex_bin_weight(vg, bin), vg.g.total), vg.g.total > 0.0);
+    return record_guide_bin_pdf(vertex_bin_weight(vg, bin), vg.g.total);
 }
 
 // The density with which a diffuse vertex samples w, given the cosine lobe's pdf_bsdf there:

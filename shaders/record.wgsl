@@ -482,10 +482,12 @@ fn record_bin_pdf(w: f32, total: f32) -> f32 {
 
 // The guide's solid-angle density at dir (0 for an empty guide).
 fn record_pdf(rec: IrradianceRecord, g: RecordGuide, dir: vec3f) -> f32 {
-    if (!(g.total > 0.0)) {
-        return 0.0;
-    }
-    return record_bin_pdf(record_bin_weight(rec, g, record_dir_to_bin(dir)), g.total);
+    return record_guide_bin_pdf(record_bin_weight(rec, g, record_dir_to_bin(dir)), g.total);
+}
+
+// The guide's density in a bin of weight w: record_bin_pdf, or 0 for an empty guide.
+fn record_guide_bin_pdf(w: f32, total: f32) -> f32 {
+    return select(0.0, record_bin_pdf(w, total), total > 0.0);
 }
 
 // The bin whose running sum first exceeds target_sum (u.x * total), found group by group: the
