@@ -36,6 +36,9 @@
 //!   runs the whole frame: the guided one's from the latest half of each tile's guided
 //!   frames (it improves as it learns), the unguided one's from all of its own, since it does
 //!   not change. The learner's update counts in the guided frames' time, shared by pixels.
+//!   Times are medians, and an unguided time is divided by its frame's pace (its guided
+//!   tiles' time over their typical time), so that a probe in a slow spell of the machine
+//!   does not decide.
 //! - The guided kernel runs the whole of at least `ceil(sqrt(k))` of the first `k` frames.
 //!   It is the only one that learns, so its estimate goes stale and it needs samples to
 //!   improve; the share `sqrt(k) / k` goes to 0, so in a long render a guide that does not
@@ -199,10 +202,50 @@ impl KernelChoice {
         v / pixels
     }
 
-    /// A kernel's time over `tiles`: the sum of the tiles' mean times.
+    /// A kernel's time over `tiles`: the sum of the tiles' median times, each of the unguided
+    /// kernel's divided by the pace of its frame.
+    ///
+    /// The unguided kernel runs in a probe's few tiles, once or twice a render, and this
+    /// machine's pace wanders by 10-30 % between frames (other work on its cores): a probe
+    /// that fell in a slow spell made the unguided kernel look dear for the rest of the render
+    /// (cornell-wall, seed 0 of the committed run: the guide ran 27 of 30 frames at 1.15 times
+    /// the unguided cost for the same variance). A probe frame's other tiles ran the guided
+    /// kernel at that same moment, so their time against their own typical time measures the
+    /// spell, and dividing it out compares the two kernels as if run side by side.
     fn time(&self, tiles: &[usize], guided: bool) -> f64 {
-        let mean = |u: Vec<Sample>| u.iter().filter_map(|s| s.ms).sum::<f64>() / u.len() as f64;
-        tiles.iter().map(|&t| mean(self.samples(t, guided, |s| s.ms.is_some()))).sum()
+        let typical: Vec<Option<f64>> = (0..self.tiles.len()).map(|t| self.typical_guided_ms(t)).collect();
+        let tile_time = |t: usize| -> f64 {
+            if guided {
+                return typical[t].unwrap_or(0.0);
+            }
+            let mut ms: Vec<f64> = (self.tiles[t].iter().enumerate())
+                .filter(|(_, s)| !s.guided)
+                .filter_map(|(f, s)| s.ms.map(|ms| ms / self.pace(f, &typical)))
+                .collect();
+            median(&mut ms)
+        };
+        tiles.iter().map(|&t| tile_time(t)).sum()
+    }
+
+    /// Tile `t`'s typical guided time: the median over the latest half of its timed guided
+    /// frames (the guided kernel changes as it learns).
+    fn typical_guided_ms(&self, t: usize) -> Option<f64> {
+        let mut ms: Vec<f64> =
+            self.samples(t, true, |s| s.ms.is_some()).iter().filter_map(|s| s.ms).collect();
+        (!ms.is_empty()).then(|| median(&mut ms))
+    }
+
+    /// How much slower than usual frame `f` ran: its timed guided tiles' time over their
+    /// `typical` times; 1 for a frame without such tiles (a whole unguided frame).
+    fn pace(&self, f: usize, typical: &[Option<f64>]) -> f64 {
+        let (mut now, mut usual) = (0.0, 0.0);
+        for (s, typ) in self.tiles.iter().zip(typical) {
+            if let (true, Some(ms), Some(typ)) = (s[f].guided, s[f].ms, *typ) {
+                now += ms;
+                usual += typ;
+            }
+        }
+        if now > 0.0 && usual > 0.0 { now / usual } else { 1.0 }
     }
 }
 
@@ -322,6 +365,33 @@ mod tests {
             kernels.push(k);
         }
         assert!(whole_guided(&kernels) <= 7, "{kernels:?}");
+    }
+
+    /// A probe that falls in a slow spell of the machine (every tile of its frame 1.5 times
+    /// slower, the guided ones too) does not make the unguided kernel look dear: a guide that
+    /// does not pay still loses.
+    #[test]
+    fn a_slow_probe_frame_does_not_decide() {
+        for slow_probe in [0, 1] {
+            let mut c = KernelChoice::new();
+            let (mut kernels, mut probes) = (Vec::new(), 0);
+            for i in 0..30 {
+                let k = c.next(16);
+                let mut f = frame(&k, i == 0, (1.0, 1.15), true);
+                let probe = k.iter().any(|&g| !g) && k.iter().any(|&g| g);
+                if probe {
+                    if probes == slow_probe || probes == 1 {
+                        for t in f.tiles.iter_mut() {
+                            t.ms = t.ms.map(|ms| 1.5 * ms);
+                        }
+                    }
+                    probes += 1;
+                }
+                c.record(&f, 0.0);
+                kernels.push(k);
+            }
+            assert!(whole_guided(&kernels) <= 7, "slow probe {slow_probe}: {kernels:?}");
+        }
     }
 
     /// One guided frame with a firefly (its estimate 40 times the others') does not hand the
