@@ -214,13 +214,14 @@ impl KernelChoice {
     /// spell, and dividing it out compares the two kernels as if run side by side.
     fn time(&self, tiles: &[usize], guided: bool) -> f64 {
         let typical: Vec<Option<f64>> = (0..self.tiles.len()).map(|t| self.typical_guided_ms(t)).collect();
+        if guided {
+            return tiles.iter().map(|&t| typical[t].unwrap_or(0.0)).sum();
+        }
+        let paces: Vec<f64> = (0..self.frames()).map(|f| self.pace(f, &typical)).collect();
         let tile_time = |t: usize| -> f64 {
-            if guided {
-                return typical[t].unwrap_or(0.0);
-            }
-            let mut ms: Vec<f64> = (self.tiles[t].iter().enumerate())
-                .filter(|(_, s)| !s.guided)
-                .filter_map(|(f, s)| s.ms.map(|ms| ms / self.pace(f, &typical)))
+            let mut ms: Vec<f64> = (self.tiles[t].iter().zip(&paces))
+                .filter(|(s, _)| !s.guided)
+                .filter_map(|(s, pace)| s.ms.map(|ms| ms / pace))
                 .collect();
             median(&mut ms)
         };
