@@ -31,6 +31,12 @@ struct GpuTriangle {
 @group(0) @binding(1) var<storage, read> bvh_tris: array<GpuTriangle>;
 
 const BVH_STACK_SIZE: u32 = 32u;
+// The traversal stack, at module scope: WGSL zero-fills a function's `var` at every call, and
+// llvmpipe keeps an array indexed at run time in scratch memory, so a stack declared in
+// `traverse` cost 32 stores per ray. Private variables are zero-filled once per invocation.
+// 12-15 % faster unguided frames on lavapipe (cornell-wall, underwater, the 24-triangle box;
+// 256², medians of 4 interleaved runs). `traverse` never nests, so one stack serves every call.
+var<private> stack: array<u32, BVH_STACK_SIZE>;
 const DIR_EPS: f32 = 1e-20;
 const SLAB_EXIT_SCALE: f32 = 1.00000095367431640625;
 const NO_HIT: f32 = 3.40282347e38;
@@ -157,7 +163,6 @@ fn traverse(ray: Ray, t_max: f32, any_hit: bool) -> Hit {
     if (slab(ray, root, t_max) == NO_HIT) {
         return best;
     }
-    var stack: array<u32, BVH_STACK_SIZE>;
     var sp = 0u;
     var node = 0u;
     loop {
