@@ -2,8 +2,8 @@
 //! pathtrace.wgsl (through `shaders/tests/test_pick.wgsl`), which reads a record's group sums
 //! from the record totals instead of computing them, picks the bin its Rust twin
 //! (`record::pick_two_level` over `tracer::render::record_group_sums_cpu`) picks, bit for bit:
-//! every axis mask of random records (sparse, dense, one lit bin), targets drawn at random,
-//! at 0, at the group and bin edges and past the end. The guided == unguided tests catch a
+//! every axis mask of random records (sparse, dense, one lit bin), every quantisation curve,
+//! targets drawn at random, at 0, at the group and bin edges and past the end. The guided == unguided tests catch a
 //! wrong pick only through its bias; this test names the query that differs.
 
 mod common;
@@ -80,9 +80,14 @@ fn targets(record: &IrradianceRecord, axis: u32, curve: Curve, rng: &mut Pcg64) 
 
 #[test]
 fn the_kernels_pick_from_stored_group_sums_is_the_twins() {
+    for curve in Curve::ALL {
+        kernel_pick_is_the_twins(curve);
+    }
+}
+
+fn kernel_pick_is_the_twins(curve: Curve) {
     let _g = lock();
     let c = ctx();
-    let curve = Curve::DEFAULT;
     let mut rng = Pcg64::seed_from_u64(0x91c4);
     let dims = [3u32, 4, 5];
     let recs = records(&mut rng, (dims[0] * dims[1] * dims[2]) as usize);
@@ -130,7 +135,10 @@ fn the_kernels_pick_from_stored_group_sums_is_the_twins() {
     for (q, &bin) in queries.iter().zip(&got) {
         let want = twin_pick(&recs[q.voxel as usize], q.axis, q.u, curve);
         if bin != want {
-            differ.push(format!("voxel {} axis {} u {:e}: kernel {bin}, twin {want}", q.voxel, q.axis, q.u));
+            differ.push(format!(
+                "{curve:?}: voxel {} axis {} u {:e}: kernel {bin}, twin {want}",
+                q.voxel, q.axis, q.u
+            ));
         }
     }
     common::assert_no_failures(&differ, queries.len(), "picks differ");
