@@ -3,8 +3,9 @@
 //! from the record totals instead of computing them, picks the bin its Rust twin
 //! (`record::pick_two_level` over `tracer::render::record_group_sums_cpu`) picks, bit for bit:
 //! every axis mask of random records (sparse, dense, one lit bin), every quantisation curve,
-//! targets drawn at random, at 0, at the group and bin edges and past the end. The guided == unguided tests catch a
-//! wrong pick only through its bias; this test names the query that differs.
+//! targets drawn at random, at 0, at the group and bin edges and past the end. The guided ==
+//! unguided tests catch a wrong pick only through its bias; this test names the query that
+//! differs.
 
 mod common;
 
