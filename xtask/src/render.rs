@@ -67,7 +67,8 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     if let Some(c) = attached.as_ref().and_then(|a| a.choice.as_ref()) {
         let (guided, unguided) = c.counts();
         println!(
-            "kernel choice: {guided} frames sampled the guide in every tile, {unguided} ran the unguided kernel in some tiles or all"
+            "kernel choice: {guided} frames sampled the guide in every tile, {unguided} ran the unguided kernel in some tiles or all; the guided kernel's work: {:.2} frames",
+            c.guided_share()
         );
     }
     if bad > 0 {

@@ -138,7 +138,7 @@ fn run_scene(
         for state in &modes {
             if let Some(c) = state.guide.as_ref().and_then(|a| a.choice.as_ref()) {
                 let key = format!("guided_frames.{name}.{}", state.mode);
-                clocks.guided_frames.entry(key).or_default().push(c.counts().0);
+                clocks.guided_frames.entry(key).or_default().push((c.counts().0, c.guided_share()));
             }
         }
     }
@@ -179,8 +179,17 @@ fn run_meta(
     extra.insert("train_cosine".into(), args.train_cosine.to_string());
     extra.extend(clocks.blocks.clone());
     for (key, per_seed) in &clocks.guided_frames {
-        let list: Vec<String> = per_seed.iter().map(|n| n.to_string()).collect();
-        extra.insert(key.clone(), format!("{} of {} frames per seed", list.join(", "), args.frames));
+        let whole: Vec<String> = per_seed.iter().map(|(n, _)| n.to_string()).collect();
+        let share: Vec<String> = per_seed.iter().map(|(_, s)| format!("{s:.1}")).collect();
+        extra.insert(
+            key.clone(),
+            format!(
+                "{} of {} frames per seed (guided work {} frames)",
+                whole.join(", "),
+                args.frames,
+                share.join(", ")
+            ),
+        );
     }
     eval::RunMeta {
         adapter: ctx.info.to_string(),
@@ -228,8 +237,9 @@ struct Clocks {
     /// `blocks.<scene>.<mode>`: the final images' block contrast ([`crate::blocks`]).
     blocks: std::collections::BTreeMap<String, String>,
     /// `guided_frames.<scene>.learn`: per seed, how many of its frames sampled the guide in
-    /// every tile (the rest ran the unguided kernel in probe tiles or in all, `guide::KernelChoice`).
-    guided_frames: std::collections::BTreeMap<String, Vec<usize>>,
+    /// every tile (the rest ran the unguided kernel in probe tiles or in all, `guide::KernelChoice`),
+    /// and the guided kernel's work in whole frames (its share of the tiles, summed over frames).
+    guided_frames: std::collections::BTreeMap<String, Vec<(usize, f64)>>,
 }
 
 impl Clocks {

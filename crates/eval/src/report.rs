@@ -278,7 +278,8 @@ fn run_header(out: &mut String, summary: &Summary) {
         let _ = writeln!(
             out,
             "Frames in which learn sampled its guide in every tile (the others ran the unguided kernel in a \
-             few probe tiles or in all, chosen per frame by measured variance x time; ARCHITECTURE.md § 3.11): {}.\n",
+             few probe tiles or in all, or the guide in a few probe tiles, chosen per frame by measured variance x \
+             time; ARCHITECTURE.md § 3.11), and the guided kernel's work in whole frames: {}.\n",
             guided.join("; ")
         );
     }

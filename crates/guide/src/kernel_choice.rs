@@ -25,24 +25,32 @@
 //!   (`PROBE_STRIDE`), not on a whole frame: where the guide pays, an unguided frame is
 //!   expensive (one of 30 under water adds about 10 % to the image's variance, from
 //!   per-sample variances of 52 unguided against 12 guided at 384²), a probe a seventh of
-//!   that. There are two probes, on neighbouring tile sets, so that neither one frame's
-//!   outliers nor one part of the image decides, and each waits until its tiles have a
-//!   guided estimate. A kernel's first frame gives its variance but not its time, since the
-//!   driver may compile the pipeline in its first dispatch (lavapipe does), so the second
-//!   probe gives the unguided time. Without per-tile times (no timestamps) or with one tile,
-//!   a probe is a whole frame. (The accumulation's first frame has no estimate: no earlier
-//!   mean.)
+//!   that. There are two probes, in frames 2 and 3, on different tile sets, so that neither
+//!   one frame's outliers nor one part of the image decides; each probe's tiles run the guide
+//!   in the other probe's frame, so both kernels are measured on them. A kernel's first frame
+//!   gives its variance but not its time, since the driver may compile the pipeline in its
+//!   first dispatch (lavapipe does), so the second probe gives the unguided time. Without
+//!   per-tile times (no timestamps) or with one tile, a probe is a whole frame, and whole
+//!   guided frames come between them. (The accumulation's first frame has no estimate: no
+//!   earlier mean.)
 //! - The kernel with the lower `variance x time` over the tiles that have both estimates then
 //!   runs the whole frame: the guided one's from the latest half of each tile's guided
 //!   frames (it improves as it learns), the unguided one's from all of its own, since it does
 //!   not change. The learner's update counts in the guided frames' time, shared by pixels.
 //!   Times are medians, and an unguided time is divided by its frame's pace (its guided
-//!   tiles' time over their typical time), so that a probe in a slow spell of the machine
-//!   does not decide.
-//! - The guided kernel runs the whole of at least `ceil(sqrt(k))` of the first `k` frames.
-//!   It is the only one that learns, so its estimate goes stale and it needs samples to
-//!   improve; the share `sqrt(k) / k` goes to 0, so in a long render a guide that does not
-//!   pay costs nothing in the limit.
+//!   tiles' time over their typical time in their other frames), so that a probe in a slow
+//!   spell of the machine does not decide.
+//! - **The guide's own probes.** The guided kernel runs in at least `ceil(sqrt(k))` of the
+//!   first `k` frames. It is the only one that learns, so its estimate goes stale and it needs
+//!   samples to improve; the share `sqrt(k) / k` goes to 0, so in a long render a guide that
+//!   does not pay costs nothing in the limit. While it loses, these frames are probes too: the
+//!   guide on one tile in seven, a different set each time, and the unguided kernel elsewhere.
+//!   Where the guide did not pay, whole guided frames for exploration were most of what it
+//!   cost: on cornell-wall and door-ajar (1024², 30 frames) the guided kernel's work fell from
+//!   about 7.7 frames to 3.1, and learn's efficiency against unguided rose by 4-10 % in single
+//!   runs. In exchange it learns more slowly there, from a seventh of the paths; a guide that
+//!   learns to pay shows it in its probes' tiles, and once they outweigh the stale estimates
+//!   of the others it runs everywhere again (`a_guide_that_learns_takes_over`).
 //!
 //! No constant of the rule is a scene's: it compares what the two kernels measure.
 
@@ -79,20 +87,20 @@ impl KernelChoice {
     }
 
     /// Adds the frame just rendered: its tiles' kernels, variance sums and times, and the
-    /// learner's update after it (shared among the guided tiles by pixels).
+    /// learner's update after it, shared by pixels among all the frame's tiles, since that is
+    /// what it costs each tile of a whole guided frame: the update costs the same whether one
+    /// tile in seven trained or all of them, and a probe's few tiles must not carry all of it.
     pub fn record(&mut self, frame: &tracer::FrameStats, learn_ms: f64) {
         if self.tiles.len() != frame.tiles.len() {
             self.tiles = vec![Vec::new(); frame.tiles.len()];
         }
         self.tile_times = frame.tiles.iter().all(|t| t.ms.is_some());
-        let guided_pixels: f64 =
-            frame.tiles.iter().filter(|t| t.guided).map(|t| t.variance_pixels.max(1.0)).sum();
+        let all_pixels: f64 = frame.tiles.iter().map(|t| t.variance_pixels.max(1.0)).sum();
         let share = frame.tiles.len() as f64;
         let ran_before = |g: bool| self.tiles.iter().flatten().any(|s| s.guided == g);
         let timed = [ran_before(false), ran_before(true)];
         for (samples, t) in self.tiles.iter_mut().zip(&frame.tiles) {
-            let learn =
-                if t.guided { learn_ms * t.variance_pixels.max(1.0) / guided_pixels.max(1.0) } else { 0.0 };
+            let learn = if t.guided { learn_ms * t.variance_pixels.max(1.0) / all_pixels } else { 0.0 };
             let ms = timed[t.guided as usize].then(|| t.ms.unwrap_or(frame.gpu_ms / share) + learn);
             samples.push(Sample {
                 guided: t.guided,
@@ -107,31 +115,46 @@ impl KernelChoice {
     /// tiles.
     pub fn next(&self, tiles: usize) -> Vec<bool> {
         let all = |g: bool| vec![g; tiles];
-        let (frames, guided_frames) = (self.frames(), self.guided_frames());
+        let frames = self.frames();
         let k = frames + 1;
         if frames == 0 || self.tiles.len() != tiles {
             return all(true);
         }
-        let probe = |j: usize| -> Vec<bool> {
-            if !self.tile_times || tiles == 1 {
-                return all(false);
-            }
-            let stride = PROBE_STRIDE.min(tiles);
-            (0..tiles).map(|t| t % stride != (tiles / 2 + j) % stride).collect()
+        // Probes on a share of the tiles need a time per tile and more than one tile; without
+        // them a probe is a whole frame.
+        let tile_probes = self.tile_times && tiles > 1;
+        let stride = PROBE_STRIDE.min(tiles);
+        // Probe j's tiles: one in `stride`, a different set for each j.
+        let probe_set = |j: usize| (0..tiles).map(move |t| t % stride == (tiles / 2 + j) % stride);
+        let unguided_probe = |j: usize| -> Vec<bool> {
+            if !tile_probes { all(false) } else { probe_set(j).map(|p| !p).collect() }
         };
+        let guided_probe =
+            |j: usize| -> Vec<bool> { if !tile_probes { all(true) } else { probe_set(j).collect() } };
+        // Frames in which some tile ran unguided: the probes, or frames the unguided kernel won
+        // (after which it needs no probe); and frames in which some tile sampled the guide.
+        let unguided_frames = frames - self.guided_frames();
+        let explored = self.explored_frames();
+        let probes_due = unguided_frames < PROBES;
         let (by_variance, by_time) = (self.compared(|s| s.pixels > 0.0), self.compared(|s| s.ms.is_some()));
         if by_variance.is_empty() {
-            // No tile has an estimate of both kernels yet: probe, or measure the guide.
-            return if self.unguided_estimates() == 0 { probe(0) } else { all(true) };
+            // No tile has an estimate of both kernels yet. Tile probes go on other tiles each
+            // time, so the previous probe's tiles run guided meanwhile and both kernels are
+            // measured on them; whole-frame probes alternate with whole guided frames.
+            return if self.unguided_estimates() == 0 {
+                unguided_probe(0)
+            } else if tile_probes && probes_due {
+                unguided_probe(unguided_frames)
+            } else {
+                all(true)
+            };
         }
-        if guided_frames < (k as f64).sqrt().ceil() as usize {
-            return all(true);
+        if explored < (k as f64).sqrt().ceil() as usize {
+            return guided_probe(explored);
         }
-        // Frames in which some tile ran unguided: the probes, or frames the unguided kernel won
-        // (after which it needs no probe).
-        let unguided_frames = frames - guided_frames;
-        let probes_due = unguided_frames < PROBES;
-        let next_probe = || if self.probes_measured() { probe(unguided_frames) } else { all(true) };
+        let next_probe = || {
+            if tile_probes || self.probes_measured() { unguided_probe(unguided_frames) } else { all(true) }
+        };
         if by_time.is_empty() {
             // The unguided kernel's first frame is not timed: probe again before comparing.
             return if probes_due { next_probe() } else { all(true) };
@@ -159,17 +182,31 @@ impl KernelChoice {
         (0..self.frames()).filter(|&f| self.tiles.iter().all(|s| s[f].guided)).count()
     }
 
-    /// Tiles where both kernels have a sample that `has` accepts.
+    /// Frames in which some tile sampled the guide (so the learner trained).
+    fn explored_frames(&self) -> usize {
+        (0..self.frames()).filter(|&f| self.tiles.iter().any(|s| s[f].guided)).count()
+    }
+
+    /// The guided kernel's work so far in whole frames: its tiles' share of each frame, summed.
+    pub fn guided_share(&self) -> f64 {
+        let tiles = self.tiles.len().max(1) as f64;
+        (0..self.frames()).map(|f| self.tiles.iter().filter(|s| s[f].guided).count() as f64 / tiles).sum()
+    }
+
+    /// Tiles where both kernels have a sample that `has` accepts (the guided kernel's in its
+    /// recent frames, [`Self::samples`]).
     fn compared(&self, has: impl Fn(&Sample) -> bool) -> Vec<usize> {
-        let both = |s: &[Sample]| [true, false].iter().all(|&g| s.iter().any(|x| x.guided == g && has(x)));
-        (0..self.tiles.len()).filter(|&t| both(&self.tiles[t])).collect()
+        (0..self.tiles.len())
+            .filter(|&t| [true, false].iter().all(|&g| !self.samples(t, g, &has).is_empty()))
+            .collect()
     }
 
     fn unguided_estimates(&self) -> usize {
         self.tiles.iter().flatten().filter(|s| !s.guided && s.pixels > 0.0).count()
     }
 
-    /// The last probe's tiles have a guided estimate after it: the next probe may go.
+    /// The last probe's tiles have a guided estimate after it: the next whole-frame probe may
+    /// go.
     fn probes_measured(&self) -> bool {
         self.tiles.iter().all(|s| match s.iter().rposition(|x| !x.guided) {
             Some(i) => s[i + 1..].iter().any(|x| x.guided && x.pixels > 0.0),
@@ -177,12 +214,22 @@ impl KernelChoice {
         })
     }
 
-    /// One kernel's samples of tile `t` that `has` accepts: the guided kernel's latest half
-    /// (it improves as it learns), all of the unguided one's.
+    /// One kernel's samples of tile `t` that `has` accepts: the guided kernel's in the latest
+    /// half of the frames in which it ran anywhere (it improves as it learns), all of the
+    /// unguided one's. Recent by the guide's frames, not by the tile's own: while the guide
+    /// runs only in probes, a tile's own latest samples can be many frames old, and a guide
+    /// that had learned to pay in frame 37 won the image back in frame 123 with the tiles' own
+    /// latest halves, in frame 51 with this (`a_guide_that_learns_in_its_probes_takes_over`).
     fn samples(&self, t: usize, guided: bool, has: impl Fn(&Sample) -> bool) -> Vec<Sample> {
-        let mine: Vec<Sample> =
-            self.tiles[t].iter().copied().filter(|s| s.guided == guided && has(s)).collect();
-        if guided { mine[mine.len() / 2..].to_vec() } else { mine }
+        let since = if guided { self.recent_guided_start() } else { 0 };
+        self.tiles[t][since..].iter().copied().filter(|s| s.guided == guided && has(s)).collect()
+    }
+
+    /// The first frame of the latest half of the frames in which some tile sampled the guide.
+    fn recent_guided_start(&self) -> usize {
+        let explored: Vec<usize> =
+            (0..self.frames()).filter(|&f| self.tiles.iter().any(|s| s[f].guided)).collect();
+        explored.get(explored.len() / 2).copied().unwrap_or(0)
     }
 
     /// A kernel's per-sample variance over `tiles`: per tile the median over its frames'
@@ -213,11 +260,10 @@ impl KernelChoice {
     /// kernel at that same moment, so their time against their own typical time measures the
     /// spell, and dividing it out compares the two kernels as if run side by side.
     fn time(&self, tiles: &[usize], guided: bool) -> f64 {
-        let typical: Vec<Option<f64>> = (0..self.tiles.len()).map(|t| self.typical_guided_ms(t)).collect();
         if guided {
-            return tiles.iter().map(|&t| typical[t].unwrap_or(0.0)).sum();
+            return tiles.iter().map(|&t| self.typical_guided_ms(t, None).unwrap_or(0.0)).sum();
         }
-        let paces: Vec<f64> = (0..self.frames()).map(|f| self.pace(f, &typical)).collect();
+        let paces: Vec<f64> = (0..self.frames()).map(|f| self.pace(f)).collect();
         let tile_time = |t: usize| -> f64 {
             let mut ms: Vec<f64> = (self.tiles[t].iter().zip(&paces))
                 .filter(|(s, _)| !s.guided)
@@ -229,19 +275,23 @@ impl KernelChoice {
     }
 
     /// Tile `t`'s typical guided time: the median over the latest half of its timed guided
-    /// frames (the guided kernel changes as it learns).
-    fn typical_guided_ms(&self, t: usize) -> Option<f64> {
-        let mut ms: Vec<f64> =
-            self.samples(t, true, |s| s.ms.is_some()).iter().filter_map(|s| s.ms).collect();
+    /// frames (the guided kernel changes as it learns), leaving out frame `except`.
+    fn typical_guided_ms(&self, t: usize, except: Option<usize>) -> Option<f64> {
+        let timed: Vec<(usize, Sample)> = (self.tiles[t].iter().copied().enumerate())
+            .filter(|(f, s)| s.guided && s.ms.is_some() && Some(*f) != except)
+            .collect();
+        let mut ms: Vec<f64> = timed[timed.len() / 2..].iter().filter_map(|(_, s)| s.ms).collect();
         (!ms.is_empty()).then(|| median(&mut ms))
     }
 
     /// How much slower than usual frame `f` ran: its timed guided tiles' time over their
-    /// `typical` times; 1 for a frame without such tiles (a whole unguided frame).
-    fn pace(&self, f: usize, typical: &[Option<f64>]) -> f64 {
+    /// typical times in their other frames (a spell must not set its own measure: a probe
+    /// decides after few guided frames); 1 for a frame without such tiles (a whole unguided
+    /// frame).
+    fn pace(&self, f: usize) -> f64 {
         let (mut now, mut usual) = (0.0, 0.0);
-        for (s, typ) in self.tiles.iter().zip(typical) {
-            if let (true, Some(ms), Some(typ)) = (s[f].guided, s[f].ms, *typ) {
+        for (t, s) in self.tiles.iter().enumerate() {
+            if let (true, Some(ms), Some(typ)) = (s[f].guided, s[f].ms, self.typical_guided_ms(t, Some(f))) {
                 now += ms;
                 usual += typ;
             }
@@ -316,6 +366,16 @@ mod tests {
         kernels.iter().filter(|k| k.iter().all(|&g| g)).count()
     }
 
+    /// The guided kernel's work in whole frames: its share of each frame's tiles, summed.
+    fn guided_work(kernels: &[Vec<bool>]) -> f64 {
+        kernels.iter().map(|k| k.iter().filter(|&&g| g).count() as f64 / k.len() as f64).sum()
+    }
+
+    /// Frames in which some tile sampled the guide.
+    fn explored(kernels: &[Vec<bool>]) -> usize {
+        kernels.iter().filter(|k| k.iter().any(|&g| g)).count()
+    }
+
     /// Under water the guide wins: all frames but two probes sample it, and the probes run
     /// the unguided kernel on about one tile in seven, on different tiles.
     #[test]
@@ -331,18 +391,43 @@ mod tests {
         assert_ne!(probes[0], probes[1], "both probes on the same tiles");
     }
 
-    /// Variance 1 at 1.27 times the time (cornell-wall on lavapipe): the guide keeps
-    /// ceil(sqrt(k)) of k frames, the rest run unguided.
+    /// Variance 1 at 1.27 times the time (cornell-wall on lavapipe): after the first frame
+    /// and the two probes the guide runs only in probes of its own, on one tile in seven, in
+    /// ceil(sqrt(k)) of k frames; the rest run unguided. Its work is then the first frame,
+    /// the probe frames' other tiles and a seventh of a frame per probe of its own.
     #[test]
-    fn a_guide_that_does_not_pay_fades_to_sqrt_k_frames() {
+    fn a_guide_that_does_not_pay_fades_to_sqrt_k_probes() {
         for frames in [30, 100, 1000] {
             let kernels = run(frames, 16, true, |_| (1.0, 1.27));
-            let guided = whole_guided(&kernels);
+            assert_eq!(whole_guided(&kernels), 1, "{frames} frames: {kernels:?}");
             let bound = (frames as f64).sqrt().ceil() as usize;
-            assert!(guided.abs_diff(bound) <= 1, "{frames} frames: {guided} guided, bound {bound}");
-            let unguided = kernels.iter().filter(|k| k.iter().all(|&g| !g)).count();
-            // The rest: the two probes.
-            assert_eq!(unguided + guided + 2, frames, "{frames} frames: {unguided} unguided");
+            let probed = explored(&kernels);
+            assert!(probed.abs_diff(bound) <= 1, "{frames} frames: {probed} explored, bound {bound}");
+            // One tile in seven of 16 is 2 or 3 tiles.
+            for k in &kernels[1..3] {
+                assert!((13..=14).contains(&k.iter().filter(|&&g| g).count()), "{frames} frames: {k:?}");
+            }
+            for k in kernels.iter().skip(3).filter(|k| k.iter().any(|&g| g)) {
+                let n = k.iter().filter(|&&g| g).count();
+                assert!((2..=3).contains(&n), "{frames} frames: a probe of the guide {k:?}");
+            }
+            let own_probes = (probed - 3) as f64;
+            let work = guided_work(&kernels);
+            assert!(
+                work <= 1.0 + 2.0 * 14.0 / 16.0 + own_probes * 3.0 / 16.0,
+                "{frames} frames: work {work}"
+            );
+        }
+    }
+
+    /// The guide's probes go round the tiles: every tile is probed again in a long render, so
+    /// no part of the image keeps only the guide's first estimate.
+    #[test]
+    fn the_guides_probes_visit_every_tile() {
+        let kernels = run(400, 16, true, |_| (1.0, 1.27));
+        for t in 0..16 {
+            let probes = kernels.iter().skip(3).filter(|k| k[t] && k.iter().any(|&g| !g)).count();
+            assert!(probes >= 2, "tile {t}: {probes} probes of the guide");
         }
     }
 
@@ -365,7 +450,7 @@ mod tests {
             c.record(&f, 0.0);
             kernels.push(k);
         }
-        assert!(whole_guided(&kernels) <= 7, "{kernels:?}");
+        assert!(guided_work(&kernels) < 4.0, "{kernels:?}");
     }
 
     /// A probe that falls in a slow spell of the machine (every tile of its frame 1.5 times
@@ -391,7 +476,7 @@ mod tests {
                 c.record(&f, 0.0);
                 kernels.push(k);
             }
-            assert!(whole_guided(&kernels) <= 7, "slow probe {slow_probe}: {kernels:?}");
+            assert!(guided_work(&kernels) < 4.0, "slow probe {slow_probe}: {kernels:?}");
         }
     }
 
@@ -414,7 +499,7 @@ mod tests {
     #[test]
     fn the_choice_weighs_variance_by_time() {
         let guided = |v: f64, ms: f64| whole_guided(&run(40, 16, true, |_| (v, ms)));
-        assert!(guided(0.8, 1.3) < 10, "0.8 x 1.3 = 1.04 > 1 should lose");
+        assert!(guided(0.8, 1.3) < 2, "0.8 x 1.3 = 1.04 > 1 should lose");
         assert!(guided(0.7, 1.3) > 35, "0.7 x 1.3 = 0.91 < 1 should win");
     }
 
@@ -423,6 +508,17 @@ mod tests {
     fn a_guide_that_learns_takes_over() {
         let kernels = run(60, 16, true, |n| (2.0 / (1.0 + n as f64), 1.2));
         assert!(kernels[45..].iter().all(|k| k.iter().all(|&g| g)), "{kernels:?}");
+    }
+
+    /// A guide that loses at first and pays once it has trained in 6 frames: the frames of
+    /// its probes, the 7th of which is frame 37. Its probes' tiles show it, and it takes over
+    /// within a few probes (in frame 51), not once every tile has been probed again.
+    #[test]
+    fn a_guide_that_learns_in_its_probes_takes_over() {
+        let kernels = run(120, 16, true, |n| if n < 6 { (1.5, 1.2) } else { (0.3, 1.2) });
+        let back = kernels.iter().skip(3).position(|k| k.iter().all(|&g| g)).map(|i| i + 4);
+        assert!(back.is_some_and(|b| (37..=60).contains(&b)), "taken over in frame {back:?}: {kernels:?}");
+        assert!(kernels[back.unwrap() + 1..].iter().all(|k| k.iter().all(|&g| g)), "{kernels:?}");
     }
 
     /// With fewer tiles than the stride, each probe still runs the unguided kernel somewhere,
@@ -451,8 +547,14 @@ mod tests {
             assert_eq!(kernels[1], vec![false; tiles], "{tiles} tiles, stamps {stamps}");
             assert_eq!(kernels[3], vec![false; tiles], "{tiles} tiles, stamps {stamps}");
             assert_eq!(whole_guided(&kernels), 28, "{tiles} tiles, stamps {stamps}: {kernels:?}");
+            // Its own probes are whole frames too: ceil(sqrt(k)) of k.
             let losing = run(30, tiles, stamps, |_| (1.0, 1.27));
             assert!(whole_guided(&losing) <= 7, "{tiles} tiles, stamps {stamps}: {losing:?}");
+            assert_eq!(
+                whole_guided(&losing),
+                explored(&losing),
+                "{tiles} tiles, stamps {stamps}: {losing:?}"
+            );
         }
     }
 }
