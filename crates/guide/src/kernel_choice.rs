@@ -34,9 +34,9 @@
 //!   guided frames come between them. (The accumulation's first frame has no estimate: no
 //!   earlier mean.)
 //! - The kernel with the lower `variance x time` over the tiles that have both estimates then
-//!   runs the whole frame: the guided one's from the latest half of each tile's guided
-//!   frames (it improves as it learns), the unguided one's from all of its own, since it does
-//!   not change. The learner's update counts in the guided frames' time, shared by pixels.
+//!   runs the whole frame: the guided one's from the latest half of the frames in which it
+//!   ran anywhere (it improves as it learns), the unguided one's from all of its own, since it
+//!   does not change. The learner's update counts in the guided frames' time, shared by pixels.
 //!   Times are medians, and an unguided time is divided by its frame's pace (its guided
 //!   tiles' time over their typical time in their other frames), so that a probe in a slow
 //!   spell of the machine does not decide.
@@ -50,7 +50,7 @@
 //!   about 7.7 frames to 3.1, and learn's efficiency against unguided rose by 4-10 % in single
 //!   runs. In exchange it learns more slowly there, from a seventh of the paths; a guide that
 //!   learns to pay shows it in its probes' tiles, and once they outweigh the stale estimates
-//!   of the others it runs everywhere again (`a_guide_that_learns_takes_over`).
+//!   of the others it runs everywhere again (`a_guide_that_learns_in_its_probes_takes_over`).
 //!
 //! No constant of the rule is a scene's: it compares what the two kernels measure.
 
@@ -159,6 +159,7 @@ impl KernelChoice {
             // The unguided kernel's first frame is not timed: probe again before comparing.
             return if probes_due { next_probe() } else { all(true) };
         }
+        let by_variance = self.trimmed(by_variance);
         let variance = |g| self.variance(&by_variance, g);
         let time = |g| self.time(&by_time, g);
         if variance(true) * time(true) <= variance(false) * time(false) {
@@ -240,13 +241,38 @@ impl KernelChoice {
     fn variance(&self, tiles: &[usize], guided: bool) -> f64 {
         let (mut v, mut pixels) = (0.0, 0.0);
         for &t in tiles {
-            let used = self.samples(t, guided, |s| s.pixels > 0.0);
-            let mut per_frame: Vec<f64> = used.iter().map(|s| s.variance_sum / (3.0 * s.pixels)).collect();
-            let tile_pixels = used.iter().map(|s| s.pixels).sum::<f64>() / used.len() as f64;
-            v += median(&mut per_frame) * tile_pixels;
+            let (tile_v, tile_pixels) = self.tile_variance(t, guided);
+            v += tile_v * tile_pixels;
             pixels += tile_pixels;
         }
         v / pixels
+    }
+
+    /// A kernel's per-sample variance on tile `t` (the median over its frames) and the tile's
+    /// pixels.
+    fn tile_variance(&self, t: usize, guided: bool) -> (f64, f64) {
+        let used = self.samples(t, guided, |s| s.pixels > 0.0);
+        let mut per_frame: Vec<f64> = used.iter().map(|s| s.variance_sum / (3.0 * s.pixels)).collect();
+        let tile_pixels = used.iter().map(|s| s.pixels).sum::<f64>() / used.len() as f64;
+        (median(&mut per_frame), tile_pixels)
+    }
+
+    /// The compared tiles without the two whose guided over unguided variance is the highest
+    /// and the lowest, when there are four or more: a symmetric trim. The per-frame median
+    /// protects a tile with several frames from a firefly, but the first comparison has one
+    /// guided frame per tile (frame 4 compares the probes' five tiles of 16), and one tile's
+    /// firefly (its estimate 40 times the rest) handed a paying guide's image to the unguided
+    /// kernel until that frame left the guide's recent half
+    /// (`one_firefly_tile_in_a_probe_frame_does_not_decide`; the rule before the guide's own
+    /// probes had the same weakness, one guided frame per tile at its first comparison).
+    fn trimmed(&self, mut tiles: Vec<usize>) -> Vec<usize> {
+        if tiles.len() < 4 {
+            return tiles;
+        }
+        let ratio =
+            |t: usize| self.tile_variance(t, true).0 / self.tile_variance(t, false).0.max(f64::MIN_POSITIVE);
+        tiles.sort_by(|&a, &b| ratio(a).total_cmp(&ratio(b)));
+        tiles[1..tiles.len() - 1].to_vec()
     }
 
     /// A kernel's time over `tiles`: the sum of the tiles' median times, each of the unguided
@@ -493,6 +519,32 @@ mod tests {
             kernels.push(k);
         }
         assert_eq!(whole_guided(&kernels), 28, "{kernels:?}");
+    }
+
+    /// A firefly in one guided tile of a probe frame (that tile's estimate 40 times the
+    /// others'), before the first comparison, does not hand the render to the unguided kernel.
+    #[test]
+    fn one_firefly_tile_in_a_probe_frame_does_not_decide() {
+        // Frame 2 probes tiles 1, 8 and 15 (the guide runs on them in frame 3), frame 3 tiles 2
+        // and 9 (the guide ran on them in frame 2): the five tiles of the first comparison.
+        for (frame_with_firefly, tile) in [(1, 2), (1, 9), (2, 1), (2, 8), (2, 15)] {
+            let mut c = KernelChoice::new();
+            let mut kernels = Vec::new();
+            for i in 0..30 {
+                let k = c.next(16);
+                let mut f = frame(&k, i == 0, (0.3, 1.25), true);
+                if i == frame_with_firefly && f.tiles[tile].guided {
+                    let t = &mut f.tiles[tile];
+                    t.variance_sum *= 40.0;
+                }
+                c.record(&f, 0.0);
+                kernels.push(k);
+            }
+            assert!(
+                whole_guided(&kernels) >= 26,
+                "firefly in frame {frame_with_firefly}, tile {tile}: {kernels:?}"
+            );
+        }
     }
 
     /// The comparison is variance times time.
