@@ -47,10 +47,11 @@
 //!   guide on one tile in seven, a different set each time, and the unguided kernel elsewhere.
 //!   Where the guide did not pay, whole guided frames for exploration were most of what it
 //!   cost: on cornell-wall and door-ajar (1024², 30 frames) the guided kernel's work fell from
-//!   about 7.7 frames to 3.1, and learn's efficiency against unguided rose by 4-10 % in single
-//!   runs. In exchange it learns more slowly there, from a seventh of the paths; a guide that
-//!   learns to pay shows it in its probes' tiles, and once they outweigh the stale estimates
-//!   of the others it runs everywhere again (`a_guide_that_learns_in_its_probes_takes_over`).
+//!   about 7.7 frames to 3.1, and learn's efficiency against unguided in the committed run
+//!   rose from 0.93 to 0.96 and from 0.92 to 0.97. In exchange it learns more slowly there,
+//!   from a seventh of the paths; a guide that learns to pay shows it in its probes' tiles,
+//!   and once they outweigh the stale estimates of the others it runs everywhere again
+//!   (`a_guide_that_learns_in_its_probes_takes_over`).
 //!
 //! No constant of the rule is a scene's: it compares what the two kernels measure.
 
