@@ -51,6 +51,10 @@ pub enum Command {
         a: PathBuf,
         /// The image it is measured against (a reference, or another revision's render).
         b: PathBuf,
+        /// The scene both show, rendered from its own camera: also print A's voxel-block measures
+        /// against B in the scene's guide grid (`reproduce`'s block contrast and face contrast).
+        #[arg(long)]
+        scene: Option<PathBuf>,
     },
     /// Build the guide of a scene and write its files and pictures.
     Guide(GuideArgs),
@@ -346,7 +350,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             r.check().map_err(Into::into).and_then(|()| crate::reproduce::run(&r))
         }
         Command::Report { out } => crate::reproduce::report(&out),
-        Command::Compare { a, b } => crate::compare::run(&a, &b),
+        Command::Compare { a, b, scene } => crate::compare::run(&a, &b, scene.as_deref()),
         Command::Guide(g) => g.check().map_err(Into::into).and_then(|()| crate::guide::run(&g)),
         Command::Test { rest } => crate::test::run(&rest),
         Command::Speed(s) => crate::speed::run(&s),

@@ -1,12 +1,12 @@
-//! `cargo xtask compare A.exr B.exr`: how far one render is from another (a reference, or the
-//! same render made by another revision): whether the pixels are the same bits, and the
-//! report's metrics of A against B.
+//! `cargo xtask compare A.exr B.exr [--scene S]`: how far one render is from another (a
+//! reference, or the same render made by another revision): whether the pixels are the same
+//! bits, the report's metrics of A against B, and with the scene A's voxel-block measures.
 
 use anyhow::{Context, Result};
 use std::path::Path;
 use std::process::ExitCode;
 
-pub fn run(a: &Path, b: &Path) -> Result<ExitCode> {
+pub fn run(a: &Path, b: &Path, scene: Option<&Path>) -> Result<ExitCode> {
     let read = |p: &Path| eval::image::read_exr(p).with_context(|| format!("reading {}", p.display()));
     let (x, _) = read(a)?;
     let (r, _) = read(b)?;
@@ -34,5 +34,18 @@ pub fn run(a: &Path, b: &Path) -> Result<ExitCode> {
         m.mse_srgb,
         m.flip.map_or("-".into(), |f| format!("{f:.5}"))
     );
+    if let Some(path) = scene {
+        let scene = scene::load(path, &Default::default())?;
+        let grid = voxel::VoxelGrid::padded(scene.bounds, scene.settings.voxel_dims)?;
+        let hits = crate::blocks::pixel_hits(&scene, &grid, x.width, x.height);
+        let show = |c: Option<f64>| c.map_or("-".into(), |c| format!("{c:.3}"));
+        println!(
+            "voxel blocks of {} in {}'s grid (near 1 without blocks; an unguided render's are the scene's baseline): block contrast {}, face contrast {}",
+            a.display(),
+            path.display(),
+            show(crate::blocks::block_contrast(&x, &r, &hits)),
+            show(crate::blocks::face_contrast(&x, &r, &hits))
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }

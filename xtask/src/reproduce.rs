@@ -132,6 +132,9 @@ fn run_scene(
                     if let Some(c) = crate::blocks::block_contrast(&img, reference, &hits) {
                         clocks.blocks.insert(format!("blocks.{name}.{}", state.mode), format!("{c:.3}"));
                     }
+                    if let Some(c) = crate::blocks::face_contrast(&img, reference, &hits) {
+                        clocks.blocks.insert(format!("faces.{name}.{}", state.mode), format!("{c:.3}"));
+                    }
                 }
             }
         }
@@ -234,7 +237,8 @@ struct Clocks {
     frames_timestamps: u64,
     frames_wall: u64,
     guide: String,
-    /// `blocks.<scene>.<mode>`: the final images' block contrast ([`crate::blocks`]).
+    /// `blocks.<scene>.<mode>` and `faces.<scene>.<mode>`: the final images' block contrast and
+    /// face contrast ([`crate::blocks`]).
     blocks: std::collections::BTreeMap<String, String>,
     /// `guided_frames.<scene>.learn`: per seed, how many of its frames sampled the guide in
     /// every tile (the rest ran the unguided kernel in probe tiles or in all, `guide::KernelChoice`),

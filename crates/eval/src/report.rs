@@ -254,7 +254,13 @@ fn run_header(out: &mut String, summary: &Summary) {
         .filter_map(|s| {
             let per_mode: Vec<String> = Mode::ALL
                 .into_iter()
-                .filter_map(|m| Some(format!("{m} {}", meta.extra.get(&format!("blocks.{}.{m}", s.scene))?)))
+                .filter_map(|m| {
+                    let spread = meta.extra.get(&format!("blocks.{}.{m}", s.scene))?;
+                    Some(match meta.extra.get(&format!("faces.{}.{m}", s.scene)) {
+                        Some(faces) => format!("{m} {spread} (faces {faces})"),
+                        None => format!("{m} {spread}"),
+                    })
+                })
                 .collect();
             (!per_mode.is_empty()).then(|| format!("{} {}", s.scene, per_mode.join(", ")))
         })
@@ -263,7 +269,9 @@ fn run_header(out: &mut String, summary: &Summary) {
         let _ = writeln!(
             out,
             "Voxel blocks (seed 0, last frame; `xtask/src/blocks.rs`): the spread of the error map's voxel means \
-             in the guide's grid over that in a grid shifted by half a voxel, about 1 without blocks: {}.\n",
+             in the guide's grid over that in a grid shifted by half a voxel, and in brackets the face contrast, \
+             the mean squared jump of the error across the guide's voxel faces over that across the shifted \
+             grid's; both near 1 without blocks, and the unguided image's (no blocks) is each scene's baseline: {}.\n",
             blocks.join("; ")
         );
     }
