@@ -76,14 +76,12 @@ pub fn block_contrast(
     reference: &eval::RgbImage,
     hits: &[Option<PixelHit>],
 ) -> Option<f64> {
-    let mut by_voxel = Vec::new();
-    let mut by_shifted = Vec::new();
-    for ((x, r), hit) in image.data.iter().zip(&reference.data).zip(hits) {
-        let Some(hit) = hit else { continue };
-        let e: f64 = (0..3).map(|c| ((x[c] - r[c]) as f64).powi(2) / ((r[c] as f64).powi(2) + 0.01)).sum();
-        if e > 0.0 && e.is_finite() {
-            by_voxel.push((hit.voxel, e.ln()));
-            by_shifted.push((hit.shifted, e.ln()));
+    let errors = log_errors(image, reference, hits);
+    let (mut by_voxel, mut by_shifted) = (Vec::new(), Vec::new());
+    for (e, hit) in errors.iter().zip(hits) {
+        if let (Some(e), Some(hit)) = (e, hit) {
+            by_voxel.push((hit.voxel, *e));
+            by_shifted.push((hit.shifted, *e));
         }
     }
     let shifted = spread_of_means(&by_shifted);
