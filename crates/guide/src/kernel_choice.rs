@@ -272,8 +272,9 @@ impl KernelChoice {
         }
         let ratio =
             |t: usize| self.tile_variance(t, true).0 / self.tile_variance(t, false).0.max(f64::MIN_POSITIVE);
-        tiles.sort_by(|&a, &b| ratio(a).total_cmp(&ratio(b)));
-        tiles[1..tiles.len() - 1].to_vec()
+        let mut by_ratio: Vec<(f64, usize)> = tiles.drain(..).map(|t| (ratio(t), t)).collect();
+        by_ratio.sort_by(|a, b| a.0.total_cmp(&b.0));
+        by_ratio[1..by_ratio.len() - 1].iter().map(|&(_, t)| t).collect()
     }
 
     /// A kernel's time over `tiles`: the sum of the tiles' median times, each of the unguided
@@ -290,11 +291,13 @@ impl KernelChoice {
         if guided {
             return tiles.iter().map(|&t| self.typical_guided_ms(t, None).unwrap_or(0.0)).sum();
         }
-        let paces: Vec<f64> = (0..self.frames()).map(|f| self.pace(f)).collect();
-        let tile_time = |t: usize| -> f64 {
-            let mut ms: Vec<f64> = (self.tiles[t].iter().zip(&paces))
-                .filter(|(s, _)| !s.guided)
-                .filter_map(|(s, pace)| s.ms.map(|ms| ms / pace))
+        // Each frame's pace once, and only for frames that timed the unguided kernel: the pace
+        // of a frame with guided tiles reads every tile's frames.
+        let mut paces = std::collections::HashMap::new();
+        let mut tile_time = |t: usize| -> f64 {
+            let mut ms: Vec<f64> = (self.tiles[t].iter().enumerate())
+                .filter(|(_, s)| !s.guided)
+                .filter_map(|(f, s)| s.ms.map(|ms| ms / *paces.entry(f).or_insert_with(|| self.pace(f))))
                 .collect();
             median(&mut ms)
         };
@@ -318,7 +321,8 @@ impl KernelChoice {
     fn pace(&self, f: usize) -> f64 {
         let (mut now, mut usual) = (0.0, 0.0);
         for (t, s) in self.tiles.iter().enumerate() {
-            if let (true, Some(ms), Some(typ)) = (s[f].guided, s[f].ms, self.typical_guided_ms(t, Some(f))) {
+            let Some(ms) = s[f].ms.filter(|_| s[f].guided) else { continue };
+            if let Some(typ) = self.typical_guided_ms(t, Some(f)) {
                 now += ms;
                 usual += typ;
             }
