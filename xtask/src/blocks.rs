@@ -55,18 +55,40 @@ pub fn pixel_hits(scene: &scene::Scene, grid: &voxel::VoxelGrid, w: u32, h: u32)
     out
 }
 
-/// `sum n_g (m_g - m)^2` of `values` grouped by `group`.
-fn spread_of_means(values: &[(usize, f64)]) -> f64 {
+/// `sum n_g (m_g - m)^2` of the pixels' `errors` grouped by the partition `cell`; `None`
+/// without pixels.
+fn spread_of_means(
+    errors: &[Option<f64>],
+    _width: usize,
+    cell: impl Fn(usize) -> Option<usize>,
+) -> Option<f64> {
     let mut groups: std::collections::HashMap<usize, (f64, f64)> = Default::default();
-    let mut total = 0.0;
-    for &(g, v) in values {
+    let (mut total, mut count) = (0.0, 0.0);
+    for (p, e) in errors.iter().enumerate() {
+        let (Some(v), Some(g)) = (*e, cell(p)) else { continue };
         let e = groups.entry(g).or_default();
         e.0 += v;
         e.1 += 1.0;
         total += v;
+        count += 1.0;
     }
-    let m = total / values.len().max(1) as f64;
-    groups.values().map(|(s, n)| n * (s / n - m).powi(2)).sum()
+    (count > 0.0).then(|| groups.values().map(|(s, n)| n * (s / n - total / count).powi(2)).sum())
+}
+
+/// A partition measure (`spread_of_means`, `face_jump`) of the image's log errors in the
+/// guide's grid over the same in the shifted grid; `None` where either is missing or the
+/// shifted one is 0.
+fn grid_over_shifted(
+    image: &eval::RgbImage,
+    reference: &eval::RgbImage,
+    hits: &[Option<PixelHit>],
+    measure: impl Fn(&[Option<f64>], usize, &dyn Fn(usize) -> Option<usize>) -> Option<f64>,
+) -> Option<f64> {
+    let errors = log_errors(image, reference, hits);
+    let width = image.width as usize;
+    let own = measure(&errors, width, &|p| hits[p].map(|h| h.voxel))?;
+    let shifted = measure(&errors, width, &|p| hits[p].map(|h| h.shifted))?;
+    (shifted > 0.0).then(|| own / shifted)
 }
 
 /// The block contrast of `image` against `reference` (see the module doc); `None` without
@@ -76,16 +98,7 @@ pub fn block_contrast(
     reference: &eval::RgbImage,
     hits: &[Option<PixelHit>],
 ) -> Option<f64> {
-    let errors = log_errors(image, reference, hits);
-    let (mut by_voxel, mut by_shifted) = (Vec::new(), Vec::new());
-    for (e, hit) in errors.iter().zip(hits) {
-        if let (Some(e), Some(hit)) = (e, hit) {
-            by_voxel.push((hit.voxel, *e));
-            by_shifted.push((hit.shifted, *e));
-        }
-    }
-    let shifted = spread_of_means(&by_shifted);
-    (shifted > 0.0).then(|| spread_of_means(&by_voxel) / shifted)
+    grid_over_shifted(image, reference, hits, |e, w, cell| spread_of_means(e, w, cell))
 }
 
 /// Log relative squared error per pixel with a diffuse primary hit (`None` elsewhere or where
@@ -144,11 +157,7 @@ pub fn face_contrast(
     reference: &eval::RgbImage,
     hits: &[Option<PixelHit>],
 ) -> Option<f64> {
-    let errors = log_errors(image, reference, hits);
-    let width = image.width as usize;
-    let own = face_jump(&errors, width, |p| hits[p].map(|h| h.voxel))?;
-    let shifted = face_jump(&errors, width, |p| hits[p].map(|h| h.shifted))?;
-    (shifted > 0.0).then(|| own / shifted)
+    grid_over_shifted(image, reference, hits, |e, w, cell| face_jump(e, w, cell))
 }
 
 #[cfg(test)]
