@@ -40,6 +40,11 @@
 //!   Times are medians, and an unguided time is divided by its frame's pace (its guided
 //!   tiles' time over their typical time in their other frames), so that a probe in a slow
 //!   spell of the machine does not decide.
+//! - **A close call.** While the guide wins by less than `UNDECIDED_Z` standard errors of the
+//!   comparison (the jackknife over the compared tiles), the unguided kernel probes on, on
+//!   the next tile set: the two probes give it one frame per compared tile, and where the two
+//!   kernels are close that frame alone had decided the render. A probe then costs a seventh
+//!   of a frame times a small margin.
 //! - **The guide's own probes.** The guided kernel runs in at least `ceil(sqrt(k))` of the
 //!   first `k` frames. It is the only one that learns, so its estimate goes stale and it needs
 //!   samples to improve; the share `sqrt(k) / k` goes to 0, so in a long render a guide that
@@ -79,6 +84,9 @@ pub struct KernelChoice {
 /// Frames that run the unguided kernel on the probe tiles while the guide is winning: two, on
 /// different tiles, so that neither one frame's outliers nor one part of the image decide.
 const PROBES: usize = 2;
+/// A guide that wins by less than this many standard errors of the comparison (about 95 %
+/// two-sided) has not yet won clearly: the unguided kernel probes on.
+const UNDECIDED_Z: f64 = 2.0;
 /// One tile in this many is a probe tile (one in as many as there are, with fewer tiles).
 const PROBE_STRIDE: usize = 7;
 
@@ -161,10 +169,13 @@ impl KernelChoice {
             return if probes_due { next_probe() } else { all(true) };
         }
         let by_variance = self.trimmed(by_variance);
-        let variance = |g| self.variance(&by_variance, g);
-        let time = |g| self.time(&by_time, g);
-        if variance(true) * time(true) <= variance(false) * time(false) {
-            if probes_due { next_probe() } else { all(true) }
+        let time_ratio = self.time(&by_time, true) / self.time(&by_time, false);
+        let (log_ratio, spread) = self.log_efficiency_ratio(&by_variance, time_ratio);
+        if log_ratio <= 0.0 {
+            // The guide wins; while that is not clear from the tiles, the unguided kernel
+            // probes on.
+            let undecided = log_ratio > -UNDECIDED_Z * spread;
+            if probes_due || (undecided && tile_probes) { next_probe() } else { all(true) }
         } else {
             all(false)
         }
@@ -234,23 +245,45 @@ impl KernelChoice {
         explored.get(explored.len() / 2).copied().unwrap_or(0)
     }
 
-    /// A kernel's per-sample variance over `tiles`: per tile the median over its frames'
-    /// estimates, pooled by pixels. The median, not the mean: one frame's estimate is a sum
-    /// over the tile's pixels, and a single pixel's rare firefly can raise it tenfold (under
-    /// water a guided frame read 625 among frames of 15, and the mean handed the image to the
-    /// unguided kernel, with four times the variance, for the rest of the render).
-    fn variance(&self, tiles: &[usize], guided: bool) -> f64 {
-        let (mut v, mut pixels) = (0.0, 0.0);
-        for &t in tiles {
-            let (tile_v, tile_pixels) = self.tile_variance(t, guided);
-            v += tile_v * tile_pixels;
-            pixels += tile_pixels;
+    /// `ln(guided variance x time / unguided variance x time)` over `tiles`, the tiles'
+    /// variances pooled by pixels (below 0: the guide wins), and its standard error by the
+    /// jackknife over the tiles.
+    ///
+    /// Why the spread: after the two probes the unguided kernel's estimate comes from one frame per
+    /// compared tile, and while the guide wins nothing refreshed it. Where the two are close, that
+    /// one frame could decide the render: on cornell-wall (guided variance about the unguided
+    /// one's, at 1.25 times the time) seed 0 of the committed run ran the guide everywhere up to
+    /// frame 12, seeds 1 and 2 only in frame 1 and the probes. The jackknife's error is that of the
+    /// pooled ratio itself, heavy tiles weighing as they do in it; a comparison within
+    /// `UNDECIDED_Z` errors of parity sends another unguided probe to other tiles. That costs
+    /// little exactly when it happens: a probe loses a seventh of a frame times the guide's margin,
+    /// which is then small. The guide's side needs no such rule: it has its own probes.
+    fn log_efficiency_ratio(&self, tiles: &[usize], time_ratio: f64) -> (f64, f64) {
+        let per_tile: Vec<(f64, f64)> = tiles
+            .iter()
+            .map(|&t| {
+                let ((g, pixels), (u, _)) = (self.tile_variance(t, true), self.tile_variance(t, false));
+                (g * pixels, u * pixels)
+            })
+            .collect();
+        let (g, u) = per_tile.iter().fold((0.0, 0.0), |(a, b), &(x, y)| (a + x, b + y));
+        let ln =
+            |g: f64, u: f64| (g.max(f64::MIN_POSITIVE) / u.max(f64::MIN_POSITIVE)).ln() + time_ratio.ln();
+        let n = per_tile.len() as f64;
+        if per_tile.len() < 2 {
+            return (ln(g, u), 0.0);
         }
-        v / pixels
+        let leave_one_out: Vec<f64> = per_tile.iter().map(|&(x, y)| ln(g - x, u - y)).collect();
+        let mean = leave_one_out.iter().sum::<f64>() / n;
+        let spread = ((n - 1.0) / n * leave_one_out.iter().map(|x| (x - mean).powi(2)).sum::<f64>()).sqrt();
+        (ln(g, u), spread)
     }
 
     /// A kernel's per-sample variance on tile `t` (the median over its frames) and the tile's
-    /// pixels.
+    /// pixels. The median, not the mean: one frame's estimate is a sum over the tile's pixels,
+    /// and a single pixel's rare firefly can raise it tenfold (under water a guided frame read
+    /// 625 among frames of 15, and the mean handed the image to the unguided kernel, with four
+    /// times the variance, for the rest of the render).
     fn tile_variance(&self, t: usize, guided: bool) -> (f64, f64) {
         let used = self.samples(t, guided, |s| s.pixels > 0.0);
         let mut per_frame: Vec<f64> = used.iter().map(|s| s.variance_sum / (3.0 * s.pixels)).collect();
@@ -549,6 +582,59 @@ mod tests {
                 whole_guided(&kernels) >= 26,
                 "firefly in frame {frame_with_firefly}, tile {tile}: {kernels:?}"
             );
+        }
+    }
+
+    /// A multiplier between exp(-0.4) and exp(0.4), fixed per tile and frame: the spread of
+    /// per-tile estimates between tiles and frames.
+    fn tile_noise(tile: usize, frame: usize) -> f64 {
+        let mut h = (tile as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ (frame as u64).wrapping_mul(0xc2b2_ae3d_27d4_eb4f);
+        h ^= h >> 29;
+        h = h.wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        h ^= h >> 32;
+        (0.4 * (2.0 * (h % 1_000_003) as f64 / 1_000_003.0 - 1.0)).exp()
+    }
+
+    /// 30 frames of 16 tiles, each tile's variance times [`tile_noise`], the unguided kernel's
+    /// `first_probes` times higher in its first two frames (the probes before the first
+    /// comparison).
+    fn run_noisy(guided: (f64, f64), first_probes: f64) -> Vec<Vec<bool>> {
+        let mut c = KernelChoice::new();
+        let (mut kernels, mut unguided_frames) = (Vec::new(), 0);
+        for i in 0..30 {
+            let k = c.next(16);
+            let mut f = frame(&k, i == 0, guided, true);
+            let unlucky = unguided_frames < 2;
+            for (t, tile) in f.tiles.iter_mut().enumerate() {
+                let scale = if !tile.guided && unlucky { first_probes } else { 1.0 };
+                tile.variance_sum *= scale * tile_noise(t, i);
+            }
+            unguided_frames += k.iter().any(|&g| !g) as usize;
+            c.record(&f, 0.0);
+            kernels.push(k);
+        }
+        kernels
+    }
+
+    /// The guide at the unguided kernel's variance and 1.25 times its time (cornell-wall),
+    /// with the unguided probes before the first comparison reading 1.5 times their
+    /// variance: the guide appears to win, but within the tiles' spread, so the unguided
+    /// kernel probes on other tiles, which read true, and takes the render. Without the
+    /// further probes nothing refreshed the unguided estimate and the guide ran all 30 frames.
+    #[test]
+    fn a_close_comparison_probes_the_unguided_kernel_again() {
+        let kernels = run_noisy((1.0, 1.25), 1.5);
+        assert!(guided_work(&kernels) < 8.0, "guided work {}: {kernels:?}", guided_work(&kernels));
+    }
+
+    /// With the same spread between tiles, a guide that clearly pays (under water) is not
+    /// probed again: all frames but the two probes sample it everywhere.
+    #[test]
+    fn a_clear_win_probes_no_more() {
+        for first_probes in [1.0, 1.5] {
+            let kernels = run_noisy((0.3, 1.25), first_probes);
+            assert_eq!(whole_guided(&kernels), 28, "{kernels:?}");
         }
     }
 
