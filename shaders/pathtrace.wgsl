@@ -59,9 +59,9 @@ const FLAG_TRAIN_COSINE: u32 = 8u;
 //
 // GUIDED: sample directions from the irradiance records.
 override GUIDED: bool = false;
-// LEARN (with GUIDED): the learning guide. The record lookup point is jittered by up to half a
-// voxel, alpha is per voxel (slot 6 of record_totals), and the path's training samples go
-// into `training`.
+// LEARN (with GUIDED): the learning guide. The record lookup point is jittered along the
+// surface (record_lookup_offset), alpha is per voxel (slot 6 of record_totals), and the
+// path's training samples go into `training`.
 override LEARN: bool = false;
 
 @group(1) @binding(0) var<uniform> params: FrameParams;
@@ -170,17 +170,17 @@ struct VertexGuide {
 }
 
 // The voxel whose record guides a vertex at p with normal n. The learning guide jitters the
-// point uniformly over a voxel-sized box projected onto the vertex's tangent plane first: a
-// box filter of the records along the surface, so the guide has no voxel-sized blocks. It
-// stays exact because the choice does not depend on the direction: sampling, pdf and MIS all
-// use the record chosen here. Along the normal the jitter only reached voxels off the surface
-// (the water above the underwater floor, the far side of a thin wall), whose records describe
-// other light: with the full box the guided underwater image had per-sample variance 12.6
-// against 9.7 with the projected one (1024², 8 spp, mean of 4 seeds).
+// point over a box projected onto the vertex's tangent plane first (record_lookup_offset): a
+// filter of the records along the surface, so the guide has no voxel-sized blocks. It stays
+// exact because the choice does not depend on the direction: sampling, pdf and MIS all use the
+// record chosen here. Along the normal the jitter only reached voxels off the surface (the
+// water above the underwater floor, the far side of a thin wall), whose records describe other
+// light: with the full box the guided underwater image had per-sample variance 12.6 against
+// 9.7 with the projected one (1024², 8 spp, mean of 4 seeds).
 fn guide_voxel(p: vec3f, n: vec3f) -> i32 {
     if (LEARN) {
-        let j = (vec3f(rand_2f(), rand_f32()) - vec3f(0.5)) / params.grid_inv_size;
-        return voxel_index(p + j - n * dot(j, n));
+        let u = vec3f(rand_2f(), rand_f32());
+        return voxel_index(p + record_lookup_offset(u, n, 1.0 / params.grid_inv_size));
     }
     return voxel_index(p);
 }

@@ -86,6 +86,8 @@ const RECORD_MID_SIN_2: f32 = 0.927024781703948974609375;
 const RECORD_MID_SIN_3: f32 = 0.9921567440032958984375;
 const RECORD_INV_15: f32 = 0.066666670143604278564453125;
 const RECORD_INV_30: f32 = 0.0333333350718021392822265625;
+// The learning guide's lookup jitter box, in voxels (record::lookup::LOOKUP_WIDTH, 1 / sqrt(2)).
+const RECORD_LOOKUP_WIDTH: f32 = 0.707106769084930419921875;
 
 // ---- bins ----------------------------------------------------------------
 
@@ -584,4 +586,13 @@ fn record_mixture_pdf(alpha: f32, pdf_guide: f32, pdf_bsdf: f32) -> f32 {
 // alpha for a vertex: 0 when the guide is empty.
 fn record_effective_alpha(alpha: f32, g: RecordGuide) -> f32 {
     return select(0.0, alpha, g.total > 0.0);
+}
+
+// The offset from a vertex to the point whose voxel's record guides it (the learning guide's
+// filtered lookup; twin record::lookup::lookup_offset, where the width is argued): the box
+// jitter `u` (three uniform numbers) scaled to the voxel, less its component along the unit
+// shading normal n.
+fn record_lookup_offset(u: vec3f, n: vec3f, voxel: vec3f) -> vec3f {
+    let j = RECORD_LOOKUP_WIDTH * (u - vec3f(0.5)) * voxel;
+    return j - n * dot(j, n);
 }

@@ -162,3 +162,23 @@ fn axes(@builtin(global_invocation_id) gid: vec3u) {
     o.axis_normal = vec4f(record_axis_normal(c.axis % 6u), 0.0);
     axis_out[i] = o;
 }
+
+// The learning guide's filtered lookup: invocation i draws its three numbers as the path tracer
+// does (rng_init(i, record_index, seed), then rand_2f and rand_f32) and writes them
+// (lookup_out[2i]) and the lookup point of the vertex lookup_in[0].xyz with normal
+// lookup_in[1].xyz in a grid of voxel size lookup_in[2].xyz (lookup_out[2i + 1]).
+@group(0) @binding(10) var<storage, read> lookup_in: array<vec4f>;
+@group(0) @binding(11) var<storage, read_write> lookup_out: array<vec4f>;
+
+@compute @workgroup_size(64)
+fn lookup(@builtin(global_invocation_id) gid: vec3u) {
+    let i = gid.x + gid.y * 65535u * 64u;
+    if (i >= params.count) {
+        return;
+    }
+    rng_init(i, params.record_index, params.seed);
+    let u = vec3f(rand_2f(), rand_f32());
+    let q = lookup_in[0].xyz + record_lookup_offset(u, lookup_in[1].xyz, lookup_in[2].xyz);
+    lookup_out[2u * i] = vec4f(u, 0.0);
+    lookup_out[2u * i + 1u] = vec4f(q, 0.0);
+}

@@ -673,3 +673,86 @@ fn gpu_sampler_passes_chi_square() {
         c.info
     );
 }
+
+/// The learning guide's filtered lookup (`record_lookup_offset`), drawn on the GPU with the path
+/// tracer's random numbers: each lookup point against the Rust twin's from the same numbers
+/// (which are also the twin `Rng`'s, bit for bit), every point in the vertex's tangent plane,
+/// and, for normals along an axis, the voxels the points land in against the box's closed-form
+/// overlaps (`record::lookup::axis_cell_probability`) by chi-square, Šidák over the cases at
+/// overall p >= 0.01. A cell the box cannot reach must receive nothing, so a jitter along the
+/// normal, or a box of another width, fails.
+#[test]
+fn filtered_lookup_matches_its_twin_and_the_box() {
+    use record::lookup::{axis_cell_probability, lookup_offset};
+    let c = ctx();
+    let n: u32 = if c.info.is_software() { 1 << 17 } else { 1 << 20 };
+    let voxel = Vec3::new(0.5, 1.0, 2.0);
+    // (vertex in voxels, normal, normal's axis if along one); vertices near faces and edges
+    // along the tangent axes, and mid-voxel along the normal (on a face, rounding sends a
+    // lookup to either side, as it does the unjittered voxel of such a vertex).
+    let cases: [(Vec3, Vec3, Option<usize>); 4] = [
+        (Vec3::new(3.1, 7.8, 2.5), Vec3::Z, Some(2)),
+        (Vec3::new(0.5, 4.05, 9.97), Vec3::NEG_X, Some(0)),
+        (Vec3::new(5.9, 1.5, 0.3), Vec3::Y, Some(1)),
+        (Vec3::new(2.2, 2.5, 6.9), Vec3::new(1.0, -2.0, 2.0).normalize(), None),
+    ];
+    let axis_cases = cases.iter().filter(|c| c.2.is_some()).count();
+    let alpha = sidak(0.01, axis_cases);
+    let out = gpu::storage_buffer_zeroed(c, "lookup_out", n as u64 * 32).unwrap();
+    let mut worst = 1.0f64;
+    for (k, &(vertex, normal, axis)) in cases.iter().enumerate() {
+        let seed = 2000 + k as u32;
+        let p = gpu::uniform_buffer(c, "params", &params(n, Curve::Log, seed, k as u32, normal));
+        let world = vertex * voxel;
+        let input: [[f32; 4]; 3] =
+            [world.extend(0.0).into(), normal.extend(0.0).into(), voxel.extend(0.0).into()];
+        let inp = gpu::storage_buffer(c, "lookup_in", &input).unwrap();
+        let got: Vec<[f32; 4]> = dispatch("lookup", n, &[(0, &p), (10, &inp), (11, &out)], &out);
+        let what = format!("vertex {vertex} (voxels), normal {normal}");
+        let mut counts = [0u64; 27];
+        for i in 0..n as usize {
+            let (u, q) = (Vec3::from_slice(&got[2 * i][..3]), Vec3::from_slice(&got[2 * i + 1][..3]));
+            let mut rng = Rng::new(i as u32, k as u32, seed);
+            let (uv, uz) = (rng.next_2f(), rng.next_f32());
+            assert_eq!(
+                u,
+                Vec3::new(uv.x, uv.y, uz),
+                "{what}: sample {i}'s numbers differ from the twin Rng's"
+            );
+            let twin = world + lookup_offset(u, normal, voxel);
+            assert!((q - twin).abs().max_element() <= 1e-5, "{what}: sample {i} at {q}, the twin at {twin}");
+            assert!((q - world).dot(normal).abs() <= 1e-5, "{what}: sample {i} leaves the tangent plane");
+            let cell = (q / voxel).floor() - vertex.floor() + Vec3::ONE;
+            assert!(
+                cell.min_element() >= 0.0 && cell.max_element() <= 2.0,
+                "{what}: sample {i} in cell {cell}"
+            );
+            counts[(cell.x + 3.0 * cell.y + 9.0 * cell.z) as usize] += 1;
+        }
+        let Some(axis) = axis else { continue };
+        let expected: Vec<f64> = (0..27)
+            .map(|idx| {
+                let off = [idx % 3, (idx / 3) % 3, idx / 9];
+                (0..3)
+                    .map(|a| {
+                        let cell = vertex[a].floor() as i64 + off[a] as i64 - 1;
+                        if a == axis {
+                            f64::from(cell == vertex[a].floor() as i64)
+                        } else {
+                            axis_cell_probability(f64::from(vertex[a]), cell)
+                        }
+                    })
+                    .product::<f64>()
+                    * n as f64
+            })
+            .collect();
+        let chi = chi_square(&counts, &expected);
+        worst = worst.min(chi.p_value);
+        assert!(chi.p_value >= alpha, "{what}: {chi:?} (alpha {alpha:e}); counts {counts:?}");
+    }
+    eprintln!(
+        "filtered lookup: {axis_cases} GPU chi-square cases of {n} samples on {}: smallest p = \
+         {worst:.4}, Šidák alpha = {alpha:.2e}",
+        c.info
+    );
+}

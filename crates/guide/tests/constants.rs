@@ -88,6 +88,7 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         ("record", "RECORD_MID_SIN_3", b::MID_SIN_3.into()),
         ("record", "RECORD_INV_15", record::quantize::INV_15.into()),
         ("record", "RECORD_INV_30", record::quantize::INV_30.into()),
+        ("record", "RECORD_LOOKUP_WIDTH", record::lookup::LOOKUP_WIDTH.into()),
         // The radiance volume's mip chain and the cone pass's level table.
         ("volume_cell", "VOLUME_MAX_LEVELS", (guide::volume::MAX_LEVELS as u32).into()),
         ("volume_cell", "CELL_VEC4S", guide::volume::CELL_VEC4S.into()),

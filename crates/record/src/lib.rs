@@ -10,6 +10,7 @@
 //! - [`mask`]: which bins can hold directions above a shading normal (exact).
 //! - [`sample`]: the guide's sampler and its exact pdf, the defensive mixture.
 //! - [`measure`]: variance factors by quadrature (for choosing curves).
+//! - [`lookup`]: the learning guide's filtered lookup, which voxel's record guides a vertex.
 //!
 //! Everything here has a WGSL twin in `shaders/record.wgsl` (functions
 //! prefixed `record_`), tested bit for bit (integers) or to 1e-6 (floats) on
@@ -18,6 +19,7 @@
 //! procedure that draws the sample.
 
 pub mod bins;
+pub mod lookup;
 pub mod mask;
 pub mod measure;
 pub mod pack;
@@ -28,6 +30,7 @@ pub use bins::{
     AZIMUTH_BINS, BIN_COUNT, BIN_SOLID_ANGLE, POLAR_BINS, bin_bounds, bin_center, bin_solid_angle,
     dir_to_bin, sample_in_bin,
 };
+pub use lookup::{LOOKUP_WIDTH, lookup_offset};
 pub use mask::{BinMask, axis_mask, axis_normal, axis_of, hemisphere_mask};
 pub use pack::{IrradianceRecord, MAX_LEVEL};
 pub use quantize::{Curve, dequantize, quantize, quantize_bins};

@@ -105,8 +105,8 @@ pub struct Guiding<'g> {
 
 /// The learning guide's side of a frame: the training sums the kernel adds its samples into
 /// ([`crate::training`], [`crate::training::VOXEL_BYTES`] per voxel of the grid), and whether
-/// it trains on radiance times cosine. Set, it also jitters the record lookup by up to half a
-/// voxel along the surface and reads each voxel's alpha from slot 6 of its totals.
+/// it trains on radiance times cosine. Set, it also jitters the record lookup along the surface
+/// ([`record::lookup`]) and reads each voxel's alpha from slot 6 of its totals.
 #[derive(Clone, Copy)]
 pub struct Learning<'g> {
     pub training: &'g wgpu::Buffer,
