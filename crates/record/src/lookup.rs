@@ -20,9 +20,9 @@
 //! voxel and by two jitter boxes of width `w` (voxels), a spread (variance) of
 //! `(1 + 2 w^2) / 12` voxel². Linear interpolation between voxel means, the usual
 //! reconstruction, spreads `2 / 12`; `w = 1 / sqrt(2)` gives that. The one-voxel box used
-//! before spread `3 / 12`. Measured on underwater (1024², 30 frames, seeds 1-4, per-sample
-//! variance, the kernel choice on): 9.4, 9.4, 11.5 and 9.4 with the one-voxel box, and see
-//! ARCHITECTURE.md § 3.10 for the new width's figures.
+//! before spread `3 / 12`, a blur beyond the usual reconstruction: under water (1024², 30
+//! frames, 8 seeds) this width's MSE without the 0.1 % worst pixels is 0.971 [0.951, 0.991]
+//! of the one-voxel box's (ARCHITECTURE.md § 3.10, *Filtered lookup*).
 //!
 //! The tests draw the lookup on the GPU and check it against [`lookup_offset`] and, for
 //! a normal along an axis, the chosen voxels against [`axis_cell_probability`] by chi-square
