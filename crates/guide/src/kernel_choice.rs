@@ -252,7 +252,7 @@ impl KernelChoice {
     /// Why the spread: after the two probes the unguided kernel's estimate comes from one frame per
     /// compared tile, and while the guide wins nothing refreshed it. Where the two are close, that
     /// one frame could decide the render: on cornell-wall (guided variance about the unguided
-    /// one's, at 1.25 times the time) seed 0 of the committed run ran the guide everywhere up to
+    /// one's, at 1.25 times the time) seed 0 of the run at 1f6dbd6 ran the guide everywhere up to
     /// frame 12, seeds 1 and 2 only in frame 1 and the probes. The jackknife's error is that of the
     /// pooled ratio itself, heavy tiles weighing as they do in it; a comparison within
     /// `UNDECIDED_Z` errors of parity sends another unguided probe to other tiles. That costs
