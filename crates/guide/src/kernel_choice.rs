@@ -168,9 +168,9 @@ impl KernelChoice {
             // The unguided kernel's first frame is not timed: probe again before comparing.
             return if probes_due { next_probe() } else { all(true) };
         }
-        let by_variance = self.trimmed(by_variance);
+        let estimates = trimmed(by_variance.iter().map(|&t| self.tile_estimate(t)).collect());
         let time_ratio = self.time(&by_time, true) / self.time(&by_time, false);
-        let (log_ratio, spread) = self.log_efficiency_ratio(&by_variance, time_ratio);
+        let (log_ratio, spread) = log_efficiency_ratio(&estimates, time_ratio);
         if log_ratio <= 0.0 {
             // The guide wins; while that is not clear from the tiles, the unguided kernel
             // probes on.
@@ -245,40 +245,6 @@ impl KernelChoice {
         explored.get(explored.len() / 2).copied().unwrap_or(0)
     }
 
-    /// `ln(guided variance x time / unguided variance x time)` over `tiles`, the tiles'
-    /// variances pooled by pixels (below 0: the guide wins), and its standard error by the
-    /// jackknife over the tiles.
-    ///
-    /// Why the spread: after the two probes the unguided kernel's estimate comes from one frame per
-    /// compared tile, and while the guide wins nothing refreshed it. Where the two are close, that
-    /// one frame could decide the render: on cornell-wall (guided variance about the unguided
-    /// one's, at 1.25 times the time) seed 0 of the run at 1f6dbd6 ran the guide everywhere up to
-    /// frame 12, seeds 1 and 2 only in frame 1 and the probes. The jackknife's error is that of the
-    /// pooled ratio itself, heavy tiles weighing as they do in it; a comparison within
-    /// `UNDECIDED_Z` errors of parity sends another unguided probe to other tiles. That costs
-    /// little exactly when it happens: a probe loses a seventh of a frame times the guide's margin,
-    /// which is then small. The guide's side needs no such rule: it has its own probes.
-    fn log_efficiency_ratio(&self, tiles: &[usize], time_ratio: f64) -> (f64, f64) {
-        let per_tile: Vec<(f64, f64)> = tiles
-            .iter()
-            .map(|&t| {
-                let ((g, pixels), (u, _)) = (self.tile_variance(t, true), self.tile_variance(t, false));
-                (g * pixels, u * pixels)
-            })
-            .collect();
-        let (g, u) = per_tile.iter().fold((0.0, 0.0), |(a, b), &(x, y)| (a + x, b + y));
-        let ln =
-            |g: f64, u: f64| (g.max(f64::MIN_POSITIVE) / u.max(f64::MIN_POSITIVE)).ln() + time_ratio.ln();
-        let n = per_tile.len() as f64;
-        if per_tile.len() < 2 {
-            return (ln(g, u), 0.0);
-        }
-        let leave_one_out: Vec<f64> = per_tile.iter().map(|&(x, y)| ln(g - x, u - y)).collect();
-        let mean = leave_one_out.iter().sum::<f64>() / n;
-        let spread = ((n - 1.0) / n * leave_one_out.iter().map(|x| (x - mean).powi(2)).sum::<f64>()).sqrt();
-        (ln(g, u), spread)
-    }
-
     /// A kernel's per-sample variance on tile `t` (the median over its frames) and the tile's
     /// pixels. The median, not the mean: one frame's estimate is a sum over the tile's pixels,
     /// and a single pixel's rare firefly can raise it tenfold (under water a guided frame read
@@ -291,23 +257,10 @@ impl KernelChoice {
         (median(&mut per_frame), tile_pixels)
     }
 
-    /// The compared tiles without the two whose guided over unguided variance is the highest
-    /// and the lowest, when there are four or more: a symmetric trim. The per-frame median
-    /// protects a tile with several frames from a firefly, but the first comparison has one
-    /// guided frame per tile (frame 4 compares the probes' five tiles of 16), and one tile's
-    /// firefly (its estimate 40 times the rest) handed a paying guide's image to the unguided
-    /// kernel until that frame left the guide's recent half
-    /// (`one_firefly_tile_in_a_probe_frame_does_not_decide`; the rule before the guide's own
-    /// probes had the same weakness, one guided frame per tile at its first comparison).
-    fn trimmed(&self, mut tiles: Vec<usize>) -> Vec<usize> {
-        if tiles.len() < 4 {
-            return tiles;
-        }
-        let ratio =
-            |t: usize| self.tile_variance(t, true).0 / self.tile_variance(t, false).0.max(f64::MIN_POSITIVE);
-        let mut by_ratio: Vec<(f64, usize)> = tiles.drain(..).map(|t| (ratio(t), t)).collect();
-        by_ratio.sort_by(|a, b| a.0.total_cmp(&b.0));
-        by_ratio[1..by_ratio.len() - 1].iter().map(|&(_, t)| t).collect()
+    /// Tile `t`'s variance estimates of both kernels, each once.
+    fn tile_estimate(&self, t: usize) -> TileEstimate {
+        let ((guided, pixels), (unguided, _)) = (self.tile_variance(t, true), self.tile_variance(t, false));
+        TileEstimate { guided, unguided, pixels }
     }
 
     /// A kernel's time over `tiles`: the sum of the tiles' median times, each of the unguided
@@ -362,6 +315,62 @@ impl KernelChoice {
         }
         if now > 0.0 && usual > 0.0 { now / usual } else { 1.0 }
     }
+}
+
+/// One compared tile's per-sample variance of each kernel, and its pixels (the guided
+/// kernel's count).
+#[derive(Clone, Copy, Debug)]
+struct TileEstimate {
+    guided: f64,
+    unguided: f64,
+    pixels: f64,
+}
+
+/// The compared tiles without the two whose guided over unguided variance is the highest
+/// and the lowest, when there are four or more: a symmetric trim. The per-frame median
+/// protects a tile with several frames from a firefly, but the first comparison has one
+/// guided frame per tile (frame 4 compares the probes' five tiles of 16), and one tile's
+/// firefly (its estimate 40 times the rest) handed a paying guide's image to the unguided
+/// kernel until that frame left the guide's recent half
+/// (`one_firefly_tile_in_a_probe_frame_does_not_decide`; the rule before the guide's own
+/// probes had the same weakness, one guided frame per tile at its first comparison).
+fn trimmed(mut tiles: Vec<TileEstimate>) -> Vec<TileEstimate> {
+    if tiles.len() < 4 {
+        return tiles;
+    }
+    let ratio = |e: &TileEstimate| e.guided / e.unguided.max(f64::MIN_POSITIVE);
+    tiles.sort_by(|a, b| ratio(a).total_cmp(&ratio(b)));
+    tiles.pop();
+    tiles.remove(0);
+    tiles
+}
+
+/// `ln(guided variance x time / unguided variance x time)` over the compared tiles, their
+/// variances pooled by pixels (below 0: the guide wins), and its standard error by the
+/// jackknife over the tiles.
+///
+/// Why the spread: after the two probes the unguided kernel's estimate comes from one frame per
+/// compared tile, and while the guide wins nothing refreshed it. Where the two are close, that
+/// one frame could decide the render: on cornell-wall (guided variance about the unguided
+/// one's, at 1.25 times the time) seed 0 of the run at 1f6dbd6 ran the guide everywhere up to
+/// frame 12, seeds 1 and 2 only in frame 1 and the probes. The jackknife's error is that of the
+/// pooled ratio itself, heavy tiles weighing as they do in it; a comparison within
+/// `UNDECIDED_Z` errors of parity sends another unguided probe to other tiles. That costs
+/// little exactly when it happens: a probe loses a seventh of a frame times the guide's margin,
+/// which is then small. The guide's side needs no such rule: it has its own probes.
+fn log_efficiency_ratio(tiles: &[TileEstimate], time_ratio: f64) -> (f64, f64) {
+    let per_tile: Vec<(f64, f64)> =
+        tiles.iter().map(|e| (e.guided * e.pixels, e.unguided * e.pixels)).collect();
+    let (g, u) = per_tile.iter().fold((0.0, 0.0), |(a, b), &(x, y)| (a + x, b + y));
+    let ln = |g: f64, u: f64| (g.max(f64::MIN_POSITIVE) / u.max(f64::MIN_POSITIVE)).ln() + time_ratio.ln();
+    let n = per_tile.len() as f64;
+    if per_tile.len() < 2 {
+        return (ln(g, u), 0.0);
+    }
+    let leave_one_out: Vec<f64> = per_tile.iter().map(|&(x, y)| ln(g - x, u - y)).collect();
+    let mean = leave_one_out.iter().sum::<f64>() / n;
+    let spread = ((n - 1.0) / n * leave_one_out.iter().map(|x| (x - mean).powi(2)).sum::<f64>()).sqrt();
+    (ln(g, u), spread)
 }
 
 /// The median (the mean of the middle two for an even count) of a non-empty list.
