@@ -113,6 +113,9 @@ fn run_scene(
     let mut rows: Vec<Vec<FrameRow>> = vec![Vec::new(); Mode::ALL.len()];
     let grid = voxel::VoxelGrid::padded(scene.bounds, scene.settings.voxel_dims)?;
     let hits = crate::blocks::pixel_hits(&scene, &grid, args.size, args.size);
+    let warm = SeedRun { ctx, scene: &scene, name: &name, seed: 0, frames: WARM_UP_FRAMES, reference };
+    bar.set_message(format!("{name}: compiling every mode's shaders (untimed)"));
+    warm.warm_up(builder, args.guide_options())?;
     for seed in 0..args.seeds as u64 {
         let run = SeedRun { ctx, scene: &scene, name: &name, seed, frames: args.frames, reference };
         let mut modes = Vec::new();
@@ -256,7 +259,37 @@ impl Clocks {
     }
 }
 
+/// Side of the untimed warm-up renders ([`SeedRun::warm_up`]): one tile, so that the kernel
+/// choice's probes are whole frames and both of learn's kernels run.
+const WARM_UP_SIZE: u32 = 32;
+/// Frames of each warm-up render: the guided kernel in the first, the unguided probe in the
+/// second, and the learner's passes after them.
+const WARM_UP_FRAMES: u32 = 3;
+
 impl<'a> SeedRun<'a> {
+    /// Renders every mode a few untimed frames at a small size, so that no timed frame or guide
+    /// build includes the driver's compilation of a shader. lavapipe compiles a pipeline at its
+    /// first dispatch and keeps the result in Mesa's disk cache, so without this the first seed
+    /// of a mode paid it, or did not, by what the cache held (door-ajar, 256², cache empty:
+    /// the first frame 0.49 s unguided and 0.85 s learn against 0.11 s, the guide build 2.5 s
+    /// against 0.19 s), and the committed run's learn seed 0 paid 0.6-1.0 s that no other mode did.
+    fn warm_up(&self, builder: &crate::guide::Builder, guide: crate::guide::GuideOptions) -> Result<()> {
+        let mut scratch = Clocks::default();
+        for mode in Mode::ALL {
+            let mut s = self.start(mode, builder, guide, (WARM_UP_SIZE, WARM_UP_SIZE), &mut scratch)?;
+            for _ in 0..self.frames {
+                if let Some(a) = &s.guide {
+                    a.before_frame(&mut s.renderer);
+                }
+                let f = s.renderer.render_frame()?;
+                if let Some(a) = &mut s.guide {
+                    a.after_frame(self.ctx, &f)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
     fn start(
         &self,
         mode: Mode,
