@@ -272,7 +272,8 @@ impl<'a> SeedRun<'a> {
     /// first dispatch and keeps the result in Mesa's disk cache, so without this the first seed
     /// of a mode paid it, or did not, by what the cache held (door-ajar, 256², cache empty:
     /// the first frame 0.49 s unguided and 0.85 s learn against 0.11 s, the guide build 2.5 s
-    /// against 0.19 s), and the committed run's learn seed 0 paid 0.6-1.0 s that no other mode did.
+    /// against 0.19 s), and in the run at bbe8c48 learn's seed 0 paid 0.6-1.0 s that no other
+    /// mode did.
     fn warm_up(&self, builder: &crate::guide::Builder, guide: crate::guide::GuideOptions) -> Result<()> {
         let mut scratch = Clocks::default();
         for mode in Mode::ALL {
