@@ -51,6 +51,9 @@ struct FrameParams {
 const FLAG_NO_JITTER: u32 = 1u;
 // flags bit 3 (with LEARN): train on incident radiance times the cosine at the vertex.
 const FLAG_TRAIN_COSINE: u32 = 8u;
+// flags bit 4 (with LEARN): sample the cosine product (VertexGuide::cosine); the bound totals
+// are of its weights.
+const FLAG_COSINE_PRODUCT: u32 = 16u;
 
 // The guide mode is a pipeline constant, not a flag: the renderer builds one pipeline per mode
 // (`tracer::kernels::Kernels`), so an unguided frame carries none of the guide's code. On
@@ -167,6 +170,10 @@ struct VertexGuide {
     // or where the record is not needed (alpha 0 and no training).
     voxel: i32,
     axis: u32,
+    // The learning guide's cosine product: each bin's weight times the cosine of its centre
+    // with the axis normal (record_axis_cos), in the pick, the pdf and the totals alike, so
+    // the density approaches radiance x cosine and stays exact (piecewise constant per bin).
+    cosine: bool,
 }
 
 // The voxel whose record guides a vertex at p with normal n. The learning guide jitters the
@@ -202,6 +209,7 @@ fn guide_at(p: vec3f, ns: vec3f) -> VertexGuide {
             let axis = record_axis_of(ns);
             vg.axis = axis;
             vg.g = RecordGuide(record_axis_mask(axis), record_totals[8u * u32(vi) + axis], params.curve);
+            vg.cosine = LEARN && (params.flags & FLAG_COSINE_PRODUCT) != 0u;
             vg.a = record_effective_alpha(alpha, vg.g);
         }
     }
@@ -214,9 +222,10 @@ fn vertex_word(vg: VertexGuide, w: u32) -> u32 {
     return records[u32(vg.voxel)].words[(w >> 2u) & 3u][w & 3u];
 }
 
-// The masked weight of one bin of the vertex's record.
+// The weight the vertex samples bin b by: the masked weight, times the bin's axis cosine
+// under the cosine product.
 fn vertex_bin_weight(vg: VertexGuide, bin: u32) -> f32 {
-    return record_bin_weight_in_word(vertex_word(vg, record_word_index(bin)), vg.g, bin);
+    return record_product_weight_in_word(vertex_word(vg, record_word_index(bin)), vg.g, bin, vg.cosine, vg.axis);
 }
 
 // The guide's density in bin `bin` (record_pdf's, for a bin already found; 0 for an empty
@@ -274,7 +283,8 @@ fn pick_guided_bin(vg: VertexGuide, target_sum: f32) -> u32 {
         }
     }
     let group = record_scanned_group(scan);
-    return record_pick_in_word(vertex_word(vg, group), vg.g, group, record_scanned_target(scan, target_sum));
+    let t = record_scanned_target(scan, target_sum);
+    return record_pick_in_word(vertex_word(vg, group), vg.g, group, t, vg.cosine, vg.axis);
 }
 
 // Direction sampling: the guide with probability a (the coin is drawn only when a > 0), else

@@ -429,6 +429,13 @@ fn record_axis_normal(axis: u32) -> vec3f {
     return v;
 }
 
+// The cosine of bin b's centre with axis normal a, clamped at 0: positive for exactly the
+// bins of record_axis_mask(a), the factor of the learning guide's cosine product (Rust twin:
+// record::axis_cos, the same bits: the dot product with an axis is one component).
+fn record_axis_cos(axis: u32, bin: u32) -> f32 {
+    return max(dot(record_bin_center(bin), record_axis_normal(axis)), 0.0);
+}
+
 // record_hemisphere_mask of an axis normal, as constants (Rust twin: record::axis_mask).
 fn record_axis_mask(axis: u32) -> vec4u {
     switch axis {
@@ -534,7 +541,7 @@ fn record_scan_group(scan: ptr<function, RecordGroupScan>, w: u32, s: f32, targe
 // The second level after a scan: in the group found, or past the end in the last non-empty one.
 fn record_pick_scanned(rec: IrradianceRecord, g: RecordGuide, scan: RecordGroupScan, target_sum: f32) -> u32 {
     let group = record_scanned_group(scan);
-    return record_pick_in_word(record_word(rec, group), g, group, record_scanned_target(scan, target_sum));
+    return record_pick_in_word(record_word(rec, group), g, group, record_scanned_target(scan, target_sum), false, 0u);
 }
 
 // The group the second level picks in after a scan, and what is left of the target there.
@@ -547,13 +554,14 @@ fn record_scanned_target(scan: RecordGroupScan, target_sum: f32) -> f32 {
 }
 
 // The second level, from the group's word alone (see record_level_in_word): the first bin of
-// the group whose running sum exceeds t, or the group's last bin of positive weight.
-fn record_pick_in_word(word: u32, g: RecordGuide, group: u32, t: f32) -> u32 {
+// the group whose running sum exceeds t, or the group's last bin of positive weight. With
+// `cosine`, of the cosine product's weights for axis `axis` (record_product_weight_in_word).
+fn record_pick_in_word(word: u32, g: RecordGuide, group: u32, t: f32, cosine: bool, axis: u32) -> u32 {
     var run = 0.0;
     var last = group * RECORD_GROUP_BINS;
     for (var j = 0u; j < RECORD_GROUP_BINS; j++) {
         let b = group * RECORD_GROUP_BINS + j;
-        let weight = select(0.0, record_weight((word >> (4u * j)) & 15u, g.curve), record_mask_has(g.mask, b));
+        let weight = record_product_weight_in_word(word, g, b, cosine, axis);
         if (weight > 0.0) {
             last = b;
         }
@@ -563,6 +571,16 @@ fn record_pick_in_word(word: u32, g: RecordGuide, group: u32, t: f32) -> u32 {
         }
     }
     return last;
+}
+
+// Masked weight of bin b from its word, times record_axis_cos(axis, b) under the learning
+// guide's cosine product (`cosine`; twin tracer::render::axis_weights).
+fn record_product_weight_in_word(word: u32, g: RecordGuide, bin: u32, cosine: bool, axis: u32) -> f32 {
+    let w = record_bin_weight_in_word(word, g, bin);
+    if (cosine) {
+        return w * record_axis_cos(axis, bin);
+    }
+    return w;
 }
 
 // A direction uniform in a picked bin (u), with its density.

@@ -10,7 +10,9 @@
 struct TotalsParams {
     voxel_count: u32,
     curve: u32,
-    pad0: u32,
+    // Non-zero: each bin's weight times record_axis_cos of the mask's axis (the learning
+    // guide's cosine product; pathtrace.wgsl's FLAG_COSINE_PRODUCT reads these sums).
+    cosine: u32,
     pad1: u32,
 }
 
@@ -34,10 +36,22 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
         // record_masked_total's sum, in its order, keeping the terms.
         var total = 0.0;
         for (var w = 0u; w < RECORD_GROUPS; w++) {
-            let s = record_group_sum(rec, mask, tp.curve, w);
+            let s = axis_group_sum(rec, a, mask, w);
             totals[groups + 16u * a + w] = s;
             total += s;
         }
         totals[8u * v + a] = total;
     }
+}
+
+// Group w's masked sum under axis a's mask, bins in ascending order (record_group_sum's
+// adds), of the cosine product's weights where tp.cosine is set.
+fn axis_group_sum(rec: IrradianceRecord, a: u32, mask: vec4u, w: u32) -> f32 {
+    let g = RecordGuide(mask, 0.0, tp.curve);
+    let word = record_word(rec, w);
+    var s = 0.0;
+    for (var j = 0u; j < RECORD_GROUP_BINS; j++) {
+        s += record_product_weight_in_word(word, g, w * RECORD_GROUP_BINS + j, tp.cosine != 0u, a);
+    }
+    return s;
 }

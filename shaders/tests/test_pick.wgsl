@@ -1,8 +1,9 @@
 // Test kernel for the path tracer's two-level bin pick as the kernel runs it: `pick_guided_bin`
 // of pathtrace.wgsl itself (imported whole; its `main` is not used here), reading a record
 // and the group sums stored beside it in the record totals. One (voxel, axis, u) query per
-// invocation, the bin compared with `record::pick_two_level` in
-// crates/tracer/tests/guided_pick.rs.
+// invocation, the bin and its density (vertex_bin_pdf) compared with `record::pick_two_level`
+// and the twin's density in crates/tracer/tests/guided_pick.rs; `cosine` picks as the
+// learning guide's cosine product does (the bound totals must be of its weights).
 //
 // Bindings: pathtrace.wgsl's params (group 1), records and record_totals (group 2); the
 // queries and the picked bins in group 3. Group 0 (the scene) is empty.
@@ -13,11 +14,12 @@ struct PickQuery {
     voxel: u32,
     axis: u32,
     u: f32,
-    pad: u32,
+    cosine: u32,
 }
 
 @group(3) @binding(0) var<storage, read> pick_queries: array<PickQuery>;
 @group(3) @binding(1) var<storage, read_write> picked: array<u32>;
+@group(3) @binding(2) var<storage, read_write> picked_pdf: array<f32>;
 
 // The VertexGuide guide_at builds for a vertex in `voxel` whose normal has dominant axis
 // `axis`, then the pick sample_diffuse makes with its target u * total.
@@ -33,5 +35,8 @@ fn pick(@builtin(global_invocation_id) gid: vec3u) {
     vg.axis = q.axis;
     vg.g = RecordGuide(record_axis_mask(q.axis), record_totals[8u * q.voxel + q.axis], params.curve);
     vg.a = 1.0;
-    picked[i] = pick_guided_bin(vg, q.u * vg.g.total);
+    vg.cosine = q.cosine != 0u;
+    let bin = pick_guided_bin(vg, q.u * vg.g.total);
+    picked[i] = bin;
+    picked_pdf[i] = vertex_bin_pdf(vg, bin);
 }

@@ -110,6 +110,10 @@ pub struct RenderArgs {
     /// With --guide learn: learn incident radiance times cosine instead of radiance alone.
     #[arg(long)]
     pub train_cosine: bool,
+    /// With --guide learn: sample each bin by its weight alone, not times the cosine of its
+    /// centre with the vertex's axis normal.
+    #[arg(long)]
+    pub no_cosine_product: bool,
     /// With --guide learn: sample the guide in every frame (by default a frame runs the
     /// unguided kernel when the guide's measured variance x time is the worse).
     #[arg(long)]
@@ -133,6 +137,7 @@ impl RenderArgs {
             alpha: self.alpha,
             emitters: self.guide_emitters,
             cosine: self.train_cosine,
+            cosine_product: !self.no_cosine_product,
             always_guide: self.always_guide,
         }
     }
@@ -145,6 +150,7 @@ impl ReferenceArgs {
             alpha: self.alpha,
             emitters: self.guide_emitters,
             cosine: self.train_cosine,
+            cosine_product: !self.no_cosine_product,
             always_guide: self.always_guide,
         }
     }
@@ -158,6 +164,7 @@ impl ReproduceArgs {
             alpha: self.alpha,
             emitters: self.guide_emitters,
             cosine: self.train_cosine,
+            cosine_product: !self.no_cosine_product,
             always_guide: self.always_guide,
         }
     }
@@ -194,6 +201,9 @@ pub struct ReferenceArgs {
     /// With --guide learn: learn incident radiance times cosine.
     #[arg(long)]
     pub train_cosine: bool,
+    /// With --guide learn: sample each bin by its weight alone (no cosine product).
+    #[arg(long)]
+    pub no_cosine_product: bool,
     /// With --guide learn: sample the guide in every frame.
     #[arg(long)]
     pub always_guide: bool,
@@ -234,6 +244,9 @@ pub struct ReproduceArgs {
     /// The learn mode learns incident radiance times cosine.
     #[arg(long)]
     pub train_cosine: bool,
+    /// The learn mode samples each bin by its weight alone (no cosine product).
+    #[arg(long)]
+    pub no_cosine_product: bool,
     /// The learn mode samples the guide in every frame (by default a frame runs the unguided
     /// kernel when the guide's measured variance x time is the worse).
     #[arg(long)]

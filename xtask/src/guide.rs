@@ -9,13 +9,15 @@ use gpu::GpuContext;
 pub use ::guide::{Builder, Built, EmitterPolicy, KernelChoice, LearnSettings, Learner, guiding};
 
 /// How a command guides its renderer: `--guide`, `--alpha`, `--guide-emitters` and
-/// `--train-cosine` and `--always-guide` together.
+/// `--train-cosine`, `--no-cosine-product` and `--always-guide` together.
 #[derive(Clone, Copy, Debug)]
 pub struct GuideOptions {
     pub mode: crate::cli::GuideMode,
     pub alpha: f32,
     pub emitters: EmitterPolicy,
     pub cosine: bool,
+    /// With `learn`: sample the records' cosine product ([`LearnSettings::cosine_product`]).
+    pub cosine_product: bool,
     /// With `learn`: sample the guide in every frame, instead of letting [`KernelChoice`]
     /// run the unguided kernel in frames where the guide does not pay.
     pub always_guide: bool,
@@ -81,7 +83,12 @@ pub fn attach_with(
             Attached { built: builder.attach(ctx, scene, renderer, opts.alpha)?, learner: None, choice: None }
         }
         GuideMode::Learn => {
-            let settings = LearnSettings { alpha: opts.alpha, cosine: opts.cosine, ..Default::default() };
+            let settings = LearnSettings {
+                alpha: opts.alpha,
+                cosine: opts.cosine,
+                cosine_product: opts.cosine_product,
+                ..Default::default()
+            };
             let (built, learner) = builder.attach_learning(ctx, scene, renderer, settings)?;
             eprintln!("learner: {:.1} KiB beside the records", learner.bytes() as f64 / 1024.0);
             let choice = (!opts.always_guide).then(KernelChoice::new);

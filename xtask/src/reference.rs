@@ -20,9 +20,14 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
     let guide = guided.then(|| {
         let emitters = args.guide_emitters.resolve(&scene);
         let mode = format!("{:?}", args.guide).to_lowercase();
-        let cosine =
-            if args.guide == crate::cli::GuideMode::Learn && args.train_cosine { " cosine" } else { "" };
-        format!("{mode} alpha={} emitters={}{cosine}", args.alpha, if emitters { "on" } else { "off" })
+        let learn = args.guide == crate::cli::GuideMode::Learn;
+        let cosine = if learn && args.train_cosine { " cosine" } else { "" };
+        let product = if learn && args.no_cosine_product { " no-product" } else { "" };
+        format!(
+            "{mode} alpha={} emitters={}{cosine}{product}",
+            args.alpha,
+            if emitters { "on" } else { "off" }
+        )
     });
     let revision = crate::revision();
     // Everything that can refuse the checkpoint is decided before any GPU work.

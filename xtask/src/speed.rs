@@ -162,6 +162,7 @@ fn time_mode(
         alpha: 0.5,
         emitters: crate::guide::EmitterPolicy::Auto,
         cosine: false,
+        cosine_product: true,
         // This times each kernel: the learn mode's frames all run the learning kernel.
         always_guide: true,
     };

@@ -253,6 +253,7 @@ fn validate_scene(
         alpha: args.alpha,
         emitters: args.guide_emitters,
         cosine: false,
+        cosine_product: true,
         // The guided kernel is what this validates, in every frame.
         always_guide: true,
     };

@@ -112,7 +112,8 @@ impl Builder {
         }
         let builder = cell.get().expect("just set");
         let guide = build_guide_voxelized(ctx, builder, &self.voxelizer, scene, buffers, &grid)?;
-        let (totals, totals_time) = record_totals(ctx, &guide.records, &guide.grid, guide.settings.curve)?;
+        let (totals, totals_time) =
+            record_totals(ctx, &guide.records, &guide.grid, guide.settings.curve, false)?;
         Ok(Built { ms: guide.total_ms, guide, totals, totals_time })
     }
 

@@ -56,12 +56,22 @@ pub struct LearnSettings {
     /// Train on incident radiance times the cosine at the vertex (the diffuse integrand's
     /// shape) instead of incident radiance alone.
     pub cosine: bool,
+    /// Sample each bin by its weight times the cosine of its centre with the vertex's axis
+    /// normal (the cosine product, `tracer::render::FLAG_COSINE_PRODUCT`): a density closer to
+    /// the diffuse integrand, radiance x cosine, from records that learn radiance.
+    pub cosine_product: bool,
 }
 
 impl Default for LearnSettings {
     fn default() -> Self {
         let per_bin = record::bins::BIN_COUNT as f32;
-        LearnSettings { alpha: 0.5, prior_samples: per_bin, min_alpha_samples: per_bin, cosine: false }
+        LearnSettings {
+            alpha: 0.5,
+            prior_samples: per_bin,
+            min_alpha_samples: per_bin,
+            cosine: false,
+            cosine_product: true,
+        }
     }
 }
 
@@ -126,7 +136,8 @@ impl Learner {
             ..Default::default()
         };
         let learn = LearnPass::new(ctx, &params, [&training, &state, &prior, records, &built.totals])?;
-        let totals = TotalsPass::new(ctx, records, &built.totals, count as u32, curve)?;
+        let totals =
+            TotalsPass::new(ctx, records, &built.totals, count as u32, curve, settings.cosine_product)?;
         ctx.check_errors()?;
         Ok(Learner { settings, training, state, prior, learn, totals, voxel_count: count as u32 })
     }
@@ -144,7 +155,11 @@ impl Learner {
     /// The tracer's view of `built` while this learner trains it.
     pub fn guiding<'a>(&'a self, built: &'a Built) -> tracer::Guiding<'a> {
         tracer::Guiding {
-            learning: Some(tracer::Learning { training: &self.training, cosine: self.settings.cosine }),
+            learning: Some(tracer::Learning {
+                training: &self.training,
+                cosine: self.settings.cosine,
+                cosine_product: self.settings.cosine_product,
+            }),
             ..crate::builder::guiding(built, self.settings.alpha)
         }
     }

@@ -21,7 +21,9 @@ pub const SHADER: &str = "record_totals";
 pub struct TotalsParams {
     pub voxel_count: u32,
     pub curve: u32,
-    pub pad0: u32,
+    /// 1: the sums of the learning guide's cosine product ([`tracer::record_totals_cpu`]'s
+    /// `cosine_product`).
+    pub cosine: u32,
     pub pad1: u32,
 }
 
@@ -41,11 +43,17 @@ impl TotalsPass {
         totals: &wgpu::Buffer,
         voxel_count: u32,
         curve: record::Curve,
+        cosine_product: bool,
     ) -> Result<TotalsPass, GpuError> {
         let params = gpu::uniform_buffer(
             ctx,
             "totals params",
-            &TotalsParams { voxel_count, curve: curve.id(), ..Default::default() },
+            &TotalsParams {
+                voxel_count,
+                curve: curve.id(),
+                cosine: cosine_product.into(),
+                ..Default::default()
+            },
         );
         let pipeline = gpu::shader::compute_pipeline(ctx, SHADER, "main")?;
         let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -77,17 +85,19 @@ impl Pass for TotalsPass {
 
 /// Runs shaders/record_totals.wgsl over `records` (one per voxel of `grid`): the totals
 /// buffer (8 f32 per voxel, slots 6 and 7 zero, then the group sums; [`tracer::render::totals_bytes`]) and the pass's time (`"totals"`, part of the
-/// guide's cost; wall clock of its submission).
+/// guide's cost; wall clock of its submission). `cosine_product`: the sums of the learning
+/// guide's cosine product (the VCT guide's are plain).
 pub fn record_totals(
     ctx: &GpuContext,
     records: &wgpu::Buffer,
     grid: &VoxelGrid,
     curve: record::Curve,
+    cosine_product: bool,
 ) -> Result<(wgpu::Buffer, PassTime), GpuError> {
     let count = grid.count() as u32;
     let totals =
         gpu::storage_buffer_zeroed(ctx, "record totals", tracer::render::totals_bytes(count as usize))?;
-    let pass = TotalsPass::new(ctx, records, &totals, count, curve)?;
+    let pass = TotalsPass::new(ctx, records, &totals, count, curve, cosine_product)?;
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     pass.encode(&mut enc, Span::none());
     let time = gpu::time_submission(ctx, "totals", enc)?;

@@ -36,6 +36,7 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         // Frame flags of the path tracer.
         ("pathtrace", "FLAG_NO_JITTER", tracer::render::FLAG_NO_JITTER.into()),
         ("pathtrace", "FLAG_TRAIN_COSINE", tracer::render::FLAG_TRAIN_COSINE.into()),
+        ("pathtrace", "FLAG_COSINE_PRODUCT", tracer::render::FLAG_COSINE_PRODUCT.into()),
         // The learning guide's training sums (tracer::training) and the learner's state.
         ("training", "TRAIN_STRIDE", tracer::training::STRIDE.into()),
         ("training", "TRAIN_BINS", tracer::training::BINS.into()),

@@ -113,7 +113,11 @@ fn learn_pass_matches_its_cpu_twin() {
             assert_eq!(records[v], want.record, "round {round} voxel {v}: record");
             assert_eq!(totals[8 * v + 6], want.alpha, "round {round} voxel {v}: alpha");
             alphas_seen.insert(want.alpha.to_bits());
-            let want_totals = tracer::record_totals_cpu(&want.record, b.guide.settings.curve);
+            let want_totals = tracer::record_totals_cpu(
+                &want.record,
+                b.guide.settings.curve,
+                learner.settings.cosine_product,
+            );
             assert_eq!(totals[8 * v..8 * v + 6], want_totals[..6], "round {round} voxel {v}: totals");
         }
         assert_eq!(gpu_training, cpu_training, "round {round}: cleared sums and next exponents");

@@ -1,7 +1,7 @@
 //! The record-totals pass (`guide::record_totals`, `shaders/record_totals.wgsl`): its
 //! parameters' layout (moved here from the tracer's layout tests with the pass) and its totals
 //! against the CPU twin `tracer::record_totals_cpu`, which the tracer's tests upload beside
-//! CPU records, bit for bit.
+//! CPU records, bit for bit, plain and with the learning guide's cosine product.
 
 use gpu::layout::shader_struct_layout;
 use gpu::sampling::Rng;
@@ -14,7 +14,7 @@ use voxel::VoxelGrid;
 fn totals_params() {
     gpu::assert_wgsl_layout!(
         shader_struct_layout("record_totals", "TotalsParams"),
-        TotalsParams { voxel_count, curve, pad0, pad1 }
+        TotalsParams { voxel_count, curve, cosine, pad1 }
     );
 }
 
@@ -37,25 +37,25 @@ fn gpu_totals_are_the_cpu_twin_bit_for_bit() {
         })
         .collect();
     let buf = gpu::storage_buffer(c, "records", &records).unwrap();
-    for curve in Curve::ALL {
-        let (totals, time) = record_totals(c, &buf, &grid, curve).unwrap();
+    for (curve, cosine) in Curve::ALL.into_iter().flat_map(|c| [(c, false), (c, true)]) {
+        let (totals, time) = record_totals(c, &buf, &grid, curve, cosine).unwrap();
         assert_eq!(time.name, "totals");
         let n = records.len();
         let got: Vec<[f32; 8]> = gpu::read_buffer(c, &totals, ..n as u64 * 32).unwrap();
         let groups: Vec<f32> = gpu::read_buffer(c, &totals, n as u64 * 32..).unwrap();
         assert_eq!(groups.len(), n * tracer::render::GROUP_SUMS_PER_VOXEL);
         for (i, (g, r)) in got.iter().zip(&records).enumerate() {
-            let want = tracer::record_totals_cpu(r, curve);
+            let want = tracer::record_totals_cpu(r, curve, cosine);
             assert_eq!(
                 g.map(f32::to_bits),
                 want.map(f32::to_bits),
-                "voxel {i}, {curve:?}: {g:?} vs {want:?}"
+                "voxel {i}, {curve:?}, cosine {cosine}: {g:?} vs {want:?}"
             );
-            let want = tracer::render::record_group_sums_cpu(r, curve);
+            let want = tracer::render::record_group_sums_cpu(r, curve, cosine);
             let got = &groups[i * want.len()..][..want.len()];
             assert!(
                 got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()),
-                "voxel {i}, {curve:?}: group sums"
+                "voxel {i}, {curve:?}, cosine {cosine}: group sums"
             );
         }
     }

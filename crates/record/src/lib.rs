@@ -31,7 +31,7 @@ pub use bins::{
     dir_to_bin, sample_in_bin,
 };
 pub use lookup::{LOOKUP_WIDTH, lookup_offset};
-pub use mask::{BinMask, axis_mask, axis_normal, axis_of, hemisphere_mask};
+pub use mask::{BinMask, axis_cos, axis_mask, axis_normal, axis_of, hemisphere_mask};
 pub use pack::{IrradianceRecord, MAX_LEVEL};
 pub use quantize::{Curve, dequantize, quantize, quantize_bins};
 pub use sample::{

@@ -125,6 +125,16 @@ pub fn axis_normal(axis: u32) -> Vec3 {
     v
 }
 
+/// The cosine of bin `bin`'s centre ([`crate::bin_center`]) with axis normal `axis`, clamped
+/// at 0: the factor by which the learning guide's cosine product weights a bin for a vertex
+/// whose normal has dominant axis `axis`. Positive for exactly the bins of [`axis_mask`], so
+/// the product keeps every bin the mask keeps and a lit masked record a positive total.
+/// The dot product with an axis is one component of the centre, so the WGSL twin
+/// (`record_axis_cos`) gives the same bits.
+pub fn axis_cos(axis: u32, bin: u32) -> f32 {
+    crate::bin_center(bin).dot(axis_normal(axis)).max(0.0)
+}
+
 /// [`hemisphere_mask`] of an axis normal, as constants: rows 0..4 or 4..8 for +-Z (the
 /// record frame's pole), sector halves for +-Y (sectors around 0) and +-X (around 4)
 /// (each 32-bit word holds two rows of 16 sectors).
@@ -152,6 +162,17 @@ mod tests {
         }
         assert_eq!(axis_of(Vec3::new(0.5, -0.7, 0.5)), 3);
         assert_eq!(axis_of(Vec3::new(0.6, 0.6, 0.1)), 0, "ties go to the lower axis");
+    }
+
+    #[test]
+    fn axis_cosines_are_positive_on_exactly_the_axis_masks() {
+        for a in 0..6 {
+            for b in 0..128 {
+                let c = axis_cos(a, b);
+                assert_eq!(c > 0.0, axis_mask(a).contains(b), "axis {a} bin {b}: cos {c}");
+                assert!(c <= 1.0);
+            }
+        }
     }
 
     #[test]

@@ -84,6 +84,10 @@ pub const FLAG_GUIDED: u32 = 2;
 pub const FLAG_LEARN: u32 = 4;
 /// `FrameParams::flags` bit (with [`FLAG_LEARN`]): train on incident radiance times cosine.
 pub const FLAG_TRAIN_COSINE: u32 = 8;
+/// `FrameParams::flags` bit (with [`FLAG_LEARN`]): sample the record times the cosine of each
+/// bin's centre with the vertex's axis normal ([`axis_weights`]); the totals bound must be of
+/// the same weights ([`record_totals_cpu`]'s `cosine_product`).
+pub const FLAG_COSINE_PRODUCT: u32 = 16;
 
 /// What guided rendering needs: the records (on the GPU, one per voxel of `grid`, x fastest),
 /// their axis-masked totals (8 f32 per voxel: the masked weight total of each of the six axis
@@ -104,13 +108,15 @@ pub struct Guiding<'g> {
 }
 
 /// The learning guide's side of a frame: the training sums the kernel adds its samples into
-/// ([`crate::training`], [`crate::training::VOXEL_BYTES`] per voxel of the grid), and whether
-/// it trains on radiance times cosine. Set, it also jitters the record lookup along the surface
+/// ([`crate::training`], [`crate::training::VOXEL_BYTES`] per voxel of the grid), whether
+/// it trains on radiance times cosine, and whether it samples the cosine product (whose totals
+/// the bound totals must hold). Set, it also jitters the record lookup along the surface
 /// ([`record::lookup`]) and reads each voxel's alpha from slot 6 of its totals.
 #[derive(Clone, Copy)]
 pub struct Learning<'g> {
     pub training: &'g wgpu::Buffer,
     pub cosine: bool,
+    pub cosine_product: bool,
 }
 
 /// f32 per voxel in the first part of the record-totals buffer: the six axis-masked totals of
@@ -128,9 +134,14 @@ pub fn totals_bytes(voxels: usize) -> u64 {
 
 /// The axis-masked totals of one record (the CPU twin of `shaders/record_totals.wgsl`): for
 /// each axis mask, the group sums summed in group order in f32, as the WGSL pass sums them
-/// (and as [`record::Guide::total`] does); then two unused zeros.
-pub fn record_totals_cpu(record: &record::IrradianceRecord, curve: record::Curve) -> [f32; 8] {
-    let groups = record_group_sums_cpu(record, curve);
+/// (and as [`record::Guide::total`] does); then two unused zeros. `cosine_product`: of the
+/// learning guide's weights ([`axis_weights`]).
+pub fn record_totals_cpu(
+    record: &record::IrradianceRecord,
+    curve: record::Curve,
+    cosine_product: bool,
+) -> [f32; 8] {
+    let groups = record_group_sums_cpu(record, curve, cosine_product);
     let mut out = [0.0f32; 8];
     for (axis, total) in out.iter_mut().take(6).enumerate() {
         *total = groups[axis * record::GROUPS..][..record::GROUPS].iter().fold(0.0f32, |s, &g| s + g);
@@ -143,15 +154,34 @@ pub fn record_totals_cpu(record: &record::IrradianceRecord, curve: record::Curve
 pub fn record_group_sums_cpu(
     record: &record::IrradianceRecord,
     curve: record::Curve,
+    cosine_product: bool,
 ) -> [f32; GROUP_SUMS_PER_VOXEL] {
-    let w = record::quantize::weights(record, curve);
     let mut out = [0.0f32; GROUP_SUMS_PER_VOXEL];
     for axis in 0..6 {
-        let mask = record::axis_mask(axis as u32);
-        let masked = std::array::from_fn(|b| if mask.contains(b as u32) { w[b] } else { 0.0 });
+        let masked = axis_weights(record, curve, axis as u32, cosine_product);
         out[axis * record::GROUPS..][..record::GROUPS].copy_from_slice(&record::group_sums(&masked));
     }
     out
+}
+
+/// The weights the kernel picks a bin by at a vertex whose normal has dominant axis `axis`:
+/// the record's weights under the axis mask, and with `cosine_product` (the learning guide's
+/// `FLAG_COSINE_PRODUCT`) each times the cosine of its bin's centre with the axis
+/// ([`record::axis_cos`]), so that the guide's density approaches the diffuse integrand's
+/// radiance x cosine while staying piecewise constant, hence exact, per bin.
+pub fn axis_weights(
+    record: &record::IrradianceRecord,
+    curve: record::Curve,
+    axis: u32,
+    cosine_product: bool,
+) -> [f32; record::BIN_COUNT as usize] {
+    let w = record::quantize::weights(record, curve);
+    let mask = record::axis_mask(axis);
+    std::array::from_fn(|b| match (mask.contains(b as u32), cosine_product) {
+        (false, _) => 0.0,
+        (true, false) => w[b],
+        (true, true) => w[b] * record::axis_cos(axis, b as u32),
+    })
 }
 
 /// Uploaded CPU records and their totals (tests and tools; the guide builds its records and
@@ -184,6 +214,18 @@ impl Guiding<'_> {
         records: &[record::IrradianceRecord],
         curve: record::Curve,
     ) -> Result<UploadedGuide, TracerError> {
+        Self::upload_totals_of(ctx, grid, records, curve, false)
+    }
+
+    /// [`Guiding::upload`] with the totals of the learning guide's cosine product where
+    /// `cosine_product` (for kernels that pick as the `LEARN` pipeline does).
+    pub fn upload_totals_of(
+        ctx: &GpuContext,
+        grid: &voxel::VoxelGrid,
+        records: &[record::IrradianceRecord],
+        curve: record::Curve,
+        cosine_product: bool,
+    ) -> Result<UploadedGuide, TracerError> {
         if records.len() != grid.count() {
             return Err(TracerError::Settings(format!(
                 "{} records for a grid of {} voxels",
@@ -191,8 +233,9 @@ impl Guiding<'_> {
                 grid.count()
             )));
         }
-        let mut totals: Vec<f32> = records.iter().flat_map(|r| record_totals_cpu(r, curve)).collect();
-        totals.extend(records.iter().flat_map(|r| record_group_sums_cpu(r, curve)));
+        let mut totals: Vec<f32> =
+            records.iter().flat_map(|r| record_totals_cpu(r, curve, cosine_product)).collect();
+        totals.extend(records.iter().flat_map(|r| record_group_sums_cpu(r, curve, cosine_product)));
         Ok(UploadedGuide {
             records: gpu::storage_buffer(ctx, "irradiance records", records)?,
             totals: gpu::storage_buffer(ctx, "record totals", &totals)?,
@@ -706,7 +749,7 @@ fn guide_binding(
 ) -> Result<(wgpu::BindGroup, FrameParams), TracerError> {
     let dummy;
     let no_training;
-    base.flags &= !(FLAG_GUIDED | FLAG_LEARN | FLAG_TRAIN_COSINE);
+    base.flags &= !(FLAG_GUIDED | FLAG_LEARN | FLAG_TRAIN_COSINE | FLAG_COSINE_PRODUCT);
     let (records, totals) = match guiding {
         Some(g) => {
             if !(0.0..=1.0).contains(&g.alpha) {
@@ -747,7 +790,9 @@ fn guide_binding(
                     g.grid.count()
                 )));
             }
-            base.flags |= FLAG_LEARN | if l.cosine { FLAG_TRAIN_COSINE } else { 0 };
+            base.flags |= FLAG_LEARN
+                | if l.cosine { FLAG_TRAIN_COSINE } else { 0 }
+                | if l.cosine_product { FLAG_COSINE_PRODUCT } else { 0 };
             l.training
         }
         None => {
