@@ -89,6 +89,14 @@ pub fn attach_with(
                 cosine_product: opts.cosine_product,
                 ..Default::default()
             };
+            if opts.cosine && opts.cosine_product {
+                // Both apply the cosine: the density then follows radiance x cos^2 (unbiased,
+                // but rarely what was meant).
+                eprintln!(
+                    "note: --train-cosine with the cosine product samples radiance x cos^2; add \
+                     --no-cosine-product for radiance x cos"
+                );
+            }
             let (built, learner) = builder.attach_learning(ctx, scene, renderer, settings)?;
             eprintln!("learner: {:.1} KiB beside the records", learner.bytes() as f64 / 1024.0);
             let choice = (!opts.always_guide).then(KernelChoice::new);
