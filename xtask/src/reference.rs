@@ -16,19 +16,7 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
     let spp = args.spp.unwrap_or(scene.settings.reference_spp) as u64;
     let exr = reference::reference_path(&args.dir, &args.scene.scene, w, h);
     let ckpt = reference::checkpoint_path(&exr);
-    let guided = args.guide != crate::cli::GuideMode::Off;
-    let guide = guided.then(|| {
-        let emitters = args.guide_emitters.resolve(&scene);
-        let mode = format!("{:?}", args.guide).to_lowercase();
-        let learn = args.guide == crate::cli::GuideMode::Learn;
-        let cosine = if learn && args.train_cosine { " cosine" } else { "" };
-        let product = if learn && args.no_cosine_product { " no-product" } else { "" };
-        format!(
-            "{mode} alpha={} emitters={}{cosine}{product}",
-            args.alpha,
-            if emitters { "on" } else { "off" }
-        )
-    });
+    let guide = guide_description(args, &scene);
     let revision = crate::revision();
     // Everything that can refuse the checkpoint is decided before any GPU work.
     let resumed = resume(args, &ckpt, &scene_bytes, guide.as_deref(), &revision)?;
@@ -37,29 +25,7 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
 
     let (mut meta, mut acc) = match resumed {
         Some((m, a)) => (ReferenceMeta { spp_target: spp, ..m }, a),
-        None => (
-            ReferenceMeta {
-                scene: args.scene.scene.display().to_string(),
-                scene_hash: reference::scene_hash(&scene_bytes),
-                width: w,
-                height: h,
-                spp_done: 0,
-                spp_target: spp,
-                seed: args.seed as u64,
-                renderer_revision: revision.clone(),
-                revisions: vec![revision.clone()],
-                adapter: ctx.info.to_string(),
-                mode: match args.guide {
-                    crate::cli::GuideMode::Off => eval::Mode::Unguided,
-                    crate::cli::GuideMode::Vct => eval::Mode::Vct,
-                    crate::cli::GuideMode::Learn => eval::Mode::Learn,
-                },
-                seconds: 0.0,
-                guide: guide.clone(),
-                noise_floor: None,
-            },
-            ReferenceSums::new(w, h),
-        ),
+        None => (new_meta(args, &scene_bytes, spp, &revision, &ctx, guide), ReferenceSums::new(w, h)),
     };
 
     let mut settings = tracer::RenderSettings::new(w, h, scene.settings.max_depth);
@@ -110,6 +76,54 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
         meta.seconds,
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The estimator a reference was made with, as its metadata and checkpoint name it (`None`
+/// unguided); a checkpoint of another estimator is refused.
+fn guide_description(args: &ReferenceArgs, scene: &scene::Scene) -> Option<String> {
+    let learn = args.guide == crate::cli::GuideMode::Learn;
+    (args.guide != crate::cli::GuideMode::Off).then(|| {
+        let emitters = args.guide_emitters.resolve(scene);
+        let mode = format!("{:?}", args.guide).to_lowercase();
+        let cosine = if learn && args.train_cosine { " cosine" } else { "" };
+        let product = if learn && args.no_cosine_product { " no-product" } else { "" };
+        format!(
+            "{mode} alpha={} emitters={}{cosine}{product}",
+            args.alpha,
+            if emitters { "on" } else { "off" }
+        )
+    })
+}
+
+/// The metadata of a reference started now, with no samples yet.
+fn new_meta(
+    args: &ReferenceArgs,
+    scene_bytes: &[u8],
+    spp: u64,
+    revision: &str,
+    ctx: &gpu::GpuContext,
+    guide: Option<String>,
+) -> ReferenceMeta {
+    ReferenceMeta {
+        scene: args.scene.scene.display().to_string(),
+        scene_hash: reference::scene_hash(scene_bytes),
+        width: args.size.0,
+        height: args.size.1,
+        spp_done: 0,
+        spp_target: spp,
+        seed: args.seed as u64,
+        renderer_revision: revision.to_string(),
+        revisions: vec![revision.to_string()],
+        adapter: ctx.info.to_string(),
+        mode: match args.guide {
+            crate::cli::GuideMode::Off => eval::Mode::Unguided,
+            crate::cli::GuideMode::Vct => eval::Mode::Vct,
+            crate::cli::GuideMode::Learn => eval::Mode::Learn,
+        },
+        seconds: 0.0,
+        guide,
+        noise_floor: None,
+    }
 }
 
 /// The checkpoint to go on from, if any, refused when it belongs to another scene, size, seed,
