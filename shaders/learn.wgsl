@@ -3,7 +3,7 @@
 // clears them, sets the next frame's fixed-point exponents, blends the VCT prior with the
 // learned bin integrals by their sample counts, requantizes the blend into the 64-byte record
 // the tracer samples, and writes the voxel's alpha (the candidate of smallest estimated second
-// moment) into slot 6 of its record totals. Rust side: guide::learn (LearnParams layout test,
+// moment) beside its record totals (totals.wgsl). Rust side: guide::learn (LearnParams layout test,
 // CPU twin `learn_cpu` of the whole update).
 //
 // Per voxel the state is LEARN_STATE_STRIDE f32: [0..128) the bins' sums of L / p over all
@@ -12,6 +12,7 @@
 
 #import record
 #import training
+#import totals
 
 struct LearnParams {
     voxel_count: u32,
@@ -160,5 +161,5 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
     }
     records[v] = rec;
     state[sb + LEARN_STATE_WRITTEN] = 1.0;
-    totals[8u * v + 6u] = select(lp.alpha, train_alpha(best), n >= lp.min_alpha_samples);
+    totals[TOTALS_PER_VOXEL * v + TOTALS_ALPHA] = select(lp.alpha, train_alpha(best), n >= lp.min_alpha_samples);
 }

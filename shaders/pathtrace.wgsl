@@ -12,6 +12,7 @@
 #import sampling
 #import record
 #import training
+#import totals
 
 struct FrameParams {
     cam_pos: vec3f,
@@ -63,7 +64,7 @@ const FLAG_COSINE_PRODUCT: u32 = 16u;
 // GUIDED: sample directions from the irradiance records.
 override GUIDED: bool = false;
 // LEARN (with GUIDED): the learning guide. The record lookup point is jittered along the
-// surface (record_lookup_offset), alpha is per voxel (slot 6 of record_totals), and the
+// surface (record_lookup_offset), alpha is per voxel (record_totals), and the
 // path's training samples go into `training`.
 override LEARN: bool = false;
 
@@ -83,9 +84,9 @@ override LEARN: bool = false;
 
 // One record per voxel of the guide's grid (x fastest); a single empty record when unguided.
 @group(2) @binding(0) var<storage, read> records: array<IrradianceRecord>;
-// Per voxel the records' masked totals for the six axis masks (record_totals.wgsl), 8 apart;
-// slot 6 is the voxel's learned alpha (learn.wgsl) under LEARN. From 8 * voxels, each voxel's
-// 16 group sums of each mask, 96 apart (`pick_guided_bin`).
+// Per voxel (totals.wgsl) the records' masked totals for the six axis masks
+// (record_totals.wgsl), then under LEARN the voxel's learned alpha (learn.wgsl);
+// after them each voxel's group sums of each mask (`pick_guided_bin`).
 @group(2) @binding(1) var<storage, read> record_totals: array<f32>;
 // The frame's training sums (training.wgsl); one unused voxel unless LEARN.
 @group(2) @binding(2) var<storage, read_write> training: array<atomic<u32>>;
@@ -199,7 +200,7 @@ fn guide_at(p: vec3f, ns: vec3f) -> VertexGuide {
         let vi = guide_voxel(p, ns);
         var alpha = params.alpha;
         if (LEARN && vi >= 0) {
-            alpha = record_totals[8u * u32(vi) + 6u];
+            alpha = record_totals[TOTALS_PER_VOXEL * u32(vi) + TOTALS_ALPHA];
         }
         // A voxel that learned not to guide (alpha 0) needs its record only to train.
         if (vi >= 0 && (alpha > 0.0 || (LEARN && trains))) {
@@ -208,7 +209,7 @@ fn guide_at(p: vec3f, ns: vec3f) -> VertexGuide {
             vg.voxel = vi;
             let axis = record_axis_of(ns);
             vg.axis = axis;
-            vg.g = RecordGuide(record_axis_mask(axis), record_totals[8u * u32(vi) + axis], params.curve);
+            vg.g = RecordGuide(record_axis_mask(axis), record_totals[TOTALS_PER_VOXEL * u32(vi) + axis], params.curve);
             vg.cosine = LEARN && (params.flags & FLAG_COSINE_PRODUCT) != 0u;
             vg.a = record_effective_alpha(alpha, vg.g);
         }
@@ -275,7 +276,7 @@ fn next_event(
 // record-totals pass instead of computed: 16 loads and one group's 8 bins at most.
 fn pick_guided_bin(vg: VertexGuide, target_sum: f32) -> u32 {
     let voxels = params.grid_dims.x * params.grid_dims.y * params.grid_dims.z;
-    let base = 8u * voxels + 96u * u32(vg.voxel) + 16u * vg.axis;
+    let base = TOTALS_PER_VOXEL * voxels + TOTALS_GROUP_SUMS * u32(vg.voxel) + RECORD_GROUPS * vg.axis;
     var scan = RecordGroupScan(0.0, RECORD_GROUPS, 0u);
     for (var w = 0u; w < RECORD_GROUPS; w++) {
         if (record_scan_group(&scan, w, record_totals[base + w], target_sum)) {

@@ -6,6 +6,7 @@
 // (tracer::Guiding::totals); CPU twins tracer::record_totals_cpu, record_group_sums_cpu.
 
 #import record
+#import totals
 
 struct TotalsParams {
     voxel_count: u32,
@@ -18,9 +19,8 @@ struct TotalsParams {
 
 @group(0) @binding(0) var<uniform> tp: TotalsParams;
 @group(0) @binding(1) var<storage, read> records: array<IrradianceRecord>;
-// 8 per voxel: the six axis totals, then the learning guide's alpha (learn.wgsl) and one
-// unused; this pass leaves the last two as they are. Then, from element 8 * voxel_count, 96
-// per voxel: the group sums of axis a at 16 * a (Rust side: tracer::render::TOTALS_*).
+// totals.wgsl's layout: this pass writes each voxel's six axis totals and its group sums, and
+// leaves the learning guide's alpha and the unused slot as they are.
 @group(0) @binding(2) var<storage, read_write> totals: array<f32>;
 
 @compute @workgroup_size(64, 1, 1)
@@ -30,17 +30,17 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
         return;
     }
     let rec = records[v];
-    let groups = 8u * tp.voxel_count + 96u * v;
+    let groups = TOTALS_PER_VOXEL * tp.voxel_count + TOTALS_GROUP_SUMS * v;
     for (var a = 0u; a < 6u; a++) {
         let mask = record_axis_mask(a);
         // record_masked_total's sum, in its order, keeping the terms.
         var total = 0.0;
         for (var w = 0u; w < RECORD_GROUPS; w++) {
             let s = axis_group_sum(rec, a, mask, w);
-            totals[groups + 16u * a + w] = s;
+            totals[groups + RECORD_GROUPS * a + w] = s;
             total += s;
         }
-        totals[8u * v + a] = total;
+        totals[TOTALS_PER_VOXEL * v + a] = total;
     }
 }
 

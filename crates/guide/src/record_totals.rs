@@ -1,8 +1,8 @@
 //! Record totals (ARCHITECTURE.md § 3.9), `shaders/record_totals.wgsl`: per voxel, the
 //! masked weight total of each of the six axis masks, then the learning guide's alpha and one
-//! unused slot (8 f32; the pass writes only the six totals), so the
+//! unused slot (`tracer::render::TOTALS_PER_VOXEL` f32; the pass writes only the six totals), so the
 //! tracer's guide set-up at a path vertex is one load instead of a pass over 128 bins; after
-//! every voxel's eight, each voxel's group sums of the six masks (96 f32), from which the
+//! them, each voxel's group sums of the six masks (96 f32), from which the
 //! tracer picks a bin in two levels. The
 //! tracer binds the result as [`tracer::Guiding::totals`]; its CPU twin is
 //! [`tracer::record_totals_cpu`].
@@ -84,7 +84,8 @@ impl Pass for TotalsPass {
 }
 
 /// Runs shaders/record_totals.wgsl over `records` (one per voxel of `grid`): the totals
-/// buffer (8 f32 per voxel, slots 6 and 7 zero, then the group sums; [`tracer::render::totals_bytes`]) and the pass's time (`"totals"`, part of the
+/// buffer (`tracer::render::TOTALS_PER_VOXEL` f32 per voxel, alpha and the unused slot zero,
+/// then the group sums; [`tracer::render::totals_bytes`]) and the pass's time (`"totals"`, part of the
 /// guide's cost; wall clock of its submission). `cosine_product`: the sums of the learning
 /// guide's cosine product (the VCT guide's are plain).
 pub fn record_totals(

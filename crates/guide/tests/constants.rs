@@ -55,6 +55,10 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         ("learn", "LEARN_STATE_COUNT", guide::learn::STATE_COUNT.into()),
         ("learn", "LEARN_STATE_MOMENTS", guide::learn::STATE_MOMENTS.into()),
         ("learn", "LEARN_STATE_WRITTEN", guide::learn::STATE_WRITTEN.into()),
+        // The record-totals buffer's layout (tracer::render; pathtrace, record_totals, learn).
+        ("totals", "TOTALS_PER_VOXEL", (tracer::render::TOTALS_PER_VOXEL as u32).into()),
+        ("totals", "TOTALS_ALPHA", (tracer::render::TOTALS_ALPHA as u32).into()),
+        ("totals", "TOTALS_GROUP_SUMS", (tracer::render::GROUP_SUMS_PER_VOXEL as u32).into()),
         ("learn", "LEARN_MAX_EXPONENT", guide::learn::MAX_EXPONENT.into()),
         // The record: counts, curves and the f32 constants of its geometry.
         ("record", "RECORD_AZIMUTH_BINS", b::AZIMUTH_BINS.into()),

@@ -14,6 +14,7 @@ use gpu::testing::{ctx, lock};
 use guide::learn::{LearnParams, LearnSettings, Learner, STATE_STRIDE, learn_cpu};
 use guide::{Builder, Built, EmitterPolicy, PassTiming};
 use scene::{Camera, Scene};
+use tracer::render::{TOTALS_ALPHA, TOTALS_PER_VOXEL};
 use tracer::training;
 use tracer::{RenderSettings, Renderer};
 
@@ -111,14 +112,15 @@ fn learn_pass_matches_its_cpu_twin() {
                 &params,
             );
             assert_eq!(records[v], want.record, "round {round} voxel {v}: record");
-            assert_eq!(totals[8 * v + 6], want.alpha, "round {round} voxel {v}: alpha");
+            let at = TOTALS_PER_VOXEL * v;
+            assert_eq!(totals[at + TOTALS_ALPHA], want.alpha, "round {round} voxel {v}: alpha");
             alphas_seen.insert(want.alpha.to_bits());
             let want_totals = tracer::record_totals_cpu(
                 &want.record,
                 b.guide.settings.curve,
                 learner.settings.cosine_product,
             );
-            assert_eq!(totals[8 * v..8 * v + 6], want_totals[..6], "round {round} voxel {v}: totals");
+            assert_eq!(totals[at..at + 6], want_totals[..6], "round {round} voxel {v}: totals");
         }
         assert_eq!(gpu_training, cpu_training, "round {round}: cleared sums and next exponents");
         for (i, (g, c)) in gpu_state.iter().zip(&cpu_state).enumerate() {

@@ -41,8 +41,10 @@ fn gpu_totals_are_the_cpu_twin_bit_for_bit() {
         let (totals, time) = record_totals(c, &buf, &grid, curve, cosine).unwrap();
         assert_eq!(time.name, "totals");
         let n = records.len();
-        let got: Vec<[f32; 8]> = gpu::read_buffer(c, &totals, ..n as u64 * 32).unwrap();
-        let groups: Vec<f32> = gpu::read_buffer(c, &totals, n as u64 * 32..).unwrap();
+        const PER: usize = tracer::render::TOTALS_PER_VOXEL;
+        let split = (n * PER * 4) as u64;
+        let got: Vec<[f32; PER]> = gpu::read_buffer(c, &totals, ..split).unwrap();
+        let groups: Vec<f32> = gpu::read_buffer(c, &totals, split..).unwrap();
         assert_eq!(groups.len(), n * tracer::render::GROUP_SUMS_PER_VOXEL);
         for (i, (g, r)) in got.iter().zip(&records).enumerate() {
             let want = tracer::record_totals_cpu(r, curve, cosine);

@@ -90,8 +90,9 @@ pub const FLAG_TRAIN_COSINE: u32 = 8;
 pub const FLAG_COSINE_PRODUCT: u32 = 16;
 
 /// What guided rendering needs: the records (on the GPU, one per voxel of `grid`, x fastest),
-/// their axis-masked totals (8 f32 per voxel: the masked weight total of each of the six axis
-/// masks, then the learning guide's per-voxel alpha and one unused; after all voxels' eight,
+/// their axis-masked totals ([`TOTALS_PER_VOXEL`] f32 per voxel: the masked weight total of
+/// each of the six axis masks, then the learning guide's per-voxel alpha and one unused; after
+/// them,
 /// each voxel's group sums, [`GROUP_SUMS_PER_VOXEL`]; the guide's record-totals pass computes
 /// them on the GPU, and [`Guiding::upload`] on the CPU), the grid they
 /// belong to, the mixture weight and the records' quantisation curve.
@@ -100,7 +101,7 @@ pub struct Guiding<'g> {
     pub totals: &'g wgpu::Buffer,
     pub grid: voxel::VoxelGrid,
     /// Probability of sampling the guide at a vertex whose record is not empty (without
-    /// `learning`; with it, each voxel's alpha is slot 6 of its totals).
+    /// `learning`; with it, each voxel's alpha is in its totals, at [`TOTALS_ALPHA`]).
     pub alpha: f32,
     pub curve: record::Curve,
     /// The learning guide: where the frame's training samples go.
@@ -111,7 +112,7 @@ pub struct Guiding<'g> {
 /// ([`crate::training`], [`crate::training::VOXEL_BYTES`] per voxel of the grid), whether
 /// it trains on radiance times cosine, and whether it samples the cosine product (whose totals
 /// the bound totals must hold). Set, it also jitters the record lookup along the surface
-/// ([`record::lookup`]) and reads each voxel's alpha from slot 6 of its totals.
+/// ([`record::lookup`]) and reads each voxel's alpha from its totals ([`TOTALS_ALPHA`]).
 #[derive(Clone, Copy)]
 pub struct Learning<'g> {
     pub training: &'g wgpu::Buffer,
@@ -119,9 +120,13 @@ pub struct Learning<'g> {
     pub cosine_product: bool,
 }
 
-/// f32 per voxel in the first part of the record-totals buffer: the six axis-masked totals of
-/// [`record_totals_cpu`], the learning guide's alpha, one unused.
+/// f32 per voxel in the first part of the record-totals buffer (`shaders/totals.wgsl`): the six
+/// axis-masked totals of [`record_totals_cpu`], the learning guide's alpha at
+/// [`TOTALS_ALPHA`], one unused.
 pub const TOTALS_PER_VOXEL: usize = 8;
+/// Where a voxel's alpha is among its [`TOTALS_PER_VOXEL`] (the learn pass writes it, the
+/// totals pass leaves it).
+pub const TOTALS_ALPHA: usize = 6;
 /// f32 per voxel in the second part, from element `TOTALS_PER_VOXEL * voxels`: for each axis
 /// mask its [`record::GROUPS`] group sums ([`record_group_sums_cpu`]), from which the kernel
 /// picks a bin in two levels (`pick_guided_bin` in pathtrace.wgsl).
@@ -134,15 +139,16 @@ pub fn totals_bytes(voxels: usize) -> u64 {
 
 /// The axis-masked totals of one record (the CPU twin of `shaders/record_totals.wgsl`): for
 /// each axis mask, the group sums summed in group order in f32, as the WGSL pass sums them
-/// (and as [`record::Guide::total`] does); then two unused zeros. `cosine_product`: of the
+/// (and as [`record::Guide::total`] does); then a zero alpha and an unused zero.
+/// `cosine_product`: of the
 /// learning guide's weights ([`axis_weights`]).
 pub fn record_totals_cpu(
     record: &record::IrradianceRecord,
     curve: record::Curve,
     cosine_product: bool,
-) -> [f32; 8] {
+) -> [f32; TOTALS_PER_VOXEL] {
     let groups = record_group_sums_cpu(record, curve, cosine_product);
-    let mut out = [0.0f32; 8];
+    let mut out = [0.0f32; TOTALS_PER_VOXEL];
     for (axis, total) in out.iter_mut().take(6).enumerate() {
         *total = groups[axis * record::GROUPS..][..record::GROUPS].iter().fold(0.0f32, |s, &g| s + g);
     }
