@@ -118,6 +118,10 @@ pub struct RenderArgs {
     /// unguided kernel when the guide's measured variance x time is the worse).
     #[arg(long)]
     pub always_guide: bool,
+    /// With --guide learn: also write the learned mixture weight of each pixel's first hit
+    /// (its voxel and axis) as a PNG, and print the pixels' shares per weight.
+    #[arg(long)]
+    pub alpha_map: Option<std::path::PathBuf>,
 }
 
 /// The estimator's direction sampling: BSDF only, the poster's VCT records (built once), or
@@ -385,6 +389,12 @@ impl RenderArgs {
         }
         probability("--alpha", self.alpha)?;
         finite("--exposure", self.exposure)?;
+        if let Some(p) = &self.alpha_map {
+            if self.guide != GuideMode::Learn {
+                return Err(BadArgument("--alpha-map needs --guide learn (only it learns alphas)".into()));
+            }
+            writable_file("--alpha-map", p)?;
+        }
         let preview = self.out.with_extension("png");
         if preview == self.out {
             return Err(BadArgument(format!(

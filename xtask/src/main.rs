@@ -1,6 +1,7 @@
 //! voxguide's command line. Every command that reads a scene ends with exit code 2 and one
 //! line naming the file and the problem when the input is bad, never with a panic.
 
+mod alpha_map;
 mod blocks;
 mod cli;
 mod compare;

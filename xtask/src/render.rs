@@ -96,5 +96,12 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     let png = args.out.with_extension("png");
     eval::write_png_preview(&png, &img, args.exposure)?;
     println!("wrote {} and {}", args.out.display(), png.display());
+    if let (Some(path), Some(a)) = (&args.alpha_map, &attached) {
+        let totals: Vec<f32> = gpu::read_buffer(&ctx, &a.built.totals, ..)?;
+        let shares =
+            crate::alpha_map::write(path, &scene, &scene.camera, (w, h), &a.built.guide.grid, &totals)?;
+        println!("learned alphas of the first hits: {shares}");
+        println!("wrote {}", path.display());
+    }
     Ok(ExitCode::SUCCESS)
 }

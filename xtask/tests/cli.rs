@@ -60,6 +60,29 @@ fn gltf_1_0_exits_2() {
     assert!(err.contains("old.glb") && err.contains("\"1.0\""), "{err}");
 }
 
+/// `render --guide learn --alpha-map`: the map has the image's size, and the shares it prints
+/// cover every in-grid first hit once.
+#[test]
+fn render_writes_the_learned_alpha_map() {
+    let dir = scratch("alpha-map");
+    let (exr, map) = (dir.join("x.exr"), dir.join("alpha.png"));
+    let args = ["render", "--scene", "scenes/cornell-wall.glb", "--size", "24x16", "--spp", "2", "--guide", "learn"];
+    let mut args: Vec<&str> = args.to_vec();
+    args.extend(["--out", exr.to_str().unwrap(), "--alpha-map", map.to_str().unwrap()]);
+    let (code, out, err) = xtask(&args);
+    assert_eq!(code, 0, "{err}");
+    let d = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&map).unwrap()));
+    let info = d.read_info().unwrap().info().clone();
+    assert_eq!((info.width, info.height), (24, 16));
+    let line = out.lines().find(|l| l.starts_with("learned alphas of the first hits: ")).expect(&out);
+    let total: f64 = line
+        .split(", ")
+        .map(|part| part.rsplit(": ").next().unwrap().trim_end_matches(" %").parse::<f64>().unwrap())
+        .sum();
+    assert!((total - 100.0).abs() < 0.5, "{line}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A fresh folder under the temporary directory.
 fn scratch(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("voxguide-cli-{name}-{}", std::process::id()));
@@ -99,6 +122,8 @@ fn bad_arguments_exit_2_before_any_gpu_work() {
         (render(&["--out", &under_file]), "--out"),
         (render(&["--out", &p(&dir)]), "--out"),
         (render(&["--out", &p(&dir.join("x.png"))]), "--out"),
+        (render(&["--out", &exr, "--alpha-map", &p(&dir.join("a.png"))]), "--alpha-map"),
+        (render(&["--out", &exr, "--guide", "learn", "--alpha-map", &under_file]), "--alpha-map"),
         (with(&reference, &["--dir", &ref_dir, "--spp", "0"]), "--spp"),
         (with(&reference, &["--dir", &ref_dir, "--chunk", "0"]), "--chunk"),
         (with(&reference, &["--dir", &ref_dir, "--alpha=-0.1"]), "--alpha"),
