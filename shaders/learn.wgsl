@@ -3,7 +3,8 @@
 // clears them, sets the next frame's fixed-point exponents, blends the VCT prior with the
 // learned bin integrals by their sample counts, requantizes the blend into the 64-byte record
 // the tracer samples, and writes the voxel's alpha (the candidate of smallest estimated second
-// moment) beside its record totals (totals.wgsl). Rust side: guide::learn (LearnParams layout test,
+// moment) and its learned irradiance per axis (the next vertex's bootstrapped training target,
+// pathtrace.wgsl) beside its record totals (totals.wgsl). Rust side: guide::learn (LearnParams layout test,
 // CPU twin `learn_cpu` of the whole update).
 //
 // Per voxel the state is LEARN_STATE_STRIDE f32: [0..128) the bins' sums of L / p over all
@@ -22,7 +23,8 @@ struct LearnParams {
     // How many samples the VCT prior counts for in the blend.
     prior_samples: f32,
     min_alpha_samples: f32,
-    pad0: u32,
+    // Samples a voxel needs before its learned irradiance serves as a training target.
+    bootstrap_min_samples: f32,
     pad1: u32,
     pad2: u32,
 }
@@ -150,10 +152,21 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
     let nl = select(0.0, n, total > 0.0);
     var x: array<f32, RECORD_BIN_COUNT>;
     var max_x = 0.0;
+    // Per axis: the cosine-weighted sum of the sampled bins' mean radiances and their cosines.
+    var lit: array<f32, 6>;
+    var seen: array<f32, 6>;
     for (var b = 0u; b < RECORD_BIN_COUNT; b++) {
-        let r = mean_radiance(state[sb + b], state[sb + LEARN_STATE_WEIGHTS + b]);
+        let w = state[sb + LEARN_STATE_WEIGHTS + b];
+        let r = mean_radiance(state[sb + b], w);
         x[b] = blend(record_weight(record_level(pr, b), lp.curve), prior_sum, n0, r, total, nl);
         max_x = max(max_x, x[b]);
+        if (w > 0.0) {
+            for (var a = 0u; a < 6u; a++) {
+                let c = record_axis_cos(a, b);
+                lit[a] += r * c;
+                seen[a] += c;
+            }
+        }
     }
     var rec = IrradianceRecord(array<vec4u, 4>(vec4u(0u), vec4u(0u), vec4u(0u), vec4u(0u)));
     for (var b = 0u; b < RECORD_BIN_COUNT; b++) {
@@ -162,4 +175,14 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
     records[v] = rec;
     state[sb + LEARN_STATE_WRITTEN] = 1.0;
     totals[TOTALS_PER_VOXEL * v + TOTALS_ALPHA] = select(lp.alpha, train_alpha(best), n >= lp.min_alpha_samples);
+    // The learned irradiance of each axis's hemisphere (record_axis_cos is 0 off its mask):
+    // pi times the cosine-weighted mean radiance of the bins a sample reached, so a bin none
+    // reached yet (the horizon's, under cosine sampling) counts as their mean, not as dark.
+    // From the raw mean radiances, not the blend: the bootstrapped target needs the radiance's
+    // scale, which the prior's 4-bit levels do not carry.
+    let trained = n >= lp.bootstrap_min_samples;
+    for (var a = 0u; a < 6u; a++) {
+        let e = select(TOTALS_NO_IRRADIANCE, PI * lit[a] / seen[a], trained && seen[a] > 0.0);
+        totals[TOTALS_PER_VOXEL * v + TOTALS_IRRADIANCE + a] = e;
+    }
 }

@@ -85,8 +85,8 @@ override LEARN: bool = false;
 // One record per voxel of the guide's grid (x fastest); a single empty record when unguided.
 @group(2) @binding(0) var<storage, read> records: array<IrradianceRecord>;
 // Per voxel (totals.wgsl) the records' masked totals for the six axis masks
-// (record_totals.wgsl), then under LEARN the voxel's learned alpha (learn.wgsl);
-// after them each voxel's group sums of each mask (`pick_guided_bin`).
+// (record_totals.wgsl), then under LEARN the voxel's learned alpha and irradiance per axis
+// (learn.wgsl); after them each voxel's group sums of each mask (`pick_guided_bin`).
 @group(2) @binding(1) var<storage, read> record_totals: array<f32>;
 // The frame's training sums (training.wgsl); one unused voxel unless LEARN.
 @group(2) @binding(2) var<storage, read_write> training: array<atomic<u32>>;
@@ -307,11 +307,14 @@ fn diffuse_step(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, ng: ve
     if (params.emitter_count > 0u) {
         next_event(st, s.p, ng, ns, po, f, vg);
     }
+    if (LEARN) {
+        bootstrap_training_target(st, m, vg);
+    }
     let wo = sample_diffuse(ns, vg);
     let cos_o = dot(wo, ns);
     // Below the shading or the true surface: the integrand is 0 there.
     if (cos_o <= 0.0 || dot(wo, ng) <= 0.0) {
-        keep_training_vertex(vg, TrainVertex(0u, 0u, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0));
+        keep_training_vertex(vg, TrainVertex(0u, 0u, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0));
         return false;
     }
     // The estimator divides by the exact mixture density (mixture_pdf's, with the direction's
@@ -333,7 +336,7 @@ fn diffuse_step(st: ptr<function, PathState>, s: Surface, m: GpuMaterial, ng: ve
     }
     if (LEARN) {
         let t = TrainVertex(
-            0u, bin, pdf, pg, pdf_bsdf, luminance(f), cos_o, luminance((*st).throughput), luminance((*st).radiance),
+            0u, bin, pdf, pg, pdf_bsdf, luminance(f), cos_o, luminance((*st).throughput), luminance((*st).radiance), -1.0,
         );
         keep_training_vertex(vg, t);
     }
@@ -352,6 +355,7 @@ fn dielectric_step(
     if (dot(n, (*st).d) >= 0.0) {
         n = ng;
     }
+    last_vertex_kept = false;
     let eta = select(m.ior, 1.0 / m.ior, front);
     let ds = sample_dielectric((*st).d, n, eta, rand_f32());
     // A shading normal can send the ray to the wrong side of the true surface.
@@ -381,10 +385,16 @@ struct TrainVertex {
     // Luminance of the throughput after the vertex, and of the path's radiance after its NEE.
     throughput: f32,
     radiance: f32,
+    // The bootstrapped training target (bootstrap_training_target), or -1 where the next
+    // vertex gave none and the path's own L is the target.
+    boot: f32,
 }
 
 var<private> train: array<TrainVertex, TRAIN_VERTICES>;
 var<private> train_count: u32;
+// Whether the path's previous vertex is the last kept training vertex (so the next diffuse
+// vertex can give it a bootstrapped target); cleared by every other vertex.
+var<private> last_vertex_kept: bool;
 // Whether this invocation's paths train the guide in this frame (set once in main, under
 // LEARN; uniform over the workgroup).
 var<private> trains: bool;
@@ -401,7 +411,9 @@ fn keep_training_vertex(vg: VertexGuide, t: TrainVertex) {
     }
     train[train_count] = t;
     train[train_count].voxel = u32(vg.voxel);
+    train[train_count].boot = -1.0;
     train_count += 1u;
+    last_vertex_kept = true;
 }
 
 // Adds a fixed-point value to the (lo, hi) pair at i. The carry is counted by the add that
@@ -438,7 +450,8 @@ fn splat_training(radiance: f32, with_moments: bool) {
         if (!(t.throughput > 0.0) || !(t.pdf > 0.0)) {
             continue;
         }
-        let l = max(radiance - t.radiance, 0.0) / t.throughput;
+        let l_path = max(radiance - t.radiance, 0.0) / t.throughput;
+        let l = select(l_path, t.boot, t.boot >= 0.0);
         let e_bins = bitcast<i32>(atomicLoad(&training[base + TRAIN_EXPONENTS]));
         let x = select(l, l * t.cos_o, cosine) / t.pdf;
         train_add(base + TRAIN_BINS + 2u * t.bin, train_fixed(x, e_bins));
@@ -448,7 +461,8 @@ fn splat_training(radiance: f32, with_moments: bool) {
             continue;
         }
         let e_moments = bitcast<i32>(atomicLoad(&training[base + TRAIN_EXPONENTS + 1u]));
-        let integrand = t.f * t.cos_o * l;
+        // The moments are of the estimator as it runs, so of the path's own L.
+        let integrand = t.f * t.cos_o * l_path;
         let sq = integrand * integrand / t.pdf;
         for (var k = 0u; k < TRAIN_ALPHAS; k++) {
             let ak = train_alpha(k);
@@ -456,6 +470,34 @@ fn splat_training(radiance: f32, with_moments: bool) {
             train_add(base + TRAIN_MOMENTS + 2u * k, train_fixed(sq / pk, e_moments));
         }
     }
+}
+
+// At a diffuse vertex y whose predecessor x on the path is the last kept training vertex: x's
+// training target from y's learned irradiance instead of the rest of the path (a bootstrapped,
+// SARSA-like target: Dahm & Keller 2017, Kim & Kim 2021). What arrives at x from y is y's
+// emission and NEE, which the path has just added (MIS-weighted, as the path's own L has
+// them), plus what y reflects of the light its NEE does not find, which y's records learn:
+// albedo / pi times their irradiance over y's hemisphere. Where light arrives after many
+// bounces and rarely (a room lit through a door ajar) the path's own L is mostly 0 with rare
+// large values, and the records learned from it were noise; y's irradiance averages every
+// sample of y's voxel. Only the records learn from it: the image's estimator and the alpha's
+// moments use the path's own L, so the image stays unbiased whatever the target.
+fn bootstrap_training_target(st: ptr<function, PathState>, m: GpuMaterial, vg: VertexGuide) {
+    if (last_vertex_kept && vg.voxel >= 0) {
+        let i = train_count - 1u;
+        // TOTALS_NO_IRRADIANCE (and NaN) fail the test.
+        let e = record_totals[TOTALS_PER_VOXEL * u32(vg.voxel) + TOTALS_IRRADIANCE + vg.axis];
+        if (e >= 0.0 && train[i].throughput > 0.0) {
+            // The radiance the path has gained since x, plus the reflected light y's records
+            // predict weighted by the path's throughput at y, over x's throughput: the
+            // throughput carries Russian roulette's 1 / q between x and y, so the target
+            // keeps the expectation of the path's own L (0 where roulette ended the path).
+            let gained = max(luminance((*st).radiance) - train[i].radiance, 0.0);
+            let predicted = luminance((*st).throughput) * luminance(m.albedo) * INV_PI * e;
+            train[i].boot = (gained + predicted) / train[i].throughput;
+        }
+    }
+    last_vertex_kept = false;
 }
 
 // Russian roulette: survive with probability q and reweight by 1 / q. False when killed.
@@ -499,6 +541,7 @@ fn extend(st: ptr<function, PathState>, segments: u32) -> bool {
 fn begin_path(pixel: vec2u) -> PathState {
     rng_init(pixel.y * params.width + pixel.x, params.frame, params.seed);
     train_count = 0u;
+    last_vertex_kept = false;
     return camera_ray(pixel);
 }
 

@@ -33,7 +33,7 @@ fn pick(@builtin(global_invocation_id) gid: vec3u) {
     var vg: VertexGuide;
     vg.voxel = i32(q.voxel);
     vg.axis = q.axis;
-    vg.g = RecordGuide(record_axis_mask(q.axis), record_totals[8u * q.voxel + q.axis], params.curve);
+    vg.g = RecordGuide(record_axis_mask(q.axis), record_totals[TOTALS_PER_VOXEL * q.voxel + q.axis], params.curve);
     vg.a = 1.0;
     vg.cosine = q.cosine != 0u;
     let bin = pick_guided_bin(vg, q.u * vg.g.total);

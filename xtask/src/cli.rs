@@ -114,6 +114,10 @@ pub struct RenderArgs {
     /// centre with the vertex's axis normal.
     #[arg(long)]
     pub no_cosine_product: bool,
+    /// With --guide learn: train every vertex on its path's own radiance, not on the next
+    /// vertex's learned irradiance (the bootstrapped target).
+    #[arg(long)]
+    pub no_bootstrap: bool,
     /// With --guide learn: sample the guide in every frame (by default a frame runs the
     /// unguided kernel when the guide's measured variance x time is the worse).
     #[arg(long)]
@@ -142,6 +146,7 @@ impl RenderArgs {
             emitters: self.guide_emitters,
             cosine: self.train_cosine,
             cosine_product: !self.no_cosine_product,
+            bootstrap: !self.no_bootstrap,
             always_guide: self.always_guide,
         }
     }
@@ -155,6 +160,7 @@ impl ReferenceArgs {
             emitters: self.guide_emitters,
             cosine: self.train_cosine,
             cosine_product: !self.no_cosine_product,
+            bootstrap: !self.no_bootstrap,
             always_guide: self.always_guide,
         }
     }
@@ -169,6 +175,7 @@ impl ReproduceArgs {
             emitters: self.guide_emitters,
             cosine: self.train_cosine,
             cosine_product: !self.no_cosine_product,
+            bootstrap: !self.no_bootstrap,
             always_guide: self.always_guide,
         }
     }
@@ -208,6 +215,10 @@ pub struct ReferenceArgs {
     /// With --guide learn: sample each bin by its weight alone (no cosine product).
     #[arg(long)]
     pub no_cosine_product: bool,
+    /// With --guide learn: train every vertex on its path's own radiance, not on the next
+    /// vertex's learned irradiance (the bootstrapped target).
+    #[arg(long)]
+    pub no_bootstrap: bool,
     /// With --guide learn: sample the guide in every frame.
     #[arg(long)]
     pub always_guide: bool,
@@ -251,6 +262,10 @@ pub struct ReproduceArgs {
     /// The learn mode samples each bin by its weight alone (no cosine product).
     #[arg(long)]
     pub no_cosine_product: bool,
+    /// With --guide learn: train every vertex on its path's own radiance, not on the next
+    /// vertex's learned irradiance (the bootstrapped target).
+    #[arg(long)]
+    pub no_bootstrap: bool,
     /// The learn mode samples the guide in every frame (by default a frame runs the unguided
     /// kernel when the guide's measured variance x time is the worse).
     #[arg(long)]

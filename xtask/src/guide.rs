@@ -18,6 +18,9 @@ pub struct GuideOptions {
     pub cosine: bool,
     /// With `learn`: sample the records' cosine product ([`LearnSettings::cosine_product`]).
     pub cosine_product: bool,
+    /// With `learn`: the bootstrapped training target ([`LearnSettings::bootstrap_min_samples`];
+    /// off: infinite).
+    pub bootstrap: bool,
     /// With `learn`: sample the guide in every frame, instead of letting [`KernelChoice`]
     /// run the unguided kernel in frames where the guide does not pay.
     pub always_guide: bool,
@@ -87,6 +90,10 @@ pub fn attach_with(
                 alpha: opts.alpha,
                 cosine: opts.cosine,
                 cosine_product: opts.cosine_product,
+                bootstrap_min_samples: match opts.bootstrap {
+                    true => LearnSettings::default().bootstrap_min_samples,
+                    false => f32::INFINITY,
+                },
                 ..Default::default()
             };
             if opts.cosine && opts.cosine_product {

@@ -87,8 +87,9 @@ fn guide_description(args: &ReferenceArgs, scene: &scene::Scene) -> Option<Strin
         let mode = format!("{:?}", args.guide).to_lowercase();
         let cosine = if learn && args.train_cosine { " cosine" } else { "" };
         let product = if learn && args.no_cosine_product { " no-product" } else { "" };
+        let bootstrap = if learn && args.no_bootstrap { " no-bootstrap" } else { "" };
         format!(
-            "{mode} alpha={} emitters={}{cosine}{product}",
+            "{mode} alpha={} emitters={}{cosine}{product}{bootstrap}",
             args.alpha,
             if emitters { "on" } else { "off" }
         )

@@ -83,6 +83,7 @@ fn reference_for(args: &ReproduceArgs, path: &Path) -> Result<(RgbImage, eval::R
             guide_emitters: args.guide_emitters,
             train_cosine: false,
             no_cosine_product: false,
+            no_bootstrap: false,
             always_guide: false,
             force_resume: false,
         };
@@ -185,6 +186,7 @@ fn run_meta(
     extra.insert("guide_emitters".into(), format!("{:?}", args.guide_emitters).to_lowercase());
     extra.insert("train_cosine".into(), args.train_cosine.to_string());
     extra.insert("cosine_product".into(), (!args.no_cosine_product).to_string());
+    extra.insert("bootstrap".into(), (!args.no_bootstrap).to_string());
     extra.extend(clocks.blocks.clone());
     for (key, per_seed) in &clocks.guided_frames {
         let whole: Vec<String> = per_seed.iter().map(|(n, _)| n.to_string()).collect();

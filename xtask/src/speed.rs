@@ -163,6 +163,7 @@ fn time_mode(
         emitters: crate::guide::EmitterPolicy::Auto,
         cosine: false,
         cosine_product: true,
+        bootstrap: true,
         // This times each kernel: the learn mode's frames all run the learning kernel.
         always_guide: true,
     };

@@ -254,6 +254,7 @@ fn validate_scene(
         emitters: args.guide_emitters,
         cosine: false,
         cosine_product: true,
+        bootstrap: true,
         // The guided kernel is what this validates, in every frame.
         always_guide: true,
     };

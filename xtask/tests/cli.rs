@@ -66,7 +66,8 @@ fn gltf_1_0_exits_2() {
 fn render_writes_the_learned_alpha_map() {
     let dir = scratch("alpha-map");
     let (exr, map) = (dir.join("x.exr"), dir.join("alpha.png"));
-    let args = ["render", "--scene", "scenes/cornell-wall.glb", "--size", "24x16", "--spp", "2", "--guide", "learn"];
+    let args =
+        ["render", "--scene", "scenes/cornell-wall.glb", "--size", "24x16", "--spp", "2", "--guide", "learn"];
     let mut args: Vec<&str> = args.to_vec();
     args.extend(["--out", exr.to_str().unwrap(), "--alpha-map", map.to_str().unwrap()]);
     let (code, out, err) = xtask(&args);

@@ -38,7 +38,7 @@ pub struct LearnParams {
     pub alpha: f32,
     pub prior_samples: f32,
     pub min_alpha_samples: f32,
-    pub pad0: u32,
+    pub bootstrap_min_samples: f32,
     pub pad1: u32,
     pub pad2: u32,
 }
@@ -53,6 +53,11 @@ pub struct LearnSettings {
     pub prior_samples: f32,
     /// Samples a voxel needs before its own alpha replaces `alpha`: one per bin as well.
     pub min_alpha_samples: f32,
+    /// Samples a voxel needs before its learned irradiance becomes the training target of the
+    /// vertices before it on a path (the bootstrapped target, `pathtrace.wgsl`'s
+    /// `bootstrap_training_target`): two per bin. Infinite: every vertex trains on its path's
+    /// own L.
+    pub bootstrap_min_samples: f32,
     /// Train on incident radiance times the cosine at the vertex (the diffuse integrand's
     /// shape) instead of incident radiance alone.
     pub cosine: bool,
@@ -69,6 +74,7 @@ impl Default for LearnSettings {
             alpha: 0.5,
             prior_samples: per_bin,
             min_alpha_samples: per_bin,
+            bootstrap_min_samples: 2.0 * per_bin,
             cosine: false,
             cosine_product: true,
         }
@@ -133,6 +139,7 @@ impl Learner {
             alpha: settings.alpha,
             prior_samples: settings.prior_samples,
             min_alpha_samples: settings.min_alpha_samples,
+            bootstrap_min_samples: settings.bootstrap_min_samples,
             ..Default::default()
         };
         let learn = LearnPass::new(ctx, &params, [&training, &state, &prior, records, &built.totals])?;
@@ -228,11 +235,14 @@ pub fn check_budget(voxels: u64, limit: u64) -> Result<(), GuideError> {
     Ok(())
 }
 
-/// What the learn pass leaves for one voxel ([`learn_cpu`]).
+/// What the learn pass leaves for one voxel ([`learn_cpu`]): its record, its alpha and its
+/// learned irradiance per axis (`tracer::render::TOTALS_NO_IRRADIANCE` before
+/// `bootstrap_min_samples`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LearnedVoxel {
     pub record: record::IrradianceRecord,
     pub alpha: f32,
+    pub irradiance: [f32; 6],
 }
 
 /// The CPU twin of `shaders/learn.wgsl` for one voxel, in its order of f32 operations: folds
@@ -288,9 +298,13 @@ pub fn learn_cpu(
     let prior_sum: f32 = w.iter().sum();
     let n0 = if prior_sum > 0.0 { p.prior_samples } else { 0.0 };
     let nl = if total > 0.0 { n } else { 0.0 };
-    let x: Vec<f32> = (0..w.len())
-        .map(|b| blend(w[b], prior_sum, n0, mean_radiance(s[b], s[STATE_WEIGHTS as usize + b]), total, nl))
-        .collect();
+    let weights = &s[STATE_WEIGHTS as usize..][..w.len()];
+    let r: Vec<f32> = (0..w.len()).map(|b| mean_radiance(s[b], weights[b])).collect();
+    let x: Vec<f32> = (0..w.len()).map(|b| blend(w[b], prior_sum, n0, r[b], total, nl)).collect();
+    let irradiance = std::array::from_fn(|a| match irradiance(&r, weights, a as u32) {
+        Some(e) if n >= p.bootstrap_min_samples => e,
+        _ => tracer::render::TOTALS_NO_IRRADIANCE,
+    });
     let max_x = x.iter().fold(0.0f32, |m, &v| m.max(v));
     let mut rec = record::IrradianceRecord::default();
     for (b, &xb) in x.iter().enumerate() {
@@ -298,7 +312,23 @@ pub fn learn_cpu(
     }
     let alpha = if n >= p.min_alpha_samples { training::alpha(best) } else { p.alpha };
     s[STATE_WRITTEN as usize] = 1.0;
-    LearnedVoxel { record: rec, alpha }
+    LearnedVoxel { record: rec, alpha, irradiance }
+}
+
+/// The learn pass's irradiance of axis `axis`'s hemisphere: pi times the mean of the bins'
+/// mean radiances `r`, weighted by the cosine of each bin's centre with the axis normal, over
+/// the bins with a sample (`weights` > 0), summed in bin order as WGSL sums; `None` where no
+/// bin of the hemisphere has one.
+pub fn irradiance(r: &[f32], weights: &[f32], axis: u32) -> Option<f32> {
+    let (mut lit, mut seen) = (0.0f32, 0.0f32);
+    for (b, (&rb, &w)) in r.iter().zip(weights).enumerate() {
+        if w > 0.0 {
+            let c = record::axis_cos(axis, b as u32);
+            lit += rb * c;
+            seen += c;
+        }
+    }
+    (seen > 0.0).then(|| std::f32::consts::PI * lit / seen)
 }
 
 /// WGSL `learn_exponent`: the exponent that puts `mean` at 2^TARGET_BITS, within

@@ -58,6 +58,8 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         // The record-totals buffer's layout (tracer::render; pathtrace, record_totals, learn).
         ("totals", "TOTALS_PER_VOXEL", (tracer::render::TOTALS_PER_VOXEL as u32).into()),
         ("totals", "TOTALS_ALPHA", (tracer::render::TOTALS_ALPHA as u32).into()),
+        ("totals", "TOTALS_IRRADIANCE", (tracer::render::TOTALS_IRRADIANCE as u32).into()),
+        ("totals", "TOTALS_NO_IRRADIANCE", tracer::render::TOTALS_NO_IRRADIANCE.into()),
         ("totals", "TOTALS_GROUP_SUMS", (tracer::render::GROUP_SUMS_PER_VOXEL as u32).into()),
         ("learn", "LEARN_MAX_EXPONENT", guide::learn::MAX_EXPONENT.into()),
         // The record: counts, curves and the f32 constants of its geometry.

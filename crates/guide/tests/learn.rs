@@ -14,7 +14,7 @@ use gpu::testing::{ctx, lock};
 use guide::learn::{LearnParams, LearnSettings, Learner, STATE_STRIDE, learn_cpu};
 use guide::{Builder, Built, EmitterPolicy, PassTiming};
 use scene::{Camera, Scene};
-use tracer::render::{TOTALS_ALPHA, TOTALS_PER_VOXEL};
+use tracer::render::{TOTALS_ALPHA, TOTALS_IRRADIANCE, TOTALS_NO_IRRADIANCE, TOTALS_PER_VOXEL};
 use tracer::training;
 use tracer::{RenderSettings, Renderer};
 
@@ -79,7 +79,12 @@ fn learn_pass_matches_its_cpu_twin() {
     let scene = shipped("cornell-wall");
     let mut r = Renderer::new(ctx(), &scene, RenderSettings::new(8, 8, 4)).unwrap();
     let b = built(&scene, &r, EmitterPolicy::Auto);
-    let settings = LearnSettings { prior_samples: 50.0, min_alpha_samples: 1000.0, ..Default::default() };
+    let settings = LearnSettings {
+        prior_samples: 50.0,
+        min_alpha_samples: 1000.0,
+        bootstrap_min_samples: 2000.0,
+        ..Default::default()
+    };
     let learner = Learner::new(ctx(), &b, settings).unwrap();
     r.set_guiding(Some(&learner.guiding(&b))).unwrap();
     let voxels = b.guide.grid.count();
@@ -90,6 +95,7 @@ fn learn_pass_matches_its_cpu_twin() {
         alpha: settings.alpha,
         prior_samples: settings.prior_samples,
         min_alpha_samples: settings.min_alpha_samples,
+        bootstrap_min_samples: settings.bootstrap_min_samples,
         ..Default::default()
     };
     let mut rng = Lcg(7);
@@ -104,6 +110,7 @@ fn learn_pass_matches_its_cpu_twin() {
         let gpu_state = learner.read_state(ctx()).unwrap();
         let (ts, ss) = (training::STRIDE as usize, STATE_STRIDE as usize);
         let mut alphas_seen = std::collections::BTreeSet::new();
+        let mut trained = 0;
         for v in 0..voxels {
             let want = learn_cpu(
                 &mut cpu_training[v * ts..][..ts],
@@ -114,6 +121,9 @@ fn learn_pass_matches_its_cpu_twin() {
             assert_eq!(records[v], want.record, "round {round} voxel {v}: record");
             let at = TOTALS_PER_VOXEL * v;
             assert_eq!(totals[at + TOTALS_ALPHA], want.alpha, "round {round} voxel {v}: alpha");
+            let irradiance = &totals[at + TOTALS_IRRADIANCE..][..6];
+            assert_eq!(irradiance, want.irradiance, "round {round} voxel {v}: irradiance");
+            trained += usize::from(want.irradiance[0] != TOTALS_NO_IRRADIANCE);
             alphas_seen.insert(want.alpha.to_bits());
             let want_totals = tracer::record_totals_cpu(
                 &want.record,
@@ -128,6 +138,7 @@ fn learn_pass_matches_its_cpu_twin() {
         }
         if round == 1 {
             assert!(alphas_seen.len() > 2, "several candidates chosen: {alphas_seen:?}");
+            assert!(trained > 0 && trained < voxels, "voxels with and without irradiance: {trained}");
         }
     }
 }
@@ -234,6 +245,56 @@ fn training_estimates_each_bins_integral_of_incident_radiance() {
     }
 }
 
+/// A closed box whose every face emits radiance 1 and reflects half (a furnace): radiance is
+/// 1 / (1 - 0.5) = 2 everywhere, in every direction. The bootstrapped target (the next
+/// vertex's emission plus albedo / pi times its voxel's learned irradiance) has this as its
+/// fixed point, so after frames of training on it the learned mean radiance is still 2 and
+/// each voxel's irradiance over the hemisphere it learned is 2 pi. A target of the wrong scale
+/// (no albedo, no 1 / pi, no emission) drifts away from it in a few frames. Without NEE, so
+/// that every emission the paths add has MIS weight 1.
+#[test]
+fn the_bootstrapped_target_keeps_the_furnaces_radiance() {
+    let _g = lock();
+    let mut t = Vec::new();
+    cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), true, 0, &mut t);
+    let glowing = scene::Material { emission: Vec3::ONE, ..diffuse("glowing", 0.5) };
+    let mut scene = make_scene(t, vec![glowing], [6, 6, 6]);
+    scene.camera = Camera::look_at(Vec3::new(0.0, 0.0, 0.9), Vec3::new(0.0, -0.3, -1.0), Vec3::Y, 1.2);
+    let mut settings = RenderSettings::new(128, 128, 64);
+    settings.next_event = false;
+    let mut r = Renderer::new(ctx(), &scene, settings).unwrap();
+    let b = built(&scene, &r, EmitterPolicy::On);
+    let ls = LearnSettings { bootstrap_min_samples: 64.0, ..Default::default() };
+    let learner = Learner::new(ctx(), &b, ls).unwrap();
+    learner.update(ctx(), PassTiming::Auto).unwrap();
+    r.set_guiding(Some(&learner.guiding(&b))).unwrap();
+    let frames = 16;
+    for _ in 0..frames {
+        r.render_frame().unwrap();
+        learner.update(ctx(), PassTiming::Auto).unwrap();
+    }
+    let state = learner.read_state(ctx()).unwrap();
+    let totals: Vec<f32> = gpu::read_buffer(ctx(), &b.totals, ..).unwrap();
+    let w0 = guide::learn::STATE_WEIGHTS as usize;
+    let (mut sum, mut weight) = (0.0f64, 0.0f64);
+    let (mut e_sum, mut trained) = (0.0f64, 0usize);
+    for (v, s) in state.chunks_exact(STATE_STRIDE as usize).enumerate() {
+        sum += s[..128].iter().map(|&x| x as f64).sum::<f64>();
+        weight += s[w0..w0 + 128].iter().map(|&x| x as f64).sum::<f64>();
+        let e = &totals[TOTALS_PER_VOXEL * v + TOTALS_IRRADIANCE..][..6];
+        // Every axis of a trained voxel: each hemisphere holds bins its wall's samples reach.
+        for &x in e.iter().filter(|&&x| x != TOTALS_NO_IRRADIANCE) {
+            e_sum += x as f64;
+            trained += 1;
+        }
+    }
+    let mean = sum / weight;
+    let e_mean = e_sum / trained as f64 / std::f64::consts::PI;
+    assert!(trained > 6 * 20, "voxel axes that bootstrap: {trained}");
+    assert!((mean - 2.0).abs() < 0.04, "learned mean radiance {mean}, want 2");
+    assert!((e_mean - 2.0).abs() < 0.1, "learned irradiance {e_mean} pi, want 2 pi");
+}
+
 /// Fixed-point atomics make the training order-free: two learning runs give the same image
 /// and the same records, bit for bit.
 #[test]
@@ -288,7 +349,16 @@ fn extreme_radiance_keeps_the_learner_finite() {
 fn learn_params_match_wgsl() {
     gpu::assert_wgsl_layout!(
         shader_struct_layout("learn", "LearnParams"),
-        LearnParams { voxel_count, curve, alpha, prior_samples, min_alpha_samples, pad0, pad1, pad2 }
+        LearnParams {
+            voxel_count,
+            curve,
+            alpha,
+            prior_samples,
+            min_alpha_samples,
+            bootstrap_min_samples,
+            pad1,
+            pad2
+        }
     );
 }
 

@@ -122,11 +122,17 @@ pub struct Learning<'g> {
 
 /// f32 per voxel in the first part of the record-totals buffer (`shaders/totals.wgsl`): the six
 /// axis-masked totals of [`record_totals_cpu`], the learning guide's alpha at
-/// [`TOTALS_ALPHA`], one unused.
-pub const TOTALS_PER_VOXEL: usize = 8;
+/// [`TOTALS_ALPHA`], one unused, its irradiance of each axis's hemisphere from
+/// [`TOTALS_IRRADIANCE`], two unused.
+pub const TOTALS_PER_VOXEL: usize = 16;
 /// Where a voxel's alpha is among its [`TOTALS_PER_VOXEL`] (the learn pass writes it, the
 /// totals pass leaves it).
 pub const TOTALS_ALPHA: usize = 6;
+/// Where a voxel's six learned irradiances start (the learn pass writes them; the `LEARN`
+/// kernel's bootstrapped training target reads the one of its vertex's axis).
+pub const TOTALS_IRRADIANCE: usize = 8;
+/// An irradiance slot before the voxel has learned enough: no bootstrapped target from it.
+pub const TOTALS_NO_IRRADIANCE: f32 = -1.0;
 /// f32 per voxel in the second part, from element `TOTALS_PER_VOXEL * voxels`: for each axis
 /// mask its [`record::GROUPS`] group sums ([`record_group_sums_cpu`]), from which the kernel
 /// picks a bin in two levels (`pick_guided_bin` in pathtrace.wgsl).
@@ -139,7 +145,7 @@ pub fn totals_bytes(voxels: usize) -> u64 {
 
 /// The axis-masked totals of one record (the CPU twin of `shaders/record_totals.wgsl`): for
 /// each axis mask, the group sums summed in group order in f32, as the WGSL pass sums them
-/// (and as [`record::Guide::total`] does); then a zero alpha and an unused zero.
+/// (and as [`record::Guide::total`] does); then zeros (the slots the pass leaves alone).
 /// `cosine_product`: of the
 /// learning guide's weights ([`axis_weights`]).
 pub fn record_totals_cpu(
@@ -239,8 +245,15 @@ impl Guiding<'_> {
                 grid.count()
             )));
         }
-        let mut totals: Vec<f32> =
-            records.iter().flat_map(|r| record_totals_cpu(r, curve, cosine_product)).collect();
+        // No learned irradiance: the LEARN kernel trains on its paths' own L.
+        let mut totals: Vec<f32> = records
+            .iter()
+            .flat_map(|r| {
+                let mut t = record_totals_cpu(r, curve, cosine_product);
+                t[TOTALS_IRRADIANCE..TOTALS_IRRADIANCE + 6].fill(TOTALS_NO_IRRADIANCE);
+                t
+            })
+            .collect();
         totals.extend(records.iter().flat_map(|r| record_group_sums_cpu(r, curve, cosine_product)));
         Ok(UploadedGuide {
             records: gpu::storage_buffer(ctx, "irradiance records", records)?,
