@@ -9,7 +9,6 @@
 //! near a voxel face a vertex may read the neighbouring voxel's alpha instead.
 
 use anyhow::{Context, Result};
-use glam::Vec3;
 use std::path::Path;
 
 /// What one pixel's first hit is.
@@ -82,7 +81,7 @@ fn first_hits(
                 out.push(Hit::Miss);
                 continue;
             };
-            let Some(v) = voxel_index(grid, cam.position + d * hit.t) else {
+            let Some(v) = crate::view::overlay::voxel_index(grid, cam.position + d * hit.t) else {
                 out.push(Hit::Outside);
                 continue;
             };
@@ -90,13 +89,6 @@ fn first_hits(
         }
     }
     out
-}
-
-/// The kernel's `voxel_index` of a point (the max faces are outside).
-fn voxel_index(grid: &voxel::VoxelGrid, p: Vec3) -> Option<usize> {
-    let c = ((p - grid.bounds.min) * grid.voxel_size().recip()).floor();
-    let inside = (0..3).all(|k| c[k] >= 0.0 && c[k] < grid.dims[k] as f32);
-    inside.then(|| grid.linear_index([c.x as u32, c.y as u32, c.z as u32]))
 }
 
 fn shares(hits: &[Hit]) -> AlphaShares {

@@ -10,7 +10,7 @@
 mod app;
 mod camera;
 mod display;
-mod overlay;
+pub(crate) mod overlay;
 mod session;
 
 use crate::cli::{BadArgument, GuideMode, SceneArgs};

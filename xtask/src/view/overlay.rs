@@ -59,7 +59,7 @@ impl Picker {
 }
 
 /// shaders/pathtrace.wgsl's `voxel_index`: the voxel holding `p`, or `None` outside the grid.
-fn voxel_index(grid: &VoxelGrid, p: Vec3) -> Option<usize> {
+pub(crate) fn voxel_index(grid: &VoxelGrid, p: Vec3) -> Option<usize> {
     let c = ((p - grid.bounds.min) * grid.voxel_size().recip()).floor();
     let d = grid.dims;
     let inside = (0..3).all(|k| c[k] >= 0.0 && c[k] < d[k] as f32);
