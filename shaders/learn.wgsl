@@ -161,8 +161,9 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
         x[b] = blend(record_weight(record_level(pr, b), lp.curve), prior_sum, n0, r, total, nl);
         max_x = max(max_x, x[b]);
         if (w > 0.0) {
+            let center = record_bin_center(b);
             for (var a = 0u; a < 6u; a++) {
-                let c = record_axis_cos(a, b);
+                let c = record_center_axis_cos(center, a);
                 lit[a] += r * c;
                 seen[a] += c;
             }

@@ -433,7 +433,12 @@ fn record_axis_normal(axis: u32) -> vec3f {
 // bins of record_axis_mask(a), the factor of the learning guide's cosine product (Rust twin:
 // record::axis_cos, the same bits: the dot product with an axis is one component).
 fn record_axis_cos(axis: u32, bin: u32) -> f32 {
-    return max(dot(record_bin_center(bin), record_axis_normal(axis)), 0.0);
+    return record_center_axis_cos(record_bin_center(bin), axis);
+}
+
+// record_axis_cos of a bin centre already found (a pass over the six axes finds it once).
+fn record_center_axis_cos(center: vec3f, axis: u32) -> f32 {
+    return max(dot(center, record_axis_normal(axis)), 0.0);
 }
 
 // record_hemisphere_mask of an axis normal, as constants (Rust twin: record::axis_mask).
