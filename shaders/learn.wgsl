@@ -176,12 +176,15 @@ fn main(@builtin(global_invocation_id) gid: vec3u) {
     records[v] = rec;
     state[sb + LEARN_STATE_WRITTEN] = 1.0;
     totals[TOTALS_PER_VOXEL * v + TOTALS_ALPHA] = select(lp.alpha, train_alpha(best), n >= lp.min_alpha_samples);
-    // The learned irradiance of each axis's hemisphere (record_axis_cos is 0 off its mask):
-    // pi times the cosine-weighted mean radiance of the bins a sample reached, so a bin none
-    // reached yet (the horizon's, under cosine sampling) counts as their mean, not as dark.
-    // From the raw mean radiances, not the blend: the bootstrapped target needs the radiance's
-    // scale, which the prior's 4-bit levels do not carry.
-    let trained = n >= lp.bootstrap_min_samples;
+    store_irradiance(v, lit, seen, n >= lp.bootstrap_min_samples);
+}
+
+// The learned irradiance of each axis's hemisphere (record_axis_cos is 0 off its mask): pi
+// times the cosine-weighted mean radiance of the bins a sample reached (`lit` over `seen`), so
+// a bin none reached yet (the horizon's, under cosine sampling) counts as their mean, not as
+// dark. From the raw mean radiances, not the blend: the bootstrapped target needs the
+// radiance's scale, which the prior's 4-bit levels do not carry.
+fn store_irradiance(v: u32, lit: array<f32, 6>, seen: array<f32, 6>, trained: bool) {
     for (var a = 0u; a < 6u; a++) {
         let e = select(TOTALS_NO_IRRADIANCE, PI * lit[a] / seen[a], trained && seen[a] > 0.0);
         totals[TOTALS_PER_VOXEL * v + TOTALS_IRRADIANCE + a] = e;
