@@ -74,13 +74,16 @@ override LEARN: bool = false;
 // [0] rays traced (camera, extension and shadow rays), [1] non-finite samples, [2] paths
 // finished (the renderer checks it against the pixels: see main).
 @group(1) @binding(2) var<storage, read_write> counters: array<atomic<u32>>;
-// Per workgroup of the frame: x = the sum over its pixels of |l|^2 - l . m, where l is the
-// frame's sample and m the pixel's mean over the earlier frames of the accumulation; y = how
-// many of its pixels had earlier frames. m is independent of l and has l's expectation (each
-// frame is unbiased given the frames before it), so E[l . m] = |mu|^2 and x / (3 y) estimates
-// the frame's per-sample variance (over pixels and channels) without bias: what the renderer
-// needs to tell which kernel pays (`tracer::FrameStats::variance`).
-@group(1) @binding(3) var<storage, read_write> frame_variance: array<vec2f>;
+// Per invocation of the frame (tile after tile, `params.variance_base` workgroups of 64 before
+// this dispatch's first): x = the sum over its pixels of |l|^2 - l . m, where l is the frame's
+// sample and m the pixel's mean over the earlier frames of the accumulation; y = how many of
+// its pixels had earlier frames. m is independent of l and has l's expectation (each frame is
+// unbiased given the frames before it), so E[l . m] = |mu|^2 and x / (3 y) estimates the
+// frame's per-sample variance (over pixels and channels) without bias: what the renderer needs
+// to tell which kernel pays (`tracer::FrameStats::variance`).
+@group(1) @binding(3) var<storage, read_write> lane_variance: array<vec2f>;
+// Per workgroup: its 64 invocations' `lane_variance` summed in lane order (`sum_lane_variance`).
+@group(1) @binding(4) var<storage, read_write> frame_variance: array<vec2f>;
 
 // One record per voxel of the guide's grid (x fastest); a single empty record when unguided.
 @group(2) @binding(0) var<storage, read> records: array<IrradianceRecord>;
@@ -91,10 +94,6 @@ override LEARN: bool = false;
 // The frame's training sums (training.wgsl); one unused voxel unless LEARN.
 @group(2) @binding(2) var<storage, read_write> training: array<atomic<u32>>;
 
-var<workgroup> wg_rays: atomic<u32>;
-var<workgroup> wg_bad: atomic<u32>;
-var<workgroup> wg_paths: atomic<u32>;
-var<workgroup> wg_variance: array<vec2f, 64>;
 
 fn power_heuristic(a: f32, b: f32) -> f32 {
     let a2 = a * a;
@@ -591,7 +590,6 @@ fn trains_in_frame(w: u32) -> bool {
 fn main(
     @builtin(global_invocation_id) gid: vec3u,
     @builtin(num_workgroups) nwg: vec3u,
-    @builtin(local_invocation_index) lid: u32,
     @builtin(workgroup_id) wid: vec3u,
 ) {
     trains = LEARN && trains_in_frame(wid.x);
@@ -622,19 +620,27 @@ fn main(
             }
         }
     }
-    atomicAdd(&wg_rays, rays);
-    atomicAdd(&wg_bad, bad);
-    atomicAdd(&wg_paths, paths);
-    wg_variance[lid] = variance_sum;
-    workgroupBarrier();
-    if (lid == 0u) {
-        var v = vec2f(0.0);
-        for (var i = 0u; i < 64u; i++) {
-            v += wg_variance[i];
-        }
-        frame_variance[params.variance_base + wid.x] = v;
-        atomicAdd(&counters[0], atomicLoad(&wg_rays));
-        atomicAdd(&counters[1], atomicLoad(&wg_bad));
-        atomicAdd(&counters[2], atomicLoad(&wg_paths));
+    // No workgroup memory and no barrier: on lavapipe a kernel with a barrier is compiled as a
+    // coroutine (each SIMD group suspends there), and that alone cost the unguided kernel 11 %
+    // of its instructions (callgrind, the 24-triangle box). The workgroup's sums are a second,
+    // tiny pass.
+    atomicAdd(&counters[0], rays);
+    atomicAdd(&counters[1], bad);
+    atomicAdd(&counters[2], paths);
+    lane_variance[params.variance_base * 64u + gid.x] = variance_sum;
+}
+
+// `frame_variance`, slot by slot: the 64 lanes' sums in lane order. One invocation per slot,
+// rows of `nwg.x * 64` slots.
+@compute @workgroup_size(64, 1, 1)
+fn sum_lane_variance(@builtin(global_invocation_id) gid: vec3u, @builtin(num_workgroups) nwg: vec3u) {
+    let slot = gid.y * nwg.x * 64u + gid.x;
+    if (slot >= arrayLength(&frame_variance)) {
+        return;
     }
+    var v = vec2f(0.0);
+    for (var i = 0u; i < 64u; i++) {
+        v += lane_variance[64u * slot + i];
+    }
+    frame_variance[slot] = v;
 }

@@ -52,6 +52,8 @@ pub struct Kernels {
     groups: [wgpu::BindGroupLayout; 3],
     layout: wgpu::PipelineLayout,
     pipelines: [OnceLock<wgpu::ComputePipeline>; 3],
+    /// `sum_lane_variance`: the per-workgroup variance sums from the per-invocation ones.
+    sum_variance: wgpu::ComputePipeline,
 }
 
 impl Kernels {
@@ -63,7 +65,10 @@ impl Kernels {
             bind_group_layouts: &[Some(&groups[0]), Some(&groups[1]), Some(&groups[2])],
             immediate_size: 0,
         });
-        let k = Kernels { module, groups, layout, pipelines: Default::default() };
+        // Its constants are the unguided kernel's: the entry point reads none of them.
+        let sum_variance =
+            ctx.with_validation(|| create(ctx, &module, &layout, "sum_lane_variance", KernelMode::Unguided))?;
+        let k = Kernels { module, groups, layout, pipelines: Default::default(), sum_variance };
         k.get(ctx, KernelMode::Unguided)?;
         Ok(k)
     }
@@ -73,19 +78,25 @@ impl Kernels {
         &self.groups[i]
     }
 
+    /// The pass that sums each workgroup's 64 per-invocation variance sums (`frame_variance`).
+    pub fn sum_variance(&self) -> &wgpu::ComputePipeline {
+        &self.sum_variance
+    }
+
     /// The pipeline of `mode`, compiled now if this is its first use.
     pub fn get(&self, ctx: &GpuContext, mode: KernelMode) -> Result<&wgpu::ComputePipeline, GpuError> {
         let cell = &self.pipelines[mode.index()];
         if let Some(p) = cell.get() {
             return Ok(p);
         }
-        let p = ctx.with_validation(|| create(ctx, &self.module, &self.layout, mode))?;
+        let p = ctx.with_validation(|| create(ctx, &self.module, &self.layout, "main", mode))?;
         Ok(cell.get_or_init(|| p))
     }
 }
 
 /// `pathtrace.wgsl`'s three groups: the scene (bvh.wgsl, scene.wgsl: five read-only buffers),
-/// the frame (parameters, accumulation, counters, per-workgroup variance sums) and the guide (records, totals, training
+/// the frame (parameters, accumulation, counters, per-invocation and per-workgroup variance
+/// sums) and the guide (records, totals, training
 /// sums). Pipeline creation checks them against the shader's bindings.
 fn bind_group_layouts(ctx: &GpuContext) -> [wgpu::BindGroupLayout; 3] {
     use wgpu::BufferBindingType::{Storage, Uniform};
@@ -104,7 +115,10 @@ fn bind_group_layouts(ctx: &GpuContext) -> [wgpu::BindGroupLayout; 3] {
             "pathtrace scene",
             &[entry(0, read), entry(1, read), entry(2, read), entry(3, read), entry(4, read)],
         ),
-        make("pathtrace frame", &[entry(0, Uniform), entry(1, write), entry(2, write), entry(3, write)]),
+        make(
+            "pathtrace frame",
+            &[entry(0, Uniform), entry(1, write), entry(2, write), entry(3, write), entry(4, write)],
+        ),
         make("pathtrace guide", &[entry(0, read), entry(1, read), entry(2, write)]),
     ]
 }
@@ -113,14 +127,15 @@ fn create(
     ctx: &GpuContext,
     module: &wgpu::ShaderModule,
     layout: &wgpu::PipelineLayout,
+    entry: &str,
     mode: KernelMode,
 ) -> wgpu::ComputePipeline {
     let constants = mode.constants();
     ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(&format!("pathtrace::main ({mode:?})")),
+        label: Some(&format!("pathtrace::{entry} ({mode:?})")),
         layout: Some(layout),
         module,
-        entry_point: Some("main"),
+        entry_point: Some(entry),
         compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
         cache: None,
     })
