@@ -33,9 +33,9 @@ struct ConeParams {
     dims: vec3u,
     curve: u32,
     level_count: u32,
-    keep_radiance: u32,
     max_steps: u32,
-    _pad: u32,
+    _pad0: u32,
+    _pad1: u32,
 }
 
 struct LevelInfo {
@@ -54,10 +54,9 @@ struct LevelInfo {
 // Per bin: (first cone, cone count).
 @group(0) @binding(5) var<storage, read> bin_cones: array<vec2u>;
 @group(0) @binding(6) var<storage, read_write> records: array<IrradianceRecord>;
-// Per voxel, 128 bin radiances (written when keep_radiance != 0, read by pack_bins).
+// Per voxel, 128 bin radiances: cone_trace writes them, pack_bins quantises them into records.
 @group(0) @binding(7) var<storage, read_write> bin_radiance: array<f32>;
 
-var<workgroup> wg_tag: u32;
 var<workgroup> wg_bins: array<f32, RECORD_BIN_COUNT>;
 var<workgroup> wg_max: array<f32, RECORD_BIN_COUNT>;
 var<workgroup> wg_levels: array<u32, RECORD_BIN_COUNT>;
@@ -262,6 +261,11 @@ fn store_record(v: u32, b: u32) {
     }
 }
 
+// One workgroup per voxel, one invocation per bin: the bin's cones, averaged, into
+// bin_radiance. No workgroup memory and no barrier: on lavapipe a kernel with a barrier is
+// compiled as a coroutine, and this pass, with its quantisation behind barriers, took 4.53 G
+// JIT instructions on the 24-triangle box against 3.50 G without it (callgrind). pack_bins
+// quantises the bins in a second dispatch.
 @compute @workgroup_size(RECORD_BIN_COUNT)
 fn cone_trace(
     @builtin(workgroup_id) wid: vec3u,
@@ -272,10 +276,7 @@ fn cone_trace(
     if (v >= cp.voxel_count) {
         return;
     }
-    if (b == 0u) {
-        wg_tag = tags_in[v];
-    }
-    let tag = workgroupUniformLoad(&wg_tag);
+    let tag = tags_in[v];
     var radiance = 0.0;
     if (tag != 0u) {
         let c = vec3u(v % cp.dims.x, (v / cp.dims.x) % cp.dims.y, v / (cp.dims.x * cp.dims.y));
@@ -288,15 +289,11 @@ fn cone_trace(
         }
         radiance = sum / f32(max(range.y, 1u));
     }
-    wg_bins[b] = radiance;
-    if (cp.keep_radiance != 0u) {
-        bin_radiance[RECORD_BIN_COUNT * v + b] = radiance;
-    }
-    store_record(v, b);
+    bin_radiance[RECORD_BIN_COUNT * v + b] = radiance;
 }
 
-// Quantises and packs given bin radiances (bin_radiance) into records: the second half of
-// cone_trace on its own, for tests and for re-quantising with another curve.
+// Quantises and packs the bin radiances (bin_radiance) into records: the cone pass's second
+// dispatch, and on its own for tests (the GPU twin of record::quantize_bins).
 @compute @workgroup_size(RECORD_BIN_COUNT)
 fn pack_bins(
     @builtin(workgroup_id) wid: vec3u,

@@ -301,29 +301,20 @@ struct Outputs {
     counters: wgpu::Buffer,
     volume: wgpu::Buffer,
     records: wgpu::Buffer,
-    bin_radiance: Option<wgpu::Buffer>,
-    /// Bound in place of `bin_radiance` without [`GuideSettings::keep_radiance`].
-    bin_placeholder: wgpu::Buffer,
+    /// The cone pass's bin radiances; the [`Guide`] keeps them with
+    /// [`GuideSettings::keep_radiance`].
+    bin_radiance: wgpu::Buffer,
 }
 
 impl Outputs {
-    fn new(
-        ctx: &GpuContext,
-        grid: &VoxelGrid,
-        levels: &[LevelInfo],
-        keep_radiance: bool,
-    ) -> Result<Self, GpuError> {
+    fn new(ctx: &GpuContext, grid: &VoxelGrid, levels: &[LevelInfo]) -> Result<Self, GpuError> {
         let voxel_count = grid.count() as u64;
         Ok(Outputs {
             flux: storage_buffer_zeroed(ctx, "flux volume", voxel_count * 24)?,
             counters: storage_buffer_zeroed(ctx, "guide counters", COUNTERS as u64 * 4)?,
             volume: storage_buffer_zeroed(ctx, "radiance volume", volume::total_cells(levels) * 64)?,
             records: storage_buffer_zeroed(ctx, "irradiance records", voxel_count * 64)?,
-            bin_radiance: match keep_radiance {
-                true => Some(storage_buffer_zeroed(ctx, "bin radiance", voxel_count * 512)?),
-                false => None,
-            },
-            bin_placeholder: storage_buffer_zeroed(ctx, "bin radiance (unused)", 4)?,
+            bin_radiance: storage_buffer_zeroed(ctx, "bin radiance", voxel_count * 512)?,
         })
     }
 }
@@ -379,7 +370,7 @@ impl GuideBuilder {
         let lights = Lights::new(scene, grid, s);
         let atlas = RsmAtlas::new(ctx, s.rsm_resolution, lights.views.len() as u32)?;
         let levels = volume::mip_levels(grid.dims, s.max_mip_levels as usize);
-        let out = Outputs::new(ctx, grid, &levels, s.keep_radiance)?;
+        let out = Outputs::new(ctx, grid, &levels)?;
         let opacity = self.opacity.run(ctx, scene, grid)?;
         let opaque = opacity.as_ref().map_or(&tags, |o| &o.tags);
         let scene_group = self.scene_group(ctx, buffers)?;
@@ -451,13 +442,13 @@ impl GuideBuilder {
         out: &'a Outputs,
     ) -> ConeInputs<'a> {
         ConeInputs {
-            params: cone::params(grid, levels, self.settings.curve, self.settings.keep_radiance),
+            params: cone::params(grid, levels, self.settings.curve),
             levels,
             volume: &out.volume,
             tags: sized_binding(&tags.buffer, tags.bytes()),
             cones: &self.cones,
             records: &out.records,
-            bin_radiance: out.bin_radiance.as_ref().unwrap_or(&out.bin_placeholder),
+            bin_radiance: &out.bin_radiance,
         }
     }
 
@@ -485,7 +476,7 @@ impl GuideBuilder {
             levels,
             flux: out.flux,
             counters: out.counters,
-            bin_radiance: out.bin_radiance,
+            bin_radiance: self.settings.keep_radiance.then_some(out.bin_radiance),
             groups: lights.groups,
             views: lights.views,
             total_power: lights.total_power,

@@ -107,21 +107,16 @@ pub struct ConeParams {
     pub dims: [u32; 3],
     pub curve: u32,
     pub level_count: u32,
-    pub keep_radiance: u32,
     pub max_steps: u32,
-    pub _pad: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
 }
 
 /// The cone pass's level table (a uniform array of [`MAX_LEVELS`] entries).
 pub type LevelTable = [LevelInfo; MAX_LEVELS];
 
 /// [`ConeParams`] for a grid and its mip chain.
-pub fn params(
-    grid: &VoxelGrid,
-    levels: &[LevelInfo],
-    curve: record::Curve,
-    keep_radiance: bool,
-) -> ConeParams {
+pub fn params(grid: &VoxelGrid, levels: &[LevelInfo], curve: record::Curve) -> ConeParams {
     let s = grid.voxel_size();
     ConeParams {
         grid_min: grid.bounds.min.to_array(),
@@ -133,9 +128,9 @@ pub fn params(
         dims: grid.dims,
         curve: curve.id(),
         level_count: levels.len() as u32,
-        keep_radiance: keep_radiance as u32,
         max_steps: MAX_STEPS,
-        _pad: 0,
+        _pad0: 0,
+        _pad1: 0,
     }
 }
 
@@ -223,13 +218,14 @@ pub struct ConeInputs<'a> {
     /// The cone table ([`cone_table`]): directions and each bin's range.
     pub cones: &'a (Vec<[f32; 4]>, Vec<[u32; 2]>),
     pub records: &'a wgpu::Buffer,
-    /// Where the unquantised bin radiances go (a placeholder without `keep_radiance`).
+    /// The unquantised bin radiances (512 B a voxel), between the pass's two dispatches.
     pub bin_radiance: &'a wgpu::Buffer,
 }
 
-/// The cone pass of one build, timed as `"cone"`: one workgroup per voxel, into the records.
+/// The cone pass of one build, timed as `"cone"`: the cones into bin radiances, one workgroup
+/// per voxel, then those quantised into the records (`pack_bins`), two dispatches in one span.
 pub struct ConePass<'a> {
-    pipeline: &'a wgpu::ComputePipeline,
+    pipes: &'a ConePipelines,
     group: wgpu::BindGroup,
     _buffers: [wgpu::Buffer; 4],
     voxel_count: u64,
@@ -258,7 +254,7 @@ impl<'a> ConePass<'a> {
             })
         })?;
         Ok(ConePass {
-            pipeline: &pipes.trace,
+            pipes,
             group,
             _buffers: [uniform, level_uniform, cone_buf, range_buf],
             voxel_count: i.params.voxel_count as u64,
@@ -273,9 +269,11 @@ impl crate::schedule::Pass for ConePass<'_> {
 
     fn encode(&self, encoder: &mut wgpu::CommandEncoder, span: crate::schedule::Span<'_>) {
         let mut pass = span.begin_compute(encoder, self.name());
-        pass.set_pipeline(self.pipeline);
         pass.set_bind_group(0, &self.group, &[]);
         let (x, y) = crate::grid2d(self.voxel_count);
+        pass.set_pipeline(&self.pipes.trace);
+        pass.dispatch_workgroups(x, y, 1);
+        pass.set_pipeline(&self.pipes.pack);
         pass.dispatch_workgroups(x, y, 1);
     }
 }

@@ -77,9 +77,9 @@ fn guide_structs_match_wgsl() {
             dims,
             curve,
             level_count,
-            keep_radiance,
             max_steps,
-            _pad
+            _pad0,
+            _pad1
         }
     );
     assert_eq!(
