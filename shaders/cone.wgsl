@@ -264,8 +264,8 @@ fn store_record(v: u32, b: u32) {
 // One workgroup per voxel, one invocation per bin: the bin's cones, averaged, into
 // bin_radiance. No workgroup memory and no barrier: on lavapipe a kernel with a barrier is
 // compiled as a coroutine, and this pass, with its quantisation behind barriers, took 4.53 G
-// JIT instructions on the 24-triangle box against 3.50 G without it (callgrind). pack_bins
-// quantises the bins in a second dispatch.
+// JIT instructions on the 24-triangle box against 3.50 G without it (callgrind; 3.81 G with
+// pack_bins, which quantises the bins in a second dispatch).
 @compute @workgroup_size(RECORD_BIN_COUNT)
 fn cone_trace(
     @builtin(workgroup_id) wid: vec3u,

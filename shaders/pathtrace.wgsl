@@ -94,7 +94,6 @@ override LEARN: bool = false;
 // The frame's training sums (training.wgsl); one unused voxel unless LEARN.
 @group(2) @binding(2) var<storage, read_write> training: array<atomic<u32>>;
 
-
 fn power_heuristic(a: f32, b: f32) -> f32 {
     let a2 = a * a;
     let b2 = b * b;
@@ -621,8 +620,8 @@ fn main(
         }
     }
     // No workgroup memory and no barrier: on lavapipe a kernel with a barrier is compiled as a
-    // coroutine (each SIMD group suspends there), and that alone cost the unguided kernel 11 %
-    // of its instructions (callgrind, the 24-triangle box). The workgroup's sums are a second,
+    // coroutine (each SIMD group suspends there), and that alone cost the unguided kernel 11.5 %
+    // of its instructions (callgrind, the 24-triangle box; ARCHITECTURE.md § 4). The workgroup's sums are a second,
     // tiny pass.
     atomicAdd(&counters[0], rays);
     atomicAdd(&counters[1], bad);

@@ -96,8 +96,8 @@ impl Kernels {
 
 /// `pathtrace.wgsl`'s three groups: the scene (bvh.wgsl, scene.wgsl: five read-only buffers),
 /// the frame (parameters, accumulation, counters, per-invocation and per-workgroup variance
-/// sums) and the guide (records, totals, training
-/// sums). Pipeline creation checks them against the shader's bindings.
+/// sums) and the guide (records, totals, training sums). Pipeline creation checks them against
+/// the shader's bindings.
 fn bind_group_layouts(ctx: &GpuContext) -> [wgpu::BindGroupLayout; 3] {
     use wgpu::BufferBindingType::{Storage, Uniform};
     let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
