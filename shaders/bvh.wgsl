@@ -9,11 +9,18 @@
 
 #import constants
 
-struct BvhNode {
-    min: vec3f,
-    left_or_first: u32,
-    max: vec3f,
-    count: u32,
+// The packed nodes (`tracer::bvh::packed`): a record holds both children of an interior node,
+// each a box as three words of f16 pairs in box space and a link; record 0 holds the box space
+// (origin's bits in `a.bounds`, scale's in `a.link`) and the root (`b`). A step of the
+// traversal loads one record, 8 words; with f32 nodes it loaded 14 (lavapipe pays by the word).
+struct BvhChild {
+    bounds: vec3u,
+    link: u32,
+}
+
+struct BvhPair {
+    a: BvhChild,
+    b: BvhChild,
 }
 
 // `light_pdf` is the area density of picking a point on this triangle by next-event
@@ -27,7 +34,7 @@ struct GpuTriangle {
     pad1: u32,
 }
 
-@group(0) @binding(0) var<storage, read> bvh_nodes: array<BvhNode>;
+@group(0) @binding(0) var<storage, read> bvh_nodes: array<BvhPair>;
 @group(0) @binding(1) var<storage, read> bvh_tris: array<GpuTriangle>;
 
 const BVH_STACK_SIZE: u32 = 32u;
@@ -38,6 +45,11 @@ const BVH_STACK_SIZE: u32 = 32u;
 // 256², medians of 4 interleaved runs). `traverse` never nests, so one stack serves every call.
 var<private> stack: array<u32, BVH_STACK_SIZE>;
 const DIR_EPS: f32 = 1e-20;
+// A link with this bit is a leaf: count in bits 27..31, first triangle in the low 27 bits.
+const LEAF_BIT: u32 = 0x80000000u;
+const LEAF_COUNT_SHIFT: u32 = 27u;
+const LEAF_FIRST_MASK: u32 = 0x07ffffffu;
+const LEAF_MAX_COUNT: u32 = 15u;
 const SLAB_EXIT_SCALE: f32 = 1.00000095367431640625;
 const NO_HIT: f32 = 3.40282347e38;
 // pbrt's gamma(n) = n u / (1 - n u), u = 2^-24 (the Rust twin computes the same f32 values).
@@ -48,9 +60,14 @@ const GAMMA_5: f32 = 2.980233091420814e-07;
 struct Ray {
     o: vec3f,
     d: vec3f,
-    inv_d: vec3f,
     k: vec3u,
     s: vec3f,
+}
+
+// The ray in box space: `(o - origin) * scale` and `1 / safe(d * scale)`.
+struct BoxRay {
+    o: vec3f,
+    inv_d: vec3f,
 }
 
 struct Hit {
@@ -71,7 +88,6 @@ fn safe_component(x: f32) -> f32 {
 }
 
 fn make_ray(o: vec3f, d: vec3f) -> Ray {
-    let inv_d = vec3f(1.0 / safe_component(d.x), 1.0 / safe_component(d.y), 1.0 / safe_component(d.z));
     let a = abs(d);
     var kz = 2u;
     if (a.x >= a.y && a.x >= a.z) {
@@ -87,12 +103,25 @@ fn make_ray(o: vec3f, d: vec3f) -> Ray {
         ky = t;
     }
     let s = vec3f(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
-    return Ray(o, d, inv_d, vec3u(kx, ky, kz), s);
+    return Ray(o, d, vec3u(kx, ky, kz), s);
 }
 
-fn slab(ray: Ray, node: BvhNode, t_max: f32) -> f32 {
-    let t0 = (node.min - ray.o) * ray.inv_d;
-    let t1 = (node.max - ray.o) * ray.inv_d;
+// The header's box space applied to a ray (twin: `BoxRay::new`).
+fn box_ray(ray: Ray, head: BvhChild) -> BoxRay {
+    let scale = bitcast<f32>(head.link);
+    let d = ray.d * scale;
+    let inv_d = vec3f(1.0 / safe_component(d.x), 1.0 / safe_component(d.y), 1.0 / safe_component(d.z));
+    return BoxRay((ray.o - bitcast<vec3f>(head.bounds)) * scale, inv_d);
+}
+
+// A child's box from its three words of f16 pairs: (min.x, min.y), (min.z, max.x),
+// (max.y, max.z). Exact, so the Rust twin (`packed::decode_bounds`) tests the same box.
+fn slab(ray: BoxRay, bounds: vec3u, t_max: f32) -> f32 {
+    let w0 = unpack2x16float(bounds.x);
+    let w1 = unpack2x16float(bounds.y);
+    let w2 = unpack2x16float(bounds.z);
+    let t0 = (vec3f(w0, w1.x) - ray.o) * ray.inv_d;
+    let t1 = (vec3f(w1.y, w2) - ray.o) * ray.inv_d;
     let lo = min(t0, t1);
     let hi = max(t0, t1);
     let entry = max(max(lo.x, lo.y), max(lo.z, 0.0));
@@ -156,26 +185,24 @@ fn intersect_triangle(ray: Ray, v0: vec3f, v1: vec3f, v2: vec3f, t_max: f32) -> 
 // Nearest hit with 0 < t < t_max (any_hit = false), or the first hit found (any_hit = true).
 fn traverse(ray: Ray, t_max: f32, any_hit: bool) -> Hit {
     var best = Hit(t_max, 0xffffffffu, 0.0, 0.0);
-    let root = bvh_nodes[0];
-    if (root.count == 0u && root.left_or_first == 0u) {
-        return best;
-    }
-    if (slab(ray, root, t_max) == NO_HIT) {
+    let head = bvh_nodes[0];
+    let rb = box_ray(ray, head.a);
+    if (slab(rb, head.b.bounds, t_max) == NO_HIT) {
         return best;
     }
     var sp = 0u;
-    var node = 0u;
+    var link = head.b.link;
     loop {
         // Down the inner nodes to a leaf, then the leaf's triangles: each in its own loop
         // (while-while), so that a SIMD group's inner-node steps and triangle tests do not run
         // masked inside each other's iterations.
-        var n = bvh_nodes[node];
         var done = false;
-        while (n.count == 0u) {
-            var near = n.left_or_first;
-            var far = near + 1u;
-            var dn = slab(ray, bvh_nodes[near], best.t);
-            var df = slab(ray, bvh_nodes[far], best.t);
+        while ((link & LEAF_BIT) == 0u) {
+            let pair = bvh_nodes[link];
+            var near = pair.a.link;
+            var far = pair.b.link;
+            var dn = slab(rb, pair.a.bounds, best.t);
+            var df = slab(rb, pair.b.bounds, best.t);
             if (df < dn) {
                 let tn = near;
                 near = far;
@@ -190,20 +217,21 @@ fn traverse(ray: Ray, t_max: f32, any_hit: bool) -> Hit {
                     break;
                 }
                 sp -= 1u;
-                node = stack[sp];
+                link = stack[sp];
             } else {
-                node = near;
+                link = near;
                 if (df != NO_HIT) {
                     stack[sp] = far;
                     sp += 1u;
                 }
             }
-            n = bvh_nodes[node];
         }
         if (done) {
             break;
         }
-        for (var i = n.left_or_first; i < n.left_or_first + n.count; i++) {
+        let first = link & LEAF_FIRST_MASK;
+        let end = first + ((link >> LEAF_COUNT_SHIFT) & LEAF_MAX_COUNT);
+        for (var i = first; i < end; i++) {
             let tri = bvh_tris[i];
             let h = intersect_triangle(ray, tri.v0, tri.v1, tri.v2, best.t);
             if (h.x > 0.0) {
@@ -217,7 +245,7 @@ fn traverse(ray: Ray, t_max: f32, any_hit: bool) -> Hit {
             break;
         }
         sp -= 1u;
-        node = stack[sp];
+        link = stack[sp];
     }
     return best;
 }

@@ -1,5 +1,7 @@
-//! A binary BVH over world-space triangles: binned-SAH build on the CPU, a flat GPU layout,
-//! and a CPU traversal that is the Rust twin of the WGSL one.
+//! A binary BVH over world-space triangles: binned-SAH build on the CPU into flat f32 nodes,
+//! the packed layout the GPU traverses ([`packed`]: both children of a node in one 32-byte
+//! record, boxes in f16), and a CPU traversal of that layout that is the Rust twin of the
+//! WGSL one.
 //!
 //! # Builder
 //!
@@ -10,15 +12,13 @@
 //! `cornell-wall.glb` (large wall triangles), at most about 2x faster to build, so it is not
 //! used.
 //!
-//! # Layout (shared with WGSL)
+//! # Layout
+//!
+//! The builder's nodes ([`BvhNode`], [`Bvh::nodes`]) are what the SAH, the statistics and the
+//! structure tests read; the GPU gets [`Bvh::records`], whose layout [`packed`] describes,
+//! and the triangles, shared with WGSL:
 //!
 //! ```wgsl
-//! struct BvhNode {            // 32 bytes, align 16
-//!     min: vec3f,             // offset  0
-//!     left_or_first: u32,     // offset 12
-//!     max: vec3f,             // offset 16
-//!     count: u32,             // offset 28
-//! }
 //! struct GpuTriangle {        // 48 bytes, align 16 (= 3 x vec4f)
 //!     v0: vec3f,              // offset  0
 //!     material: u32,          // offset 12
@@ -43,18 +43,22 @@
 //!
 //! # Traversal (identical in Rust and WGSL)
 //!
-//! See [`Bvh::intersect`]: the children's boxes are tested at the parent, the nearer hit
-//! child is visited next and the farther one pushed onto a fixed-size stack of node
-//! indices ([`STACK_SIZE`]); the builder guarantees every leaf's depth is at most
+//! See [`Bvh::intersect`]: the children's boxes are tested at the parent (one record), the
+//! nearer hit child is visited next and the farther one's link pushed onto a fixed-size stack
+//! ([`STACK_SIZE`]); the builder guarantees every leaf's depth is at most
 //! [`MAX_DEPTH`] <= [`STACK_SIZE`], which bounds the stack. Triangles use the watertight test
 //! of Woop, Benthin and Wald 2013 ([`intersect_triangle`]), boxes a conservative slab test
 //! ([`slab`]).
 
 mod build;
+pub mod packed;
 mod traverse;
 
 pub use build::BuildOptions;
-pub use traverse::{DIR_EPS, NO_HIT, Ray, SLAB_EXIT_SCALE, diff_of_products, intersect_triangle, slab};
+pub use packed::{BoxSpace, BvhChild, BvhPair};
+pub use traverse::{
+    BoxRay, DIR_EPS, NO_HIT, Ray, SLAB_EXIT_SCALE, diff_of_products, intersect_triangle, slab,
+};
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -69,7 +73,8 @@ pub const MAX_DEPTH: u32 = 32;
 /// most one far sibling per level of the current path, so `MAX_DEPTH` entries always suffice.
 pub const STACK_SIZE: usize = MAX_DEPTH as usize;
 
-/// A BVH node as the GPU reads it (32 bytes). See the module docs for the encoding.
+/// A node as the builder writes it (32 bytes; the GPU reads [`BvhPair`] records instead). See
+/// the module docs for the encoding.
 #[repr(C, align(16))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct BvhNode {
@@ -151,6 +156,7 @@ pub struct BvhStats {
 #[derive(Clone, Debug)]
 pub struct Bvh {
     nodes: Vec<BvhNode>,
+    records: Vec<BvhPair>,
     triangles: Vec<GpuTriangle>,
     perm: Vec<u32>,
     depth: u32,
@@ -172,6 +178,11 @@ impl Bvh {
     /// Flat nodes, root first. Never empty.
     pub fn nodes(&self) -> &[BvhNode] {
         &self.nodes
+    }
+    /// The nodes as the GPU (and [`Bvh::intersect`]) traverses them: header and root first,
+    /// then one record per interior node ([`packed`]).
+    pub fn records(&self) -> &[BvhPair] {
+        &self.records
     }
     /// Triangles in BVH (leaf) order.
     pub fn triangles(&self) -> &[GpuTriangle] {

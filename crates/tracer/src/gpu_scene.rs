@@ -3,7 +3,7 @@
 //! alias table. [`SceneData`] is the CPU image of those buffers, so it can be tested without a
 //! GPU; [`GpuScene`] uploads it.
 
-use crate::bvh::{Bvh, BvhNode, GpuTriangle};
+use crate::bvh::{Bvh, BvhPair, GpuTriangle};
 use crate::emitters::{AliasEntry, alias_table};
 use bytemuck::{Pod, Zeroable};
 use gpu::{GpuContext, GpuError};
@@ -40,7 +40,8 @@ pub struct TriNormals {
 
 /// The buffers' contents, in BVH order.
 pub struct SceneData {
-    pub nodes: Vec<BvhNode>,
+    /// The packed records the traversal reads (`bvh::packed`).
+    pub nodes: Vec<BvhPair>,
     /// `light_pdf` holds the bits of the triangle's next-event area density.
     pub triangles: Vec<GpuTriangle>,
     pub normals: Vec<TriNormals>,
@@ -86,7 +87,7 @@ impl SceneData {
                 ..Default::default()
             })
             .collect();
-        SceneData { nodes: bvh.nodes().to_vec(), triangles, normals, materials, emitters }
+        SceneData { nodes: bvh.records().to_vec(), triangles, normals, materials, emitters }
     }
 
     pub fn bytes(&self) -> u64 {

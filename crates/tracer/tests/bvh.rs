@@ -8,6 +8,7 @@ use std::mem::{offset_of, size_of};
 mod common;
 
 use common::{grid_cube, icosphere, tri};
+use tracer::bvh::packed::{BOX_SPAN, box_space, decode_bounds, leaf_of};
 use tracer::bvh::{BuildOptions, Bvh, BvhNode, GpuTriangle, MAX_DEPTH, Ray, STACK_SIZE, intersect_triangle};
 
 fn rand_vec(rng: &mut Pcg64, lo: f32, hi: f32) -> Vec3 {
@@ -168,7 +169,98 @@ fn check_structure(tris: &[Triangle], bvh: &Bvh, max_leaf: u32) -> u32 {
     assert!(covered.iter().all(|&c| c == 1), "leaf ranges do not partition the triangles");
     assert_eq!(max_depth, bvh.depth());
     assert!(max_depth <= MAX_DEPTH);
+    check_records(bvh);
     max_depth
+}
+
+/// The packed records are the f32 tree: walked from the root link in step with the nodes,
+/// every record is reached once, leaf links name the node's triangles, and every decoded f16
+/// box contains its node's f32 box in box space, at most 2^-10 of the box space's span larger
+/// on a side (finite bounds; non-finite ones are f16's extremes). Returns the f16 boxes' total
+/// surface area over the f32 boxes' (finite boxes).
+fn check_records(bvh: &Bvh) -> f64 {
+    let (nodes, records) = (bvh.nodes(), bvh.records());
+    let space = box_space(records);
+    assert!(space.scale.is_finite() && space.scale > 0.0 && space.scale.log2().fract() == 0.0);
+    let to_box = |a: usize, x: f32| (x as f64 - space.origin[a] as f64) * space.scale as f64;
+    let mut reached = vec![false; records.len()];
+    reached[0] = true;
+    let mut stack = vec![(0usize, records[0].b)];
+    if bvh.is_empty() {
+        assert_eq!((records.len(), leaf_of(records[0].b.link)), (1, Some((0, 0))));
+        return 1.0;
+    }
+    let half_area = |e: [f64; 3]| e[0] * e[1] + e[1] * e[2] + e[2] * e[0];
+    let (mut area16, mut area32) = (0.0, 0.0);
+    while let Some((i, child)) = stack.pop() {
+        let n = &nodes[i];
+        let (min, max) = decode_bounds(child.bounds);
+        let tight = [0, 1, 2].map(|a| to_box(a, n.max[a]) - to_box(a, n.min[a]));
+        if tight.iter().all(|e| e.is_finite()) {
+            area32 += half_area(tight);
+            area16 += half_area([0, 1, 2].map(|a| (max[a] - min[a]) as f64));
+        }
+        for a in 0..3 {
+            let (lo, hi) = (to_box(a, n.min[a]), to_box(a, n.max[a]));
+            if lo.is_finite() {
+                assert!(lo.abs() <= BOX_SPAN, "node {i}: {lo} outside box space");
+                assert!(
+                    (min[a] as f64) <= lo && lo - (min[a] as f64) <= BOX_SPAN / 1024.0,
+                    "node {i} min {a}"
+                );
+            }
+            if hi.is_finite() {
+                assert!(hi.abs() <= BOX_SPAN, "node {i}: {hi} outside box space");
+                assert!(
+                    (max[a] as f64) >= hi && (max[a] as f64) - hi <= BOX_SPAN / 1024.0,
+                    "node {i} max {a}"
+                );
+            }
+        }
+        match leaf_of(child.link) {
+            Some(leaf) => assert_eq!(leaf, (n.left_or_first, n.count), "node {i}: leaf link"),
+            None => {
+                let r = child.link as usize;
+                assert!(!n.is_leaf() && !reached[r], "node {i}: record {r}");
+                reached[r] = true;
+                let l = n.left_or_first as usize;
+                stack.extend([(l, records[r].a), (l + 1, records[r].b)]);
+            }
+        }
+    }
+    assert!(reached.iter().all(|&r| r), "unreached records");
+    if area32 > 0.0 { area16 / area32 } else { 1.0 }
+}
+
+/// The f16 boxes are relative to the scene's own centre and size: soups far from the origin,
+/// tiny and huge give the brute force's hits exactly, with f16 boxes within 2 % of the f32
+/// boxes' area.
+#[test]
+fn box_space_follows_the_scene() {
+    let base = soup(11, 400);
+    for (offset, scale) in [(Vec3::ZERO, 1e-6), (Vec3::ZERO, 1e6), (Vec3::new(1000.0, -3000.0, 50.0), 1.0)] {
+        let tris: Vec<Triangle> = base
+            .iter()
+            .map(|t| {
+                tri(t.p[0] * scale + offset, t.p[1] * scale + offset, t.p[2] * scale + offset, t.material)
+            })
+            .collect();
+        let bvh = Bvh::build(&tris);
+        check_structure(&tris, &bvh, 4);
+        let inflation = check_records(&bvh);
+        assert!(inflation < 1.02, "offset {offset}, scale {scale}: f16 boxes {inflation} x the f32 area");
+        let mut rng = Pcg64::seed_from_u64(5);
+        for r in 0..2000 {
+            let (o, d, t_max) = rand_ray(&mut rng);
+            let (o, t_max) = (o * scale + offset, t_max * scale);
+            let want = brute(&tris, o, d, t_max).map(|h| h.0);
+            assert_eq!(
+                bvh.intersect(o, d, t_max).map(|h| h.t),
+                want,
+                "offset {offset}, scale {scale}: ray {r}"
+            );
+        }
+    }
 }
 
 #[test]
@@ -178,6 +270,8 @@ fn gpu_layouts() {
     assert_eq!(offset_of!(BvhNode, left_or_first), 12);
     assert_eq!(offset_of!(BvhNode, max), 16);
     assert_eq!(offset_of!(BvhNode, count), 28);
+    assert_eq!(size_of::<tracer::bvh::BvhPair>(), 32);
+    assert_eq!(offset_of!(tracer::bvh::BvhChild, link), 12);
     assert_eq!(size_of::<GpuTriangle>(), 48);
     assert_eq!(offset_of!(GpuTriangle, v0), 0);
     assert_eq!(offset_of!(GpuTriangle, material), 12);

@@ -3,20 +3,19 @@
 //! Rust twin. No GPU needed.
 
 use gpu::layout::shader_struct_layout;
-use tracer::bvh::{BvhNode, DIR_EPS, GpuTriangle, NO_HIT, SLAB_EXIT_SCALE, STACK_SIZE};
+use tracer::bvh::packed::{LEAF_BIT, LEAF_COUNT_SHIFT, LEAF_FIRST_MASK, MAX_LEAF_SIZE};
+use tracer::bvh::{BvhChild, BvhPair, DIR_EPS, GpuTriangle, NO_HIT, SLAB_EXIT_SCALE, STACK_SIZE};
 use tracer::emitters::AliasEntry;
 use tracer::gpu_scene::{GpuMaterial, MAT_DIELECTRIC, MAT_DIFFUSE, TriNormals};
 use tracer::render::FrameParams;
 
 #[test]
-fn bvh_node() {
+fn bvh_records() {
     for shader in ["bvh", "pathtrace"] {
-        gpu::assert_wgsl_layout!(
-            shader_struct_layout(shader, "BvhNode"),
-            BvhNode { min, left_or_first, max, count }
-        );
+        gpu::assert_wgsl_layout!(shader_struct_layout(shader, "BvhChild"), BvhChild { bounds, link });
+        gpu::assert_wgsl_layout!(shader_struct_layout(shader, "BvhPair"), BvhPair { a, b });
     }
-    assert_eq!(std::mem::align_of::<BvhNode>(), 16);
+    assert_eq!(std::mem::align_of::<BvhPair>(), 16);
 }
 
 #[test]
@@ -102,8 +101,8 @@ fn a_wrong_twin_is_caught() {
     let rust = gpu::rust_layout!(GpuTriangle { v0, material, v1, v2, light_pdf, pad1 });
     let err = gpu::layout::compare(&wgsl, &rust).unwrap_err();
     assert!(err.to_string().contains("light_pdf"), "{err}");
-    let rust = gpu::rust_layout!(BvhNode { min, max, left_or_first, count });
-    let wgsl = shader_struct_layout("bvh", "BvhNode").unwrap();
+    let rust = gpu::rust_layout!(BvhChild { link, bounds });
+    let wgsl = shader_struct_layout("bvh", "BvhChild").unwrap();
     assert!(gpu::layout::compare(&wgsl, &rust).is_err());
 }
 
@@ -114,6 +113,10 @@ fn constants_match_rust_twins() {
         ("bvh", "DIR_EPS", DIR_EPS.into()),
         ("bvh", "SLAB_EXIT_SCALE", SLAB_EXIT_SCALE.into()),
         ("bvh", "NO_HIT", NO_HIT.into()),
+        ("bvh", "LEAF_BIT", LEAF_BIT.into()),
+        ("bvh", "LEAF_COUNT_SHIFT", LEAF_COUNT_SHIFT.into()),
+        ("bvh", "LEAF_FIRST_MASK", LEAF_FIRST_MASK.into()),
+        ("bvh", "LEAF_MAX_COUNT", MAX_LEAF_SIZE.into()),
         ("bvh", "F32_MAX", f32::MAX.into()),
         ("scene", "MAT_DIFFUSE", MAT_DIFFUSE.into()),
         ("scene", "MAT_DIELECTRIC", MAT_DIELECTRIC.into()),

@@ -5,7 +5,7 @@
 //! triangles are built in parallel with `rayon::join` (deterministic: the same tree as a
 //! sequential build).
 
-use super::{Bvh, BvhNode, GpuTriangle, MAX_DEPTH};
+use super::{Bvh, BvhNode, GpuTriangle, MAX_DEPTH, packed};
 use glam::{Vec3, Vec3A, Vec4};
 use scene::Triangle;
 
@@ -23,7 +23,8 @@ const PARALLEL_MIN: usize = 4096;
 pub struct BuildOptions {
     /// SAH bins per axis (2..=64).
     pub bins: usize,
-    /// Largest leaf (>= 1). A node this small or smaller becomes a leaf when the SAH says a
+    /// Largest leaf, clamped to `1..=`[`packed::MAX_LEAF_SIZE`] (a link's 4 bits of count). A
+    /// node this small or smaller becomes a leaf when the SAH says a
     /// leaf is cheaper than its best split; larger nodes are always split.
     pub max_leaf_size: u32,
     /// SAH cost of visiting an interior node, relative to `intersection_cost`.
@@ -140,16 +141,18 @@ fn levels_needed(n: usize, max_leaf: u32) -> u32 {
 pub(super) fn build(triangles: &[Triangle], opts: &BuildOptions) -> Bvh {
     let n = triangles.len();
     if n == 0 {
+        let nodes = vec![BvhNode::default()];
         return Bvh {
-            nodes: vec![BvhNode::default()],
+            records: packed::pack(&nodes),
+            nodes,
             triangles: Vec::new(),
             perm: Vec::new(),
             depth: 0,
             pad: 0.0,
         };
     }
-    assert!(n < (1usize << 31), "at most 2^31 triangles");
-    let max_leaf = opts.max_leaf_size.max(1);
+    assert!(n <= packed::LEAF_FIRST_MASK as usize + 1, "at most 2^27 triangles (a leaf link's 27 bits)");
+    let max_leaf = opts.max_leaf_size.clamp(1, packed::MAX_LEAF_SIZE);
     let max_depth = opts.max_depth.min(MAX_DEPTH).max(levels_needed(n, max_leaf));
     assert!(
         max_depth <= MAX_DEPTH,
@@ -197,7 +200,7 @@ pub(super) fn build(triangles: &[Triangle], opts: &BuildOptions) -> Bvh {
 
     let perm: Vec<u32> = prims.iter().map(|p| p.idx()).collect();
     let tris = perm.iter().map(|&i| GpuTriangle::new(&triangles[i as usize])).collect();
-    Bvh { nodes, triangles: tris, perm, depth, pad }
+    Bvh { records: packed::pack(&nodes), nodes, triangles: tris, perm, depth, pad }
 }
 
 fn make_node(ctx: &Ctx, b: &Bounds, left_or_first: u32, count: u32) -> BvhNode {

@@ -2,14 +2,15 @@
 //! twin of the WGSL traversal. Keep every step expressible in WGSL (no recursion, no
 //! infinities produced from finite input, a fixed-size stack).
 
-use super::{Bvh, BvhNode, Hit, STACK_SIZE};
+use super::packed::{BoxSpace, decode_bounds, leaf_of};
+use super::{Bvh, Hit, STACK_SIZE};
 use glam::Vec3;
 
 /// Direction components smaller in magnitude than this are replaced by `±DIR_EPS` (sign kept,
 /// `-0.0` counts as negative) before `1 / d` is taken, so `inv_d` is always finite: WGSL
 /// lets an implementation assume no infinities, and `0 * inf = NaN` is thereby avoided too.
-/// The ray used for boxes then deviates from the true ray by at most `t * 1e-20 / |d|`, far
-/// inside the boxes' padding. WGSL, per component:
+/// The box-space ray ([`BoxRay`]) then deviates from the true ray by at most
+/// `t * 1e-20 / |d|`, far inside the boxes' padding. WGSL, per component:
 /// `select(x, select(DIR_EPS, -DIR_EPS, (bitcast<u32>(x) >> 31u) == 1u), abs(x) < DIR_EPS)`.
 pub const DIR_EPS: f32 = 1e-20;
 
@@ -27,8 +28,6 @@ pub const NO_HIT: f32 = f32::MAX;
 pub struct Ray {
     pub o: Vec3,
     pub d: Vec3,
-    /// `1 / d` after the [`DIR_EPS`] substitution.
-    pub inv_d: Vec3,
     /// Watertight test: `kz` is the axis of the largest `|d|` component, `kx = (kz + 1) % 3`,
     /// `ky = (kx + 1) % 3`, with `kx` and `ky` swapped when `d[kz] < 0` (keeps the winding).
     pub k: [usize; 3],
@@ -43,10 +42,6 @@ impl Ray {
         if !o.is_finite() || !d.is_finite() || d == Vec3::ZERO {
             return None;
         }
-        let safe = |x: f32| {
-            if x.abs() < DIR_EPS { DIR_EPS.copysign(x) } else { x }
-        };
-        let inv_d = Vec3::new(1.0 / safe(d.x), 1.0 / safe(d.y), 1.0 / safe(d.z));
         let a = d.abs();
         // Largest component; ties go to the lower axis (x before y before z).
         let kz = if a.x >= a.y && a.x >= a.z {
@@ -62,7 +57,27 @@ impl Ray {
             std::mem::swap(&mut kx, &mut ky);
         }
         let s = Vec3::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
-        Some(Ray { o, d, inv_d, k: [kx, ky, kz], s })
+        Some(Ray { o, d, k: [kx, ky, kz], s })
+    }
+}
+
+/// The ray in [`BoxSpace`], where the packed boxes are: `(o - origin) * scale` and the
+/// reciprocal of `d * scale` after the [`DIR_EPS`] substitution (so always finite). The scale
+/// is a power of two, so `t` is the world ray's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxRay {
+    pub o: Vec3,
+    pub inv_d: Vec3,
+}
+
+impl BoxRay {
+    pub fn new(ray: &Ray, space: &BoxSpace) -> BoxRay {
+        let safe = |x: f32| {
+            if x.abs() < DIR_EPS { DIR_EPS.copysign(x) } else { x }
+        };
+        let d = ray.d * space.scale;
+        let inv_d = Vec3::new(1.0 / safe(d.x), 1.0 / safe(d.y), 1.0 / safe(d.z));
+        BoxRay { o: (ray.o - space.origin) * space.scale, inv_d }
     }
 }
 
@@ -76,9 +91,9 @@ impl Ray {
 /// hit  <=> entry <= exit
 /// ```
 #[inline]
-pub fn slab(ray: &Ray, node: &BvhNode, t_max: f32) -> f32 {
-    let t0 = (node.min() - ray.o) * ray.inv_d;
-    let t1 = (node.max() - ray.o) * ray.inv_d;
+pub fn slab(ray: &BoxRay, min: Vec3, max: Vec3, t_max: f32) -> f32 {
+    let t0 = (min - ray.o) * ray.inv_d;
+    let t1 = (max - ray.o) * ray.inv_d;
     let lo = t0.min(t1);
     let hi = t0.max(t1);
     let entry = lo.x.max(lo.y).max(lo.z.max(0.0));
@@ -203,30 +218,31 @@ impl Bvh {
     /// The nearest hit with `0 < t < t_max` (`t_max` may be `f32::INFINITY`), or `None`.
     /// A non-finite or zero-length ray hits nothing.
     ///
-    /// The algorithm, step for step as in WGSL:
+    /// The algorithm, step for step as in WGSL, over [`Bvh::records`] (boxes decoded from
+    /// f16 and tested in box space, see [`super::packed`]):
     ///
     /// ```text
-    /// if nodes[0].count == 0 && nodes[0].left_or_first == 0: return miss   // empty BVH
-    /// if slab(root, t_max) == NO_HIT: return miss
-    /// node = 0; sp = 0; closest = t_max
+    /// (space, root) = records[0]; box_ray = BoxRay(ray, space)
+    /// if slab(root.box, t_max) == NO_HIT: return miss
+    /// link = root.link; sp = 0; closest = t_max
     /// loop:
-    ///   n = nodes[node]
-    ///   if n.count > 0:                                  // leaf
-    ///     for i in n.left_or_first .. + n.count: test triangle i against closest; keep nearer
+    ///   if link is a leaf (first, count):
+    ///     for i in first .. first + count: test triangle i against closest; keep nearer
     ///     if sp == 0: break
-    ///     sp -= 1; node = stack[sp]; continue
-    ///   near = n.left_or_first; far = near + 1           // interior: test both children
-    ///   dn = slab(nodes[near], closest); df = slab(nodes[far], closest)
-    ///   if df < dn: swap(near, far); swap(dn, df)        // ties keep the left child first
+    ///     sp -= 1; link = stack[sp]; continue
+    ///   (a, b) = records[link]                           // interior: both children at once
+    ///   near = a.link; far = b.link
+    ///   dn = slab(a.box, closest); df = slab(b.box, closest)
+    ///   if df < dn: swap(near, far); swap(dn, df)        // ties keep child a first
     ///   if dn == NO_HIT:                                 // neither child hit
     ///     if sp == 0: break
-    ///     sp -= 1; node = stack[sp]; continue
-    ///   node = near
+    ///     sp -= 1; link = stack[sp]; continue
+    ///   link = near
     ///   if df != NO_HIT: stack[sp] = far; sp += 1        // sp <= depth <= MAX_DEPTH
     /// ```
     ///
-    /// A popped node is not re-tested against `closest` (the stack holds indices only); its
-    /// children are, at its own visit.
+    /// A popped child is not re-tested against `closest` (the stack holds links only); its
+    /// children are, at its own visit. An empty BVH's root is a leaf of no triangles.
     pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<Hit> {
         self.intersect_with::<true>(o, d, t_max)
     }
@@ -273,21 +289,22 @@ impl Bvh {
         closest: &mut f32,
         mut on_hit: impl FnMut(u32, f32, f32, f32, &mut f32) -> bool,
     ) {
-        let nodes = &self.nodes[..];
-        let root = &nodes[0];
-        if root.count == 0 && root.left_or_first == 0 {
-            return;
-        }
-        if slab(ray, root, *closest) == NO_HIT {
+        let records = &self.records[..];
+        let head = &records[0];
+        let ray_b = BoxRay::new(ray, &super::packed::box_space(records));
+        let slab_of = |bounds: [u32; 3], t_max: f32| {
+            let (min, max) = decode_bounds(bounds);
+            slab(&ray_b, min, max, t_max)
+        };
+        if slab_of(head.b.bounds, *closest) == NO_HIT {
             return;
         }
         let mut stack = [0u32; STACK_SIZE];
         let mut sp = 0usize;
-        let mut node = 0u32;
+        let mut link = head.b.link;
         loop {
-            let n = &nodes[node as usize];
-            if n.count > 0 {
-                for i in n.left_or_first..n.left_or_first + n.count {
+            if let Some((first, count)) = leaf_of(link) {
+                for i in first..first + count {
                     let [v0, v1, v2] = self.triangles[i as usize].vertices();
                     let hit = intersect_triangle_with::<FUSED>(ray, v0, v1, v2, *closest);
                     if hit.is_some_and(|(t, u, v)| on_hit(i, t, u, v, closest)) {
@@ -298,13 +315,13 @@ impl Bvh {
                     break;
                 }
                 sp -= 1;
-                node = stack[sp];
+                link = stack[sp];
                 continue;
             }
-            let mut near = n.left_or_first;
-            let mut far = near + 1;
-            let mut dn = slab(ray, &nodes[near as usize], *closest);
-            let mut df = slab(ray, &nodes[far as usize], *closest);
+            let pair = &records[link as usize];
+            let (mut near, mut far) = (pair.a.link, pair.b.link);
+            let mut dn = slab_of(pair.a.bounds, *closest);
+            let mut df = slab_of(pair.b.bounds, *closest);
             if df < dn {
                 std::mem::swap(&mut near, &mut far);
                 std::mem::swap(&mut dn, &mut df);
@@ -314,10 +331,10 @@ impl Bvh {
                     break;
                 }
                 sp -= 1;
-                node = stack[sp];
+                link = stack[sp];
                 continue;
             }
-            node = near;
+            link = near;
             if df != NO_HIT {
                 stack[sp] = far;
                 sp += 1;
