@@ -114,14 +114,26 @@ fn box_ray(ray: Ray, head: BvhChild) -> BoxRay {
     return BoxRay((ray.o - bitcast<vec3f>(head.bounds)) * scale, inv_d);
 }
 
+struct ChildBox {
+    min: vec3f,
+    max: vec3f,
+}
+
 // A child's box from its three words of f16 pairs: (min.x, min.y), (min.z, max.x),
-// (max.y, max.z). Exact, so the Rust twin (`packed::decode_bounds`) tests the same box.
-fn slab(ray: BoxRay, bounds: vec3u, t_max: f32) -> f32 {
+// (max.y, max.z). Exact, so the Rust twin (`packed::decode_bounds`) tests the same box
+// (compared bit for bit by the `decode_boxes` test kernel). `unpack2x16float` was cheaper on
+// lavapipe than the same decode by integer operations (175.0 against 181.3 M instructions).
+fn decode_bounds(bounds: vec3u) -> ChildBox {
     let w0 = unpack2x16float(bounds.x);
     let w1 = unpack2x16float(bounds.y);
     let w2 = unpack2x16float(bounds.z);
-    let t0 = (vec3f(w0, w1.x) - ray.o) * ray.inv_d;
-    let t1 = (vec3f(w1.y, w2) - ray.o) * ray.inv_d;
+    return ChildBox(vec3f(w0, w1.x), vec3f(w1.y, w2));
+}
+
+fn slab(ray: BoxRay, bounds: vec3u, t_max: f32) -> f32 {
+    let b = decode_bounds(bounds);
+    let t0 = (b.min - ray.o) * ray.inv_d;
+    let t1 = (b.max - ray.o) * ray.inv_d;
     let lo = min(t0, t1);
     let hi = max(t0, t1);
     let entry = max(max(lo.x, lo.y), max(lo.z, 0.0));

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Instructions that llvmpipe's JIT code (the shaders) executed during one xtask command, counted
-# by valgrind's callgrind: unlike a timing on a shared VM, the count repeats to the instruction
+# by valgrind's callgrind: unlike a timing on a shared VM, the count repeats to within 0.01 %
 # for the same binary, shaders and input. The JIT code has no symbols, so it is the sum of the
 # functions callgrind names `???` without an object; the largest are listed too (one per
 # kernel and, for the path tracer, one per frame).

@@ -1,6 +1,6 @@
-// Test kernels for the tracer's WGSL building blocks: BVH traversal (bvh.wgsl), emitter
-// sampling (emitters.wgsl), the smooth dielectric (materials.wgsl) and offset_ray
-// (scene.wgsl). The GPU results are compared with the Rust twins in `tracer`
+// Test kernels for the tracer's WGSL building blocks: BVH traversal and its packed boxes
+// (bvh.wgsl), emitter sampling (emitters.wgsl), the smooth dielectric (materials.wgsl) and
+// offset_ray (scene.wgsl). The GPU results are compared with the Rust twins in `tracer`
 // (crates/tracer/tests/kernels.rs; struct layouts checked there with gpu::layout).
 //
 // Group 0 is the scene (bvh.wgsl / scene.wgsl bindings 0..4); group 1 holds each kernel's
@@ -216,4 +216,21 @@ fn fma_probe(@builtin(global_invocation_id) gid: vec3u) {
     }
     let x = probe_in[i];
     probe_out[i] = vec4f(fma(x.x, x.y, x.z), x.x * x.y + x.z, diff_of_products(x.x, x.y, x.z, x.w), 0.0);
+}
+
+// ---- Packed BVH boxes ----------------------------------------------------------------------
+
+// Per input (three words of f16 pairs, w unused): the box `decode_bounds` gives, as min and max.
+@group(1) @binding(13) var<storage, read> boxes_in: array<vec4u>;
+@group(1) @binding(14) var<storage, read_write> boxes_out: array<vec4f>;
+
+@compute @workgroup_size(64)
+fn decode_boxes(@builtin(global_invocation_id) gid: vec3u) {
+    let i = gid.x;
+    if (i >= tp.count) {
+        return;
+    }
+    let b = decode_bounds(boxes_in[i].xyz);
+    boxes_out[2u * i] = vec4f(b.min, 0.0);
+    boxes_out[2u * i + 1u] = vec4f(b.max, 0.0);
 }

@@ -320,6 +320,7 @@ fn parallel_build_equals_sequential() {
     let par = Bvh::build(&tris);
     let seq = Bvh::build_with(&tris, &BuildOptions { parallel: false, ..Default::default() });
     assert_eq!(par.nodes(), seq.nodes());
+    assert_eq!(par.records(), seq.records());
     assert_eq!(par.perm(), seq.perm());
     assert_eq!(par.depth(), seq.depth());
     check_structure(&tris, &par, 4);

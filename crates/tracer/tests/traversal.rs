@@ -614,15 +614,15 @@ fn gpu_traversal_ignores_degenerate_triangles() {
     compare_traversal("degenerate", &bvh, &rays, &gpu);
 }
 
-/// Empty scene: the GPU's early-out for the empty BVH (a single node with count 0 and
-/// left_or_first 0) misses everything, as the CPU does.
+/// Empty scene: the empty BVH's one record (the header and a root leaf of no triangles) misses
+/// everything on the GPU, as on the CPU.
 #[test]
 fn traversal_of_an_empty_scene_misses() {
     let bvh = Bvh::build(&[]);
     // GpuScene::upload gives empty arrays 4-byte buffers, less than one struct: bind one
     // zeroed element each instead (the kernel must not read them).
     let gs = GpuScene {
-        nodes: storage("nodes", bvh.nodes()),
+        nodes: storage("nodes", bvh.records()),
         triangles: storage("triangles", &[tracer::bvh::GpuTriangle::default()]),
         normals: storage("normals", &[tracer::gpu_scene::TriNormals::default()]),
         materials: storage("materials", &[tracer::gpu_scene::GpuMaterial::default()]),
@@ -638,6 +638,48 @@ fn traversal_of_an_empty_scene_misses() {
         assert_eq!(g.occluded, 0);
     }
     compare_traversal("empty", &bvh, &rays, &gpu);
+}
+
+// ---- packed boxes ------------------------------------------------------------------------
+
+/// WGSL's `decode_bounds` is `packed::decode_bounds` bit for bit: on every zero or normal f16
+/// in each of the six slots (what the packer writes; it never writes a subnormal) and on every
+/// child box of the shipped scenes' records.
+#[test]
+fn gpu_decodes_packed_boxes_as_the_twin() {
+    let normal_or_zero = |h: u16| {
+        let e = (h >> 10) & 0x1f;
+        (1..31).contains(&e) || h & 0x7fff == 0
+    };
+    let halves: Vec<u32> = (0..=u16::MAX).filter(|&h| normal_or_zero(h)).map(u32::from).collect();
+    let mut inputs: Vec<[u32; 4]> = Vec::new();
+    for (k, chunk) in halves.chunks(6).enumerate() {
+        // Rotate which slot each value lands in, so every value meets every slot.
+        let v: Vec<u32> = (0..6).map(|j| chunk[(j + k) % chunk.len()]).collect();
+        inputs.push([v[0] | v[1] << 16, v[2] | v[3] << 16, v[4] | v[5] << 16, 0]);
+        inputs.push([v[1] | v[2] << 16, v[3] | v[4] << 16, v[5] | v[0] << 16, 0]);
+    }
+    for name in ["cornell-wall", "underwater", "door-ajar"] {
+        let bvh = Bvh::build(&shipped(name).triangles);
+        for r in &bvh.records()[1..] {
+            inputs.extend([r.a, r.b].map(|c| [c.bounds[0], c.bounds[1], c.bounds[2], 0]));
+        }
+    }
+    let p = params(inputs.len() as u32);
+    let (pb, ib, ob) =
+        (uniform(&p), storage("boxes in", &inputs), output::<[f32; 4]>("boxes out", 2 * inputs.len()));
+    dispatch("decode_boxes", None, &[(0, &pb), (13, &ib), (14, &ob)], inputs.len() as u32);
+    let out: Vec<[f32; 4]> = read(&ob, 2 * inputs.len());
+    let mut failures = Vec::new();
+    for (i, w) in inputs.iter().enumerate() {
+        let (min, max) = tracer::bvh::packed::decode_bounds([w[0], w[1], w[2]]);
+        let gpu = [Vec3::from_slice(&out[2 * i][..3]), Vec3::from_slice(&out[2 * i + 1][..3])];
+        let same = |a: Vec3, b: Vec3| (0..3).all(|k| a[k].to_bits() == b[k].to_bits());
+        if !same(gpu[0], min) || !same(gpu[1], max) {
+            failures.push(format!("{w:08x?}: GPU {gpu:?}, twin {min} .. {max}"));
+        }
+    }
+    assert_no_failures(&failures, inputs.len(), "boxes decoded differently");
 }
 
 // ---- offset_ray --------------------------------------------------------------------------
