@@ -7,7 +7,7 @@ use scene::Triangle;
 use std::mem::{offset_of, size_of};
 mod common;
 
-use common::{grid_cube, icosphere, tri};
+use common::{grid_cube, icosphere, moved, tri};
 use tracer::bvh::packed::{BOX_SPAN, box_space, decode_bounds, leaf_of};
 use tracer::bvh::{BuildOptions, Bvh, BvhNode, GpuTriangle, MAX_DEPTH, Ray, STACK_SIZE, intersect_triangle};
 
@@ -239,12 +239,7 @@ fn check_records(bvh: &Bvh) -> f64 {
 fn box_space_follows_the_scene() {
     let base = soup(11, 400);
     for (offset, scale) in [(Vec3::ZERO, 1e-6), (Vec3::ZERO, 1e6), (Vec3::new(1000.0, -3000.0, 50.0), 1.0)] {
-        let tris: Vec<Triangle> = base
-            .iter()
-            .map(|t| {
-                tri(t.p[0] * scale + offset, t.p[1] * scale + offset, t.p[2] * scale + offset, t.material)
-            })
-            .collect();
+        let tris = moved(&base, offset, scale);
         let bvh = Bvh::build(&tris);
         check_structure(&tris, &bvh, 4);
         let inflation = check_records(&bvh);

@@ -474,10 +474,7 @@ fn traversal_matches_cpu_far_from_the_origin_and_at_any_scale() {
     for (offset, scale) in
         [(Vec3::new(1000.0, -3000.0, 50.0), 1.0), (Vec3::ZERO, 1e-6), (Vec3::new(-2e7, 0.0, 3e7), 1e6)]
     {
-        let tris: Vec<Triangle> = soup(5, 300)
-            .iter()
-            .map(|t| tri(t.p[0] * scale + offset, t.p[1] * scale + offset, t.p[2] * scale + offset, 0))
-            .collect();
+        let tris = moved(&soup(5, 300), offset, scale);
         let (bvh, _, gs) = upload(&scene_of(tris.clone()));
         let rays = rays_for(&tris, 105, 4096);
         let gpu = trace_gpu(&gs, &rays);

@@ -121,6 +121,14 @@ pub fn tri(a: Vec3, b: Vec3, c: Vec3, material: u32) -> Triangle {
     Triangle { p: [a, b, c], n: [n; 3], material }
 }
 
+/// `tris` scaled by `scale` about the origin, then moved by `offset` (materials kept): the
+/// packed BVH's box space must follow a scene wherever it sits and whatever its size.
+pub fn moved(tris: &[Triangle], offset: Vec3, scale: f32) -> Vec<Triangle> {
+    tris.iter()
+        .map(|t| tri(t.p[0] * scale + offset, t.p[1] * scale + offset, t.p[2] * scale + offset, t.material))
+        .collect()
+}
+
 // Closed meshes for watertightness (as in tests/bvh.rs).
 
 /// An icosphere of radius 1 with `levels` subdivisions (the scene crate's generator); shared
