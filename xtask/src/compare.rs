@@ -1,6 +1,7 @@
 //! `cargo xtask compare A.exr B.exr [--scene S]`: how far one render is from another (a
 //! reference, or the same render made by another revision): whether the pixels are the same
-//! bits, the report's metrics of A against B, and with the scene A's voxel-block measures.
+//! bits, the report's metrics of A against B, and with the scene A's voxel-block measures and
+//! the share of A's squared error in the pixels that see an emitter.
 
 use anyhow::{Context, Result};
 use std::path::Path;
@@ -45,6 +46,20 @@ pub fn run(a: &Path, b: &Path, scene: Option<&Path>) -> Result<ExitCode> {
             path.display(),
             show(crate::blocks::block_contrast(&x, &r, &hits)),
             show(crate::blocks::face_contrast(&x, &r, &hits))
+        );
+        let split = crate::emitter_pixels::split_error(
+            &x,
+            &r,
+            &crate::emitter_pixels::emitter_pixels(&scene, x.width, x.height),
+        );
+        let mse = |m: Option<f64>| m.map_or("-".into(), |m| format!("{m:.6e}"));
+        println!(
+            "pixels that see an emitter (centre or a corner): {} of {}, holding {:.1} % of the squared error (MSE there {}, elsewhere {})",
+            split.masked,
+            split.pixels,
+            100.0 * split.share,
+            mse(split.mse_masked),
+            mse(split.mse_other)
         );
     }
     Ok(ExitCode::SUCCESS)

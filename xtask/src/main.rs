@@ -5,6 +5,7 @@ mod alpha_map;
 mod blocks;
 mod cli;
 mod compare;
+mod emitter_pixels;
 mod guide;
 mod info;
 mod mitsuba;

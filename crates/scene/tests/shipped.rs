@@ -137,3 +137,32 @@ fn door_ajar_as_designed() {
     }
     assert!(through_gap > 0 && through_gap < n * n / 20, "{through_gap} rays through the gap");
 }
+
+/// `underwater_with_sun` changes the sun's side and keeps its power: radiance x area, summed
+/// over the sun's triangles, is the shipped sun's at every side.
+#[test]
+fn a_smaller_sun_keeps_the_power() {
+    let sun_power = |side: f32| {
+        let bytes = scene::builtin::underwater_with_sun(side).to_glb();
+        let s = scene::load_bytes(&bytes, std::path::Path::new("underwater.glb"), &LoadOptions::default())
+            .expect("the scene loads");
+        let sun = s.materials.iter().position(|m| m.name == "sun").expect("a sun");
+        let area: f32 = s
+            .emitters
+            .iter()
+            .filter(|e| s.triangles[e.triangle as usize].material as usize == sun)
+            .map(|e| e.area)
+            .sum();
+        (area, s.materials[sun].emission.max_element() * area)
+    };
+    let (shipped_area, shipped_power) = sun_power(1.5);
+    assert!((shipped_area - 2.25).abs() < 1e-5, "the shipped sun is 1.5 m: {shipped_area} m²");
+    for side in [0.6f32, 1.0, 3.0] {
+        let (area, power) = sun_power(side);
+        assert!((area - side * side).abs() < 1e-5 * side * side, "side {side}: area {area}");
+        assert!(
+            (power / shipped_power - 1.0).abs() < 1e-5,
+            "side {side}: power {power} against {shipped_power}"
+        );
+    }
+}

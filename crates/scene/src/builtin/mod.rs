@@ -10,7 +10,7 @@ mod underwater;
 pub use cornell::{cornell_box, cornell_wall};
 pub use door_ajar::door_ajar;
 pub use mesh::{MeshData, hash01};
-pub use underwater::underwater;
+pub use underwater::{underwater, underwater_with_sun};
 
 /// Name and generator of every shipped scene; the file is `scenes/<name>.glb`.
 pub const SCENES: &[(&str, fn() -> crate::write::GltfBuilder)] = &[

@@ -17,8 +17,9 @@ const WATER_LEVEL: f32 = 3.0;
 /// At 0.6 m the 1024-spp reference was still mostly fireflies (relMSE floor 0.15 at
 /// 128 x 128); 1.5 m cuts the variance 6.5-fold and still focuses visible caustics.
 const SUN_SIDE: f32 = 1.5;
-/// Radiance of the sun: 800 * 0.36 / SUN_SIDE^2 keeps the 0.6 m sun's power (288 W/sr).
-const SUN_STRENGTH: f32 = 128.0;
+/// Radiance times area of the sun, kept whatever its side: the 0.6 m sun's 800 x 0.36 m²
+/// (288 W/sr), so the shipped 1.5 m sun has radiance 128.
+const SUN_POWER: f32 = 288.0;
 
 fn seabed_height(x: f32, z: f32) -> f32 {
     0.25 * (0.7 * x).sin() * (0.5 * z + 0.4).cos()
@@ -38,7 +39,14 @@ fn water(x: f32, z: f32) -> (f32, f32, f32) {
     })
 }
 
+/// The shipped scene: the 1.5 m sun.
 pub fn underwater() -> GltfBuilder {
+    underwater_with_sun(SUN_SIDE)
+}
+
+/// The scene with a sun of side `side` metres and the same power, for measuring how guiding
+/// fares as the sun and its caustics get sharper (`examples/underwater_sun.rs`).
+pub fn underwater_with_sun(side: f32) -> GltfBuilder {
     let mut b = GltfBuilder::new();
     let sand = b.material(&MaterialDesc::Diffuse { name: "sand".into(), albedo: Vec3::new(0.76, 0.7, 0.52) });
     let rock =
@@ -47,7 +55,7 @@ pub fn underwater() -> GltfBuilder {
     let light = b.material(&MaterialDesc::Emitter {
         name: "sun".into(),
         color: Vec3::new(1.0, 0.95, 0.85),
-        strength: SUN_STRENGTH,
+        strength: SUN_POWER / (side * side),
         double_sided: false,
     });
     let sky = b.material(&MaterialDesc::Emitter {
@@ -96,7 +104,7 @@ pub fn underwater() -> GltfBuilder {
 
     // A small bright sun (sharp caustics) and a dim sky above it (the light that reaches the
     // seabed diffusely through the water); both face down.
-    let q = SUN_SIDE;
+    let q = side;
     let e = MeshData::quad(Vec3::new(-q / 2.0, 10.0, -q / 2.0), Vec3::X * q, Vec3::Z * q, 1);
     b.mesh("sun", &e.positions, Some(&e.normals), &e.indices, light);
     let s = MeshData::quad(Vec3::new(-HALF, 10.5, -HALF), Vec3::X * 2.0 * HALF, Vec3::Z * 2.0 * HALF, 1);
