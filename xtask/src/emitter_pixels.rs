@@ -3,7 +3,7 @@
 //! In such a pixel the camera ray lands on the emitter or beside it, so its error is mostly
 //! the pixel filter's sampling of the emitter's silhouette. That error is the same in every
 //! mode (a seed's camera rays do not depend on the mode) and no guide can reduce it, yet on
-//! cornell-wall it is about half of the linear MSE at 1024² and most of it at lower
+//! cornell-wall it is 57-61 % of the linear MSE at 1024² and more at lower
 //! resolutions (ARCHITECTURE.md § 3.10, *Why cornell-wall does not gain*).
 //! `xtask compare A B --scene S` prints the split.
 
