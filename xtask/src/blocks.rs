@@ -28,9 +28,15 @@ pub struct PixelHit {
     shifted: usize,
 }
 
-/// The primary hit of every pixel centre, row-major, for the scene's own camera.
-pub fn pixel_hits(scene: &scene::Scene, grid: &voxel::VoxelGrid, w: u32, h: u32) -> Vec<Option<PixelHit>> {
-    let bvh = tracer::Bvh::build(&scene.triangles);
+/// The primary hit of every pixel centre, row-major, for the scene's own camera (`bvh` built
+/// over its triangles).
+pub fn pixel_hits(
+    scene: &scene::Scene,
+    bvh: &tracer::Bvh,
+    grid: &voxel::VoxelGrid,
+    w: u32,
+    h: u32,
+) -> Vec<Option<PixelHit>> {
     let half = 0.5 * grid.voxel_size();
     let shifted = voxel::VoxelGrid {
         bounds: scene::Aabb { min: grid.bounds.min - half, max: grid.bounds.max + half },

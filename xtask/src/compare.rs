@@ -38,7 +38,9 @@ pub fn run(a: &Path, b: &Path, scene: Option<&Path>) -> Result<ExitCode> {
     if let Some(path) = scene {
         let scene = scene::load(path, &Default::default())?;
         let grid = voxel::VoxelGrid::padded(scene.bounds, scene.settings.voxel_dims)?;
-        let hits = crate::blocks::pixel_hits(&scene, &grid, x.width, x.height);
+        // One BVH for both: the voxel of each pixel's hit and whether it sees an emitter.
+        let bvh = tracer::Bvh::build(&scene.triangles);
+        let hits = crate::blocks::pixel_hits(&scene, &bvh, &grid, x.width, x.height);
         let show = |c: Option<f64>| c.map_or("-".into(), |c| format!("{c:.3}"));
         println!(
             "voxel blocks of {} in {}'s grid (near 1 without blocks; an unguided render's are the scene's baseline): block contrast {}, face contrast {}",
@@ -50,7 +52,7 @@ pub fn run(a: &Path, b: &Path, scene: Option<&Path>) -> Result<ExitCode> {
         let split = crate::emitter_pixels::split_error(
             &x,
             &r,
-            &crate::emitter_pixels::emitter_pixels(&scene, x.width, x.height),
+            &crate::emitter_pixels::emitter_pixels(&scene, &bvh, x.width, x.height),
         );
         let mse = |m: Option<f64>| m.map_or("-".into(), |m| format!("{m:.6e}"));
         println!(

@@ -7,19 +7,21 @@
 //! resolutions (ARCHITECTURE.md § 3.10, *Why cornell-wall does not gain*).
 //! `xtask compare A B --scene S` prints the split.
 
-/// Whether each pixel (row-major, the scene's own camera) sees an emitter from its centre or
-/// from one of its four corners: the first surface a camera ray hits emits. Emitters seen
-/// through glass or in a mirror do not count.
-pub fn emitter_pixels(scene: &scene::Scene, w: u32, h: u32) -> Vec<bool> {
-    let bvh = tracer::Bvh::build(&scene.triangles);
-    let cam = &scene.camera;
-    let emits = |x: f32, y: f32| {
-        let d = tracer::render::camera_dir(cam, (w, h), x, y);
-        bvh.intersect(cam.position, d, f32::MAX).is_some_and(|hit| {
-            let m = &scene.materials[scene.triangles[hit.prim as usize].material as usize];
-            m.emission.max_element() > 0.0
-        })
-    };
+/// Whether the camera ray through image point `(x, y)` (pixels, from the top left) first hits
+/// an emitting surface.
+pub fn sees_emitter(scene: &scene::Scene, bvh: &tracer::Bvh, size: (u32, u32), x: f32, y: f32) -> bool {
+    let d = tracer::render::camera_dir(&scene.camera, size, x, y);
+    bvh.intersect(scene.camera.position, d, f32::MAX).is_some_and(|hit| {
+        let m = &scene.materials[scene.triangles[hit.prim as usize].material as usize];
+        m.emission.max_element() > 0.0
+    })
+}
+
+/// Whether each pixel (row-major, the scene's own camera; `bvh` built over its triangles)
+/// sees an emitter from its centre or from one of its four corners. Emitters seen through
+/// glass or in a mirror do not count.
+pub fn emitter_pixels(scene: &scene::Scene, bvh: &tracer::Bvh, w: u32, h: u32) -> Vec<bool> {
+    let emits = |x: f32, y: f32| sees_emitter(scene, bvh, (w, h), x, y);
     // Corners are shared by four pixels: trace each once.
     let corners: Vec<bool> =
         (0..=h).flat_map(|y| (0..=w).map(move |x| (x, y))).map(|(x, y)| emits(x as f32, y as f32)).collect();
@@ -87,14 +89,9 @@ mod tests {
     fn the_mask_is_the_emitter_and_its_silhouette() {
         let s = cornell_wall();
         let (w, h) = (64u32, 64u32);
-        let mask = emitter_pixels(&s, w, h);
         let bvh = tracer::Bvh::build(&s.triangles);
-        let centre = |x: u32, y: u32| {
-            let d = tracer::render::camera_dir(&s.camera, (w, h), x as f32 + 0.5, y as f32 + 0.5);
-            bvh.intersect(s.camera.position, d, f32::MAX).is_some_and(|hit| {
-                s.materials[s.triangles[hit.prim as usize].material as usize].emission.max_element() > 0.0
-            })
-        };
+        let mask = emitter_pixels(&s, &bvh, w, h);
+        let centre = |x: u32, y: u32| sees_emitter(&s, &bvh, (w, h), x as f32 + 0.5, y as f32 + 0.5);
         let inside: Vec<(u32, u32)> =
             (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).filter(|&(x, y)| centre(x, y)).collect();
         assert!(!inside.is_empty(), "the camera sees cornell-wall's emitter");

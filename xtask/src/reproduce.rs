@@ -114,7 +114,8 @@ fn run_scene(
     std::fs::create_dir_all(&dir)?;
     let mut rows: Vec<Vec<FrameRow>> = vec![Vec::new(); Mode::ALL.len()];
     let grid = voxel::VoxelGrid::padded(scene.bounds, scene.settings.voxel_dims)?;
-    let hits = crate::blocks::pixel_hits(&scene, &grid, args.size, args.size);
+    let hits =
+        crate::blocks::pixel_hits(&scene, &tracer::Bvh::build(&scene.triangles), &grid, args.size, args.size);
     let warm = SeedRun { ctx, scene: &scene, name: &name, seed: 0, frames: WARM_UP_FRAMES, reference };
     bar.set_message(format!("{name}: compiling every mode's shaders (untimed)"));
     warm.warm_up(builder, args.guide_options())?;
