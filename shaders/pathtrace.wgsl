@@ -50,6 +50,8 @@ struct FrameParams {
 }
 
 const FLAG_NO_JITTER: u32 = 1u;
+// flags bit 5: independent uniform sub-pixel positions instead of the stratified sampler.
+const FLAG_INDEPENDENT_PIXELS: u32 = 32u;
 // flags bit 3 (with LEARN): train on incident radiance times the cosine at the vertex.
 const FLAG_TRAIN_COSINE: u32 = 8u;
 // flags bit 4 (with LEARN): sample the cosine product (VertexGuide::cosine); the bound totals
@@ -69,18 +71,24 @@ override GUIDED: bool = false;
 override LEARN: bool = false;
 
 @group(1) @binding(0) var<uniform> params: FrameParams;
-// Per pixel: [2i] running sum of radiance (w: sample count), [2i + 1] running sum of squares.
+// Per pixel: [3i] running sum of radiance (w: sample count), [3i + 1] running sum of squares,
+// [3i + 2] the sum over the odd frames only (w: their count), so that the even frames' is
+// [3i] - [3i + 2]: the two independent streams of the stratified pixel sampler.
 @group(1) @binding(1) var<storage, read_write> accum: array<vec4f>;
 // [0] rays traced (camera, extension and shadow rays), [1] non-finite samples, [2] paths
 // finished (the renderer checks it against the pixels: see main).
 @group(1) @binding(2) var<storage, read_write> counters: array<atomic<u32>>;
 // Per invocation of the frame (tile after tile, `params.variance_base` workgroups of 64 before
 // this dispatch's first): x = the sum over its pixels of |l|^2 - l . m, where l is the frame's
-// sample and m the pixel's mean over the earlier frames of the accumulation; y = how many of
-// its pixels had earlier frames. m is independent of l and has l's expectation (each frame is
-// unbiased given the frames before it), so E[l . m] = |mu|^2 and x / (3 y) estimates the
-// frame's per-sample variance (over pixels and channels) without bias: what the renderer needs
-// to tell which kernel pays (`tracer::FrameStats::variance`).
+// sample and m the pixel's mean over earlier frames that l does not depend on: with the
+// stratified sampler, the earlier frames of the pixel's other stream (a stream's own frames
+// share its shift, and their points avoid each other); with independent pixels, all earlier
+// frames. y = how many of its pixels had such frames. Given m, l's camera point is still
+// uniform and its path unbiased for that point whatever guide the earlier frames chose, so
+// E[l . m] = |mu|^2 and x / (3 y) estimates the frame's per-sample variance (over pixels and
+// channels) without bias: what the renderer needs to tell which kernel pays
+// (`tracer::FrameStats::variance`). It is the variance of one sample with an independent
+// position: a pixel's footprint counts at its unstratified size, in both kernels alike.
 @group(1) @binding(3) var<storage, read_write> lane_variance: array<vec2f>;
 // Per workgroup: its 64 invocations' `lane_variance` summed in lane order (`sum_lane_variance`).
 @group(1) @binding(4) var<storage, read_write> frame_variance: array<vec2f>;
@@ -131,12 +139,16 @@ struct PathState {
     rays: u32,
 }
 
-// The camera ray through a jittered point of the pixel; it draws the path's first two numbers.
+// The camera ray through a point of the pixel: the stratified sampler's (rng.wgsl's
+// `pixel_jitter`), the independent one's, or the centre. It draws the path's first two numbers
+// whichever it uses, so the rest of a path's numbers do not depend on the pixel sampler.
 fn camera_ray(pixel: vec2u) -> PathState {
-    // flags bit 0: sample pixel centres (tests that aim rays exactly at edges and vertices).
     var jitter = rand_2f();
+    // flags bit 0: sample pixel centres (tests that aim rays exactly at edges and vertices).
     if ((params.flags & FLAG_NO_JITTER) != 0u) {
         jitter = vec2f(0.5);
+    } else if ((params.flags & FLAG_INDEPENDENT_PIXELS) == 0u) {
+        jitter = pixel_jitter(pixel.y * params.width + pixel.x, params.frame, params.seed);
     }
     let ndc = vec2f(
         (2.0 * (f32(pixel.x) + jitter.x) / f32(params.width) - 1.0) * params.tan_half_fov * params.aspect,
@@ -552,12 +564,22 @@ fn finish_path(pixel: vec2u, st: PathState) -> u32 {
     }
     let index = pixel.y * params.width + pixel.x;
     let l = st.radiance;
-    let earlier = accum[2u * index];
-    accum[2u * index] = earlier + vec4f(l, 1.0);
-    accum[2u * index + 1u] += vec4f(l * l, 0.0);
+    let earlier = accum[3u * index];
+    accum[3u * index] = earlier + vec4f(l, 1.0);
+    accum[3u * index + 1u] += vec4f(l * l, 0.0);
+    let odd_frame = (params.frame & 1u) != 0u;
+    let odd = accum[3u * index + 2u];
+    if (odd_frame) {
+        accum[3u * index + 2u] = odd + vec4f(l, 1.0);
+    }
+    // The earlier frames l is independent of (see `lane_variance`).
+    var m = select(odd, earlier - odd, odd_frame);
+    if ((params.flags & FLAG_INDEPENDENT_PIXELS) != 0u) {
+        m = earlier;
+    }
     let bad = any(l != l) || any(abs(l) > vec3f(F32_MAX));
-    if (earlier.w > 0.0 && !bad) {
-        variance_sum += vec2f(dot(l, l) - dot(l, earlier.xyz / earlier.w), 1.0);
+    if (m.w > 0.0 && !bad) {
+        variance_sum += vec2f(dot(l, l) - dot(l, m.xyz / m.w), 1.0);
     }
     return select(0u, 1u, bad);
 }

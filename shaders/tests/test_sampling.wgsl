@@ -23,6 +23,7 @@ struct SampleOut {
     rand_f: vec4f,      // rand_f32() numbers 2..5 after rng_init(i, frame, seed)
     rand_u: vec4<u32>,  // four rand_u32() from a fresh rng_init(i, frame, seed)
     hash: vec4<u32>,    // pcg4d(i, frame, seed, i * 0x9E3779B9)
+    jitter: vec4f,      // pixel_jitter(i, frame, seed), then of frame + 1
 }
 
 @group(0) @binding(0) var<uniform> params: TestParams;
@@ -64,6 +65,7 @@ fn twins(@builtin(global_invocation_id) gid: vec3u) {
     o.rand_u = vec4<u32>(u0, u1, u2, u3);
 
     o.hash = pcg4d(vec4u(i, params.frame, params.seed, i * 0x9E3779B9u));
+    o.jitter = vec4f(pixel_jitter(i, params.frame, params.seed), pixel_jitter(i, params.frame + 1u, params.seed));
     out[i] = o;
 }
 

@@ -126,6 +126,29 @@ pub struct RenderArgs {
     /// (its voxel and axis) as a PNG, and print the pixels' shares per weight.
     #[arg(long)]
     pub alpha_map: Option<std::path::PathBuf>,
+    /// The sub-pixel positions of the frames' camera rays.
+    #[arg(long, value_enum, default_value_t = Pixels::Stratified)]
+    pub pixels: Pixels,
+}
+
+/// Where each frame's camera ray goes in its pixel (`tracer::PixelSampler`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Default)]
+pub enum Pixels {
+    /// Two independent Owen-scrambled Sobol streams per pixel: an edge's or an emitter's
+    /// silhouette converges much faster; each frame is still unbiased.
+    #[default]
+    Stratified,
+    /// An independent uniform point per pixel and frame (Mitsuba's `independent` sampler).
+    Independent,
+}
+
+impl Pixels {
+    pub fn sampler(self) -> tracer::PixelSampler {
+        match self {
+            Pixels::Stratified => tracer::PixelSampler::Stratified,
+            Pixels::Independent => tracer::PixelSampler::Independent,
+        }
+    }
 }
 
 /// The estimator's direction sampling: BSDF only, the poster's VCT records (built once), or
@@ -270,6 +293,9 @@ pub struct ReproduceArgs {
     /// kernel when the guide's measured variance x time is the worse).
     #[arg(long)]
     pub always_guide: bool,
+    /// The sub-pixel positions of the frames' camera rays, in every mode.
+    #[arg(long, value_enum, default_value_t = Pixels::Stratified)]
+    pub pixels: Pixels,
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
     /// A first look in about 2 minutes on lavapipe: 256 x 256, 8 frames, 1 seed, 128-spp

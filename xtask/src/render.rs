@@ -13,6 +13,7 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     let (w, h) = args.size;
     let mut settings = tracer::RenderSettings::new(w, h, args.max_depth.unwrap_or(scene.settings.max_depth));
     settings.seed = args.seed;
+    settings.pixels = args.pixels.sampler();
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
     let mut attached = crate::guide::attach(&ctx, &scene, &mut r, args.guide_options())?;
 

@@ -116,11 +116,13 @@ fn run_scene(
     let grid = voxel::VoxelGrid::padded(scene.bounds, scene.settings.voxel_dims)?;
     let hits =
         crate::blocks::pixel_hits(&scene, &tracer::Bvh::build(&scene.triangles), &grid, args.size, args.size);
-    let warm = SeedRun { ctx, scene: &scene, name: &name, seed: 0, frames: WARM_UP_FRAMES, reference };
+    let pixels = args.pixels.sampler();
+    let warm =
+        SeedRun { ctx, scene: &scene, name: &name, seed: 0, frames: WARM_UP_FRAMES, reference, pixels };
     bar.set_message(format!("{name}: compiling every mode's shaders (untimed)"));
     warm.warm_up(builder, args.guide_options())?;
     for seed in 0..args.seeds as u64 {
-        let run = SeedRun { ctx, scene: &scene, name: &name, seed, frames: args.frames, reference };
+        let run = SeedRun { ctx, scene: &scene, name: &name, seed, frames: args.frames, reference, pixels };
         let mut modes = Vec::new();
         for mode in Mode::ALL {
             modes.push(run.start(mode, builder, args.guide_options(), (args.size, args.size), clocks)?);
@@ -178,6 +180,7 @@ fn run_meta(
         }
     }
     extra.insert("alpha".into(), args.alpha.to_string());
+    extra.insert("pixels".into(), format!("{:?}", args.pixels).to_lowercase());
     if args.quick {
         extra.insert("preset".into(), "quick".into());
     }
@@ -224,6 +227,7 @@ struct SeedRun<'a> {
     seed: u64,
     frames: u32,
     reference: &'a RgbImage,
+    pixels: tracer::PixelSampler,
 }
 
 /// A mode's renderer (with its own accumulation), its guide and its running totals.
@@ -306,6 +310,7 @@ impl<'a> SeedRun<'a> {
     ) -> Result<ModeState<'a>> {
         let mut settings = tracer::RenderSettings::new(w, h, self.scene.settings.max_depth);
         settings.seed = self.seed as u32;
+        settings.pixels = self.pixels;
         let mut renderer = tracer::Renderer::new(self.ctx, self.scene, settings)?;
         let guide_mode = match mode {
             Mode::Unguided => crate::cli::GuideMode::Off,

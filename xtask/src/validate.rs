@@ -15,7 +15,9 @@
 //! - **Regions**: the whole image and its four quadrants (rows and columns split at the middle).
 //!   The statistic of a region is the mean Rec. 709 luminance of its pixels.
 //! - **Variance**: each frame (one path per pixel) is read back alone, so every region mean is
-//!   estimated from independent per-frame means and its variance from their spread. This
+//!   estimated from independent per-frame means and its variance from their spread (with
+//!   independent pixel positions, `PixelSampler::Independent`: the stratified sampler's
+//!   frames are correlated). This
 //!   holds however the RNG correlates pixels within a frame, and it gives the variance of the
 //!   luminance, which the per-channel sums of squares of the accumulation cannot (they lack
 //!   the cross-channel covariances).
@@ -243,6 +245,9 @@ fn validate_scene(
     let settings = |seed| {
         let mut s = tracer::RenderSettings::new(n, n, scene.settings.max_depth);
         s.seed = seed;
+        // The protocol's variance is the spread of per-frame means, which needs independent
+        // frames; the stratified sampler's frames are not (its own tests are in gpu_sampling).
+        s.pixels = tracer::PixelSampler::Independent;
         s
     };
     let regions = regions(n, n);

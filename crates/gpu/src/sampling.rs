@@ -85,6 +85,43 @@ impl Rng {
     }
 }
 
+/// The block index of a pixel's seed key (`rng.wgsl`'s `PIXEL_SEED_BLOCK`): above any
+/// `counter / 4` of an [`Rng`], so the key never equals one of its blocks.
+pub const PIXEL_SEED_BLOCK: u32 = 0x9e37_79b9;
+
+/// Sobol's second dimension of point `n` (`sobol_second` in `rng.wgsl`).
+pub fn sobol_second(n: u32) -> u32 {
+    let (mut v, mut x, mut i) = (1u32 << 31, 0u32, n);
+    while i != 0 {
+        if i & 1 != 0 {
+            x ^= v;
+        }
+        v ^= v >> 1;
+        i >>= 1;
+    }
+    x
+}
+
+/// Burley's hash-based nested uniform scramble of `x` (`owen_scramble` in `rng.wgsl`).
+pub fn owen_scramble(x: u32, seed: u32) -> u32 {
+    let mut v = x.reverse_bits().wrapping_add(seed);
+    for m in [0x6c50_b47c_u32, 0xb82f_1e52, 0xc7af_e638, 0x8d22_f6e6] {
+        v ^= v.wrapping_mul(m);
+    }
+    v.reverse_bits()
+}
+
+/// Where in its pixel frame `frame`'s sample goes under the stratified pixel sampler: point
+/// `frame / 2` of the Owen-scrambled Sobol (0, 2)-sequence of the pixel's stream `frame % 2`
+/// (its even or its odd frames). Twin of `pixel_jitter` in `rng.wgsl`, which says why.
+pub fn pixel_jitter(pixel: u32, frame: u32, seed: u32) -> Vec2 {
+    let stream = frame & 1;
+    let h = pcg4d([pixel, u32::MAX - stream, seed, PIXEL_SEED_BLOCK]);
+    let n = frame >> 1;
+    let p = [owen_scramble(n.reverse_bits(), h[0]), owen_scramble(sobol_second(n), h[1])];
+    Vec2::new((p[0] >> 8) as f32 * INV_2_POW_24, (p[1] >> 8) as f32 * INV_2_POW_24)
+}
+
 /// Shirley-Chiu concentric square-to-disk map.
 pub fn sample_disk_concentric(u: Vec2) -> Vec2 {
     let o = 2.0 * u - Vec2::ONE;

@@ -27,6 +27,7 @@ struct SampleOut {
     rand_f: [f32; 4],
     rand_u: [u32; 4],
     hash: [u32; 4],
+    jitter: [f32; 4],
 }
 
 #[repr(C)]
@@ -44,7 +45,7 @@ fn structs_match_wgsl() {
     );
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_sampling", "SampleOut"),
-        SampleOut { cosine, triangle, tangent, bitangent, normal, rand_f, rand_u, hash }
+        SampleOut { cosine, triangle, tangent, bitangent, normal, rand_f, rand_u, hash, jitter }
     );
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_sampling", "ChiOut"),
@@ -140,6 +141,12 @@ fn gpu_matches_rust_twins() {
             r.next_u32();
             let rf = [r.next_f32(), r.next_f32(), r.next_f32(), r.next_f32()];
             assert_eq!(o.rand_f, rf, "rand_f32 {i}");
+            // Fixed point to k / 2^24 too.
+            let (j0, j1) = (
+                sampling::pixel_jitter(i32_, frame, seed),
+                sampling::pixel_jitter(i32_, frame.wrapping_add(1), seed),
+            );
+            assert_eq!(o.jitter, [j0.x, j0.y, j1.x, j1.y], "pixel_jitter {i}");
 
             // Floats: within TOL relative.
             let u = Vec2::from(inputs[i]);

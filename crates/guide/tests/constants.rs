@@ -35,6 +35,9 @@ fn twins() -> Vec<(&'static str, &'static str, WgslConst)> {
         ("rsm_common", "RSM_NORMAL_MASK", guide::rsm::RSM_NORMAL_MASK.into()),
         // Frame flags of the path tracer.
         ("pathtrace", "FLAG_NO_JITTER", tracer::render::FLAG_NO_JITTER.into()),
+        ("pathtrace", "FLAG_INDEPENDENT_PIXELS", tracer::render::FLAG_INDEPENDENT_PIXELS.into()),
+        // The stratified pixel sampler (rng.wgsl, gpu::sampling).
+        ("rng", "PIXEL_SEED_BLOCK", gpu::sampling::PIXEL_SEED_BLOCK.into()),
         ("pathtrace", "FLAG_TRAIN_COSINE", tracer::render::FLAG_TRAIN_COSINE.into()),
         ("pathtrace", "FLAG_COSINE_PRODUCT", tracer::render::FLAG_COSINE_PRODUCT.into()),
         // The learning guide's training sums (tracer::training) and the learner's state.

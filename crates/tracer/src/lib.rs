@@ -24,6 +24,6 @@ pub mod training;
 
 pub use error::TracerError;
 pub use render::{
-    Accumulation, FrameStats, Guiding, Learning, RenderSettings, Renderer, TileStats, UploadedGuide,
-    record_totals_cpu,
+    Accumulation, FrameStats, Guiding, Learning, PixelSampler, RenderSettings, Renderer, TileStats,
+    UploadedGuide, record_totals_cpu,
 };

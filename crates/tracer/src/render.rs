@@ -62,8 +62,8 @@ pub struct RenderSettings {
     pub tile: u32,
     /// Replaces the scene's camera.
     pub camera: Option<Camera>,
-    /// Jitter the sample inside the pixel (box filter); off samples pixel centres exactly.
-    pub jitter: bool,
+    /// Where in its pixel each frame's sample goes (a box filter, except `Centre`).
+    pub pixels: PixelSampler,
     /// Next-event estimation (with MIS). Off, emitters count only when a path hits them, with
     /// full weight: BSDF (or guide) sampling alone, for tests whose expected value must not
     /// depend on MIS weights.
@@ -76,6 +76,40 @@ pub struct RenderSettings {
 
 /// `FrameParams::flags` bit: sample pixel centres.
 pub const FLAG_NO_JITTER: u32 = 1;
+/// `FrameParams::flags` bit: independent uniform positions in the pixel instead of the
+/// stratified sampler's ([`PixelSampler`]).
+pub const FLAG_INDEPENDENT_PIXELS: u32 = 32;
+
+/// Where a frame's camera ray goes in its pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum PixelSampler {
+    /// A uniform point per pixel and frame, from two independent low-discrepancy streams per
+    /// pixel, its even and its odd frames (`pixel_jitter` in rng.wgsl,
+    /// [`gpu::sampling::pixel_jitter`]). Each frame is unbiased; together a stream's points
+    /// cover the pixel evenly, so what a pixel's footprint adds to the error (an emitter's
+    /// silhouette, an edge) falls much faster than `1 / frames`. Frames are then not
+    /// independent: a statistic that needs independent frames (`xtask validate`'s spread of
+    /// per-frame means) uses `Independent`, and a pixel's sample variance over frames
+    /// ([`Accumulation::variance`]) overstates the variance of its mean, so the standard
+    /// errors made from it are conservative.
+    #[default]
+    Stratified,
+    /// An independent uniform point per pixel and frame: frames are independent samples (the
+    /// sampler of Mitsuba's `independent`).
+    Independent,
+    /// The pixel's centre in every frame (tests that aim rays exactly at edges and vertices).
+    Centre,
+}
+
+impl PixelSampler {
+    fn flags(self) -> u32 {
+        match self {
+            PixelSampler::Stratified => 0,
+            PixelSampler::Independent => FLAG_INDEPENDENT_PIXELS,
+            PixelSampler::Centre => FLAG_NO_JITTER,
+        }
+    }
+}
 /// `FrameParams::flags` bit: guided direction sampling. The kernel does not read it: it picks
 /// the pipeline ([`crate::kernels`]), whose constant `GUIDED` the kernel reads.
 pub const FLAG_GUIDED: u32 = 2;
@@ -274,7 +308,7 @@ impl RenderSettings {
             rr_depth: 3,
             tile: 256,
             camera: None,
-            jitter: true,
+            pixels: PixelSampler::Stratified,
             next_event: true,
             paths_per_lane: None,
         }
@@ -327,7 +361,10 @@ impl TileStats {
     }
 }
 
-/// The accumulated image: per pixel sums of radiance and of its squares, over `frames` frames.
+/// The accumulated image: per pixel sums of radiance and of its squares, over `frames` frames,
+/// and the sums of the odd frames alone (`odd_sum`, over `odd_frames`): with the stratified
+/// pixel sampler ([`PixelSampler`]) the odd and the even frames are two independent estimates
+/// of the image.
 ///
 /// This is the GPU accumulation buffer as read back: f32 sums, as the kernel adds them, and an
 /// f32 mean (the bits `render`, `reproduce` and the viewer write). A reference adds many of
@@ -339,6 +376,8 @@ pub struct Accumulation {
     pub frames: u32,
     pub sum: Vec<[f32; 3]>,
     pub sum_sq: Vec<[f32; 3]>,
+    pub odd_sum: Vec<[f32; 3]>,
+    pub odd_frames: u32,
 }
 
 impl Accumulation {
@@ -404,6 +443,8 @@ pub struct Renderer<'a> {
 }
 
 pub const SHADER: &str = "pathtrace";
+/// Bytes of accumulation per pixel: three `vec4f` (pathtrace.wgsl's `accum`).
+const ACCUM_BYTES: u64 = 48;
 
 impl<'a> Renderer<'a> {
     /// The unguided path tracer.
@@ -442,7 +483,7 @@ impl<'a> Renderer<'a> {
         let scene_bg = gscene.bind_group_for(ctx, kernels.bind_group_layout(0), &[0, 1, 2, 3, 4]);
 
         let pixels = settings.width as u64 * settings.height as u64;
-        let accum = gpu::storage_buffer_zeroed(ctx, "accumulation", pixels * 32)?;
+        let accum = gpu::storage_buffer_zeroed(ctx, "accumulation", pixels * ACCUM_BYTES)?;
         let counters = gpu::storage_buffer_zeroed(ctx, "counters", 16)?;
 
         let base = FrameParams {
@@ -453,7 +494,7 @@ impl<'a> Renderer<'a> {
             max_depth: settings.max_depth.max(1),
             emitter_count: if settings.next_event { gscene.emitter_count } else { 0 },
             rr_depth: settings.rr_depth,
-            flags: if settings.jitter { 0 } else { FLAG_NO_JITTER },
+            flags: settings.pixels.flags(),
             ..Default::default()
         };
         let base = with_camera(base, &settings.camera.unwrap_or(scene.camera));
@@ -651,14 +692,16 @@ impl<'a> Renderer<'a> {
     /// Reads the accumulation back.
     pub fn accumulation(&self) -> Result<Accumulation, GpuError> {
         let raw: Vec<[f32; 4]> = gpu::read_buffer(self.ctx, &self.accum, ..)?;
-        let (sum, sum_sq) =
-            raw.chunks_exact(2).map(|c| ([c[0][0], c[0][1], c[0][2]], [c[1][0], c[1][1], c[1][2]])).unzip();
+        let rgb = |v: [f32; 4]| [v[0], v[1], v[2]];
+        let pixel = |i: usize| raw.chunks_exact(3).map(move |c| rgb(c[i]));
         Ok(Accumulation {
             width: self.settings.width,
             height: self.settings.height,
             frames: self.accumulated,
-            sum,
-            sum_sq,
+            sum: pixel(0).collect(),
+            sum_sq: pixel(1).collect(),
+            odd_sum: pixel(2).collect(),
+            odd_frames: raw.get(2).map_or(0, |v| v[3] as u32),
         })
     }
 

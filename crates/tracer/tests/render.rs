@@ -112,6 +112,8 @@ fn assert_matches(acc: &Accumulation, expected: &[f32], tile: u32, what: &str) {
             frames: acc.frames,
             sum: idx.iter().map(|&i| acc.sum[i]).collect(),
             sum_sq: idx.iter().map(|&i| acc.sum_sq[i]).collect(),
+            odd_sum: idx.iter().map(|&i| acc.odd_sum[i]).collect(),
+            odd_frames: acc.odd_frames,
         };
         let e: Vec<f32> = idx.iter().map(|&i| expected[i]).collect();
         let z = z_scores(&sub, &e);
@@ -310,7 +312,7 @@ fn rays_through_edges_and_vertices_find_no_holes() {
     let cam = Camera::look_at(Vec3::ZERO, -Vec3::Z, Vec3::Y, fov);
     let scene = Scene::from_parts(t, mats, cam, Settings::default());
     let mut s = settings(n, n, 2);
-    s.jitter = false;
+    s.pixels = tracer::PixelSampler::Centre;
     let acc = render(&scene, s, 2);
     for (i, m) in acc.mean().iter().enumerate() {
         assert!(m[0] > 0.0, "pixel {i} found no surface: a ray slipped through an edge or vertex");
