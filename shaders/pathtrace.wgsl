@@ -82,8 +82,8 @@ override LEARN: bool = false;
 // this dispatch's first): x = the sum over its pixels of |l|^2 - l . m, where l is the frame's
 // sample and m the pixel's mean over earlier frames that l does not depend on: with the
 // stratified sampler, the earlier frames of the pixel's other stream (a stream's own frames
-// share its shift, and their points avoid each other); with independent pixels, all earlier
-// frames. y = how many of its pixels had such frames. Given m, l's camera point is still
+// share its scramble seeds, and their points avoid each other); with independent pixels, all
+// earlier frames. y = how many of its pixels had such frames. Given m, l's camera point is still
 // uniform and its path unbiased for that point whatever guide the earlier frames chose, so
 // E[l . m] = |mu|^2 and x / (3 y) estimates the frame's per-sample variance (over pixels and
 // channels) without bias: what the renderer needs to tell which kernel pays

@@ -110,6 +110,7 @@ impl PixelSampler {
         }
     }
 }
+
 /// `FrameParams::flags` bit: guided direction sampling. The kernel does not read it: it picks
 /// the pipeline ([`crate::kernels`]), whose constant `GUIDED` the kernel reads.
 pub const FLAG_GUIDED: u32 = 2;
@@ -330,8 +331,9 @@ pub struct FrameStats {
     /// An unbiased estimate of this frame's per-sample variance, the mean over pixels and
     /// channels: the linear MSE a one-sample image of this frame's estimator would have.
     /// `pathtrace.wgsl` sums `|l|^2 - l . m` over the pixels (`m` the pixel's mean over the
-    /// accumulation's earlier frames, independent of `l` and with its expectation), so it
-    /// needs no reference and no second image; `None` in the accumulation's first frame.
+    /// earlier frames `l` is independent of: the other stream's under the stratified
+    /// [`PixelSampler`], all of them under the independent one), so it needs no reference and
+    /// no second image; `None` while there are no such frames (the accumulation's first).
     pub variance: Option<f64>,
     /// Whether any tile of the frame sampled the guide (see [`Renderer::set_frame_guided`]).
     pub guided: bool,
