@@ -578,7 +578,9 @@ fn finish_path(pixel: vec2u, st: PathState) -> u32 {
         m = earlier;
     }
     let bad = any(l != l) || any(abs(l) > vec3f(F32_MAX));
-    if (m.w > 0.0 && !bad) {
+    // An earlier non-finite sample (counted when it came) leaves m non-finite: no estimate.
+    let m_finite = all(abs(m.xyz) <= vec3f(F32_MAX));
+    if (m.w > 0.0 && !bad && m_finite) {
         variance_sum += vec2f(dot(l, l) - dot(l, m.xyz / m.w), 1.0);
     }
     return select(0u, 1u, bad);

@@ -8,7 +8,7 @@
 // lanes, a xorshift), so it is a bijection on 128 bits: distinct keys
 // (pixel, frame, seed, block) give distinct 128-bit blocks. One block yields
 // four numbers; `rng_counter` counts the numbers drawn, block = counter / 4.
-// A path would need 2^34 numbers to wrap the counter.
+// A path would need 2^32 numbers to wrap the counter.
 //
 // The generator is a module-scope `var<private>` triple: one stream per
 // invocation, started with `rng_init`. Rust twin: `gpu::sampling::{pcg4d, Rng}`.

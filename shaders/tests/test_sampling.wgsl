@@ -24,6 +24,7 @@ struct SampleOut {
     rand_u: vec4<u32>,  // four rand_u32() from a fresh rng_init(i, frame, seed)
     hash: vec4<u32>,    // pcg4d(i, frame, seed, i * 0x9E3779B9)
     jitter: vec4f,      // pixel_jitter(i, frame, seed), then of frame + 1
+    bits: vec4<u32>,    // sobol_second, owen_scramble and reverseBits of hash's lanes
 }
 
 @group(0) @binding(0) var<uniform> params: TestParams;
@@ -66,6 +67,7 @@ fn twins(@builtin(global_invocation_id) gid: vec3u) {
 
     o.hash = pcg4d(vec4u(i, params.frame, params.seed, i * 0x9E3779B9u));
     o.jitter = vec4f(pixel_jitter(i, params.frame, params.seed), pixel_jitter(i, params.frame + 1u, params.seed));
+    o.bits = vec4u(sobol_second(o.hash.x), owen_scramble(o.hash.y, o.hash.z), reverseBits(o.hash.w), 0u);
     out[i] = o;
 }
 

@@ -30,6 +30,10 @@ pub fn run(args: &ReferenceArgs) -> Result<ExitCode> {
 
     let mut settings = tracer::RenderSettings::new(w, h, scene.settings.max_depth);
     settings.seed = args.seed;
+    // Independent frames: the noise floor the reference stores is the variance of its mean
+    // from the per-pixel sample variance, which overstates it for the stratified sampler's
+    // correlated frames (and resuming the committed references keeps their bits).
+    settings.pixels = tracer::PixelSampler::Independent;
     let mut r = tracer::Renderer::new(&ctx, &scene, settings)?;
     let mut attached = crate::guide::attach(&ctx, &scene, &mut r, args.guide_options())?;
     if attached.as_ref().is_some_and(|a| a.learner.is_some()) && meta.spp_done > 0 {

@@ -49,7 +49,9 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
         rays as f64 / paths
     );
     // The variance of one sample, averaged over pixels and channels: with no reference at
-    // hand, what an unbiased estimator's error is made of (MSE of the mean = variance / spp).
+    // hand, what an unbiased estimator's error is made of (MSE of the mean = variance / spp
+    // for independent pixel positions; the stratified sampler's mean has less where a pixel's
+    // footprint varies, so there it is an upper bound).
     let var = acc.variance();
     let mean_var = var.iter().flatten().map(|&v| v as f64).sum::<f64>() / (3 * var.len()).max(1) as f64;
     if args.spp >= 2 {

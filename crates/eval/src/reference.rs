@@ -326,9 +326,10 @@ impl ReferenceSums {
     }
 
     /// The noise floor of each metric against this accumulation's mean ([`NoiseFloor`]), from
-    /// the per-pixel sample variance over `spp`: exact for independent frames, and an upper
-    /// bound for the stratified pixel sampler's, whose mean varies less than independent
-    /// samples' would (`tracer::PixelSampler`); `None` below 2 spp.
+    /// the per-pixel sample variance over `spp`: the variance of the mean for independent
+    /// frames, which is why `xtask reference` renders with independent pixel positions (the
+    /// stratified sampler's correlated frames would make it an overestimate); `None` below
+    /// 2 spp.
     pub fn noise_floor(&self) -> Option<NoiseFloor> {
         if self.spp < 2 {
             return None;

@@ -28,6 +28,7 @@ struct SampleOut {
     rand_u: [u32; 4],
     hash: [u32; 4],
     jitter: [f32; 4],
+    bits: [u32; 4],
 }
 
 #[repr(C)]
@@ -45,7 +46,7 @@ fn structs_match_wgsl() {
     );
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_sampling", "SampleOut"),
-        SampleOut { cosine, triangle, tangent, bitangent, normal, rand_f, rand_u, hash, jitter }
+        SampleOut { cosine, triangle, tangent, bitangent, normal, rand_f, rand_u, hash, jitter, bits }
     );
     gpu::assert_wgsl_layout!(
         gpu::layout::shader_struct_layout("test_sampling", "ChiOut"),
@@ -147,6 +148,11 @@ fn gpu_matches_rust_twins() {
                 sampling::pixel_jitter(i32_, frame.wrapping_add(1), seed),
             );
             assert_eq!(o.jitter, [j0.x, j0.y, j1.x, j1.y], "pixel_jitter {i}");
+            // The sampler's parts on all 32 bits of arbitrary inputs (the hash's lanes).
+            let h = o.hash;
+            let bits =
+                [sampling::sobol_second(h[0]), sampling::owen_scramble(h[1], h[2]), h[3].reverse_bits(), 0];
+            assert_eq!(o.bits, bits, "sobol_second / owen_scramble / reverseBits {i}");
 
             // Floats: within TOL relative.
             let u = Vec2::from(inputs[i]);

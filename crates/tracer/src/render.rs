@@ -438,8 +438,9 @@ pub struct Renderer<'a> {
     base: FrameParams,
     /// Index of the next frame (seeds its random numbers).
     frame: u32,
-    /// Frames in the accumulation.
+    /// Frames in the accumulation, and how many of them had an odd index (its second stream).
     accumulated: u32,
+    odd_accumulated: u32,
     lane_paths: u32,
     scene: GpuScene,
 }
@@ -551,6 +552,7 @@ impl<'a> Renderer<'a> {
             base,
             frame: 0,
             accumulated: 0,
+            odd_accumulated: 0,
             lane_paths,
             scene: gscene,
         })
@@ -614,6 +616,7 @@ impl<'a> Renderer<'a> {
                 counters[2], self.frame, self.lane_paths
             )));
         }
+        self.odd_accumulated += self.frame & 1;
         self.frame += 1;
         self.accumulated += 1;
         let stamps = timings.source == gpu::TimingSource::Timestamps;
@@ -703,7 +706,7 @@ impl<'a> Renderer<'a> {
             sum: pixel(0).collect(),
             sum_sq: pixel(1).collect(),
             odd_sum: pixel(2).collect(),
-            odd_frames: raw.get(2).map_or(0, |v| v[3] as u32),
+            odd_frames: self.odd_accumulated,
         })
     }
 
@@ -751,6 +754,7 @@ impl<'a> Renderer<'a> {
         self.ctx.queue.submit([enc.finish()]);
         self.frame = frame;
         self.accumulated = 0;
+        self.odd_accumulated = 0;
     }
 }
 
