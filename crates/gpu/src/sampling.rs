@@ -75,7 +75,7 @@ impl Rng {
     }
 
     pub fn next_f32(&mut self) -> f32 {
-        (self.next_u32() >> 8) as f32 * INV_2_POW_24
+        unit_f32(self.next_u32())
     }
 
     pub fn next_2f(&mut self) -> Vec2 {
@@ -119,7 +119,13 @@ pub fn pixel_jitter(pixel: u32, frame: u32, seed: u32) -> Vec2 {
     let h = pcg4d([pixel, u32::MAX - stream, seed, PIXEL_SEED_BLOCK]);
     let n = frame >> 1;
     let p = [owen_scramble(n.reverse_bits(), h[0]), owen_scramble(sobol_second(n), h[1])];
-    Vec2::new((p[0] >> 8) as f32 * INV_2_POW_24, (p[1] >> 8) as f32 * INV_2_POW_24)
+    Vec2::new(unit_f32(p[0]), unit_f32(p[1]))
+}
+
+/// A u32 as a float in [0, 1): its top 24 bits, so the value is exact in f32 and never 1 (the
+/// WGSL side's `rand_f32` and `pixel_jitter` do the same).
+fn unit_f32(x: u32) -> f32 {
+    (x >> 8) as f32 * INV_2_POW_24
 }
 
 /// Shirley-Chiu concentric square-to-disk map.

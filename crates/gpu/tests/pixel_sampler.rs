@@ -12,13 +12,15 @@ use glam::Vec2;
 use gpu::sampling::{Rng, pixel_jitter};
 use gpu::testing::{chi_square, sidak};
 
+/// The pixel's corners, counter-clockwise.
+const SQUARE: [Vec2; 4] = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y];
+
 /// The area of the unit square where `dot(n, p) < c`: the square clipped by the half-plane
 /// (Sutherland-Hodgman), then the shoelace formula.
 fn half_plane_area(n: Vec2, c: f32) -> f64 {
-    let square = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y];
     let mut poly = Vec::new();
-    for (i, &a) in square.iter().enumerate() {
-        let b = square[(i + 1) % 4];
+    for (i, &a) in SQUARE.iter().enumerate() {
+        let b = SQUARE[(i + 1) % 4];
         let (da, db) = (n.dot(a) - c, n.dot(b) - c);
         if da < 0.0 {
             poly.push(a);
@@ -40,9 +42,8 @@ fn half_plane_area(n: Vec2, c: f32) -> f64 {
 fn random_edge(rng: &mut Rng) -> (Vec2, f32) {
     let phi = std::f32::consts::TAU * rng.next_f32();
     let n = Vec2::new(phi.cos(), phi.sin());
-    let (lo, hi) = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y]
-        .iter()
-        .fold((f32::MAX, f32::MIN), |(lo, hi), p| (lo.min(n.dot(*p)), hi.max(n.dot(*p))));
+    let (lo, hi) =
+        SQUARE.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| (lo.min(n.dot(*p)), hi.max(n.dot(*p))));
     (n, lo + (hi - lo) * rng.next_f32())
 }
 
